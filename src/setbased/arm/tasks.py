@@ -1,0 +1,165 @@
+"""Equality tasks of the arm: end-effector position, field of view, and both stacked.
+
+All tasks read an :class:`~setbased.arm.kinematics.ArmState` (one forward kinematics per
+step). Set-based tasks (obstacles, joint limits) live in :mod:`setbased.arm.obstacles`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from setbased._validation import FloatArray, finite_array, positive_float, unit_vector
+from setbased.arm.kinematics import ArmState, LinkPoint, end_effector
+from setbased.core.tasks import EqualityTask
+
+__all__ = ["FovAxisTask", "FovTask", "PositionFovTask", "PositionTask", "fov_value_jacobian"]
+
+#: Default epsilon added to the denominator of eq. (20) [-].
+FOV_EPSILON = 1e-6
+
+
+class PositionTask(EqualityTask[ArmState]):
+    """Position of a point on the arm, sigma_pos = p (eq. (15)-(16)).
+
+    Args:
+        goal_m: Desired position [m], shape (3,).
+        gain: Lambda [1/s] (scalar, (3,) or (3, 3)).
+        point: Which point (default: the end-effector origin).
+        name: Task label.
+    """
+
+    def __init__(
+        self,
+        goal_m: ArrayLike,
+        *,
+        gain: float | FloatArray,
+        point: LinkPoint | None = None,
+        name: str = "position",
+    ) -> None:
+        super().__init__(name, desired=finite_array(f"{name}.goal_m", goal_m, (3,)), gain=gain)
+        self.point = end_effector() if point is None else point
+
+    def value(self, state: ArmState) -> FloatArray:
+        """p [m], shape (3,)."""
+        return state.point_position(self.point)
+
+    def jacobian(self, state: ArmState) -> FloatArray:
+        """dp/dq, shape (3, n)."""
+        return state.point_jacobian(self.point)
+
+
+def fov_value_jacobian(
+    state: ArmState, view_direction: FloatArray, epsilon: float
+) -> tuple[float, FloatArray]:
+    """sigma_FOV = |nu_des - nu| (eq. (19)) and its Jacobian (eq. (20)).
+
+    J_FOV = -(nu_des - nu)^T J_FOV,3DOF / (sigma_FOV + epsilon): the paper adds a small
+    epsilon to the denominator because eq. (20) is undefined at sigma_FOV = 0.
+
+    Returns:
+        (sigma_FOV [-], J_FOV of shape (n,)).
+    """
+    diff = view_direction - state.ee_axis
+    sigma = float(np.sqrt(diff @ diff))
+    jac: FloatArray = -(diff @ state.axis_jacobian()) / (sigma + epsilon)
+    return sigma, jac
+
+
+class FovTask(EqualityTask[ArmState]):
+    """Field of view as the norm of the axis error (eq. (17)-(20)), desired value 0.
+
+    Args:
+        view_direction: nu_des (normalised), shape (3,).
+        gain: Lambda [1/s] (scalar).
+        epsilon: Added to the denominator of eq. (20).
+        name: Task label.
+    """
+
+    def __init__(
+        self,
+        view_direction: ArrayLike,
+        *,
+        gain: float | FloatArray,
+        epsilon: float = FOV_EPSILON,
+        name: str = "fov",
+    ) -> None:
+        super().__init__(name, desired=np.zeros(1), gain=gain)
+        self.view_direction = unit_vector(f"{name}.view_direction", view_direction)
+        self.epsilon = positive_float(f"{name}.epsilon", epsilon)
+
+    def value(self, state: ArmState) -> FloatArray:
+        """sigma_FOV, shape (1,)."""
+        return np.array([fov_value_jacobian(state, self.view_direction, self.epsilon)[0]])
+
+    def jacobian(self, state: ArmState) -> FloatArray:
+        """J_FOV, shape (1, n)."""
+        return fov_value_jacobian(state, self.view_direction, self.epsilon)[1][None, :]
+
+
+class FovAxisTask(EqualityTask[ArmState]):
+    """Singularity-free field of view: the axis itself, sigma = nu, desired nu_des (eq. (17)).
+
+    Its Jacobian is d nu / d q (eq. (18)), defined everywhere, so no epsilon is needed. The
+    task has three rows of rank two (rotation about nu does not move nu); the damped
+    pseudo-inverse handles the rank deficit.
+
+    Args:
+        view_direction: nu_des (normalised), shape (3,).
+        gain: Lambda [1/s].
+        name: Task label.
+    """
+
+    def __init__(
+        self, view_direction: ArrayLike, *, gain: float | FloatArray, name: str = "fov-axis"
+    ) -> None:
+        direction = unit_vector(f"{name}.view_direction", view_direction)
+        super().__init__(name, desired=direction, gain=gain)
+        self.view_direction = direction
+
+    def value(self, state: ArmState) -> FloatArray:
+        """nu, shape (3,)."""
+        return state.ee_axis.copy()
+
+    def jacobian(self, state: ArmState) -> FloatArray:
+        """d nu / d q, shape (3, n)."""
+        return state.axis_jacobian()
+
+
+class PositionFovTask(EqualityTask[ArmState]):
+    """End-effector position and field of view stacked into one 4-row task (Section 4.2).
+
+    sigma_1 = [p; sigma_FOV], sigma_1,des = [goal; 0] (eq. (21)), Jacobian [J_pos; J_FOV].
+
+    Args:
+        goal_m: Desired end-effector position [m], shape (3,).
+        view_direction: nu_des, shape (3,) (eq. (22)).
+        gain: Lambda_1 [1/s] (scalar, (4,) or (4, 4); eq. (23)).
+        epsilon: Denominator epsilon of eq. (20).
+        name: Task label.
+    """
+
+    def __init__(
+        self,
+        goal_m: ArrayLike,
+        view_direction: ArrayLike,
+        *,
+        gain: float | FloatArray,
+        epsilon: float = FOV_EPSILON,
+        name: str = "position+fov",
+    ) -> None:
+        goal = finite_array(f"{name}.goal_m", goal_m, (3,))
+        super().__init__(name, desired=np.concatenate([goal, [0.0]]), gain=gain)
+        self.goal_m = goal
+        self.view_direction = unit_vector(f"{name}.view_direction", view_direction)
+        self.epsilon = positive_float(f"{name}.epsilon", epsilon)
+
+    def value(self, state: ArmState) -> FloatArray:
+        """[p; sigma_FOV], shape (4,)."""
+        sigma, _ = fov_value_jacobian(state, self.view_direction, self.epsilon)
+        return np.concatenate([state.ee_position, [sigma]])
+
+    def jacobian(self, state: ArmState) -> FloatArray:
+        """[J_pos; J_FOV], shape (4, n)."""
+        _, jac = fov_value_jacobian(state, self.view_direction, self.epsilon)
+        return np.vstack([state.ee_jacobian[:3], jac[None, :]])

@@ -1,0 +1,35 @@
+"""Platform-independent set-based kinematic control (Section 2 of the paper and [18])."""
+
+from setbased.core.priority import PriorityLevel, damped_pinv, nullspace_projector, solve_priority
+from setbased.core.stack import (
+    EvaluatedStack,
+    ModeOrder,
+    SetTaskStatus,
+    StackStep,
+    TaskStack,
+    mode_id,
+    select_mode,
+    solve_mode,
+)
+from setbased.core.tangent_cone import in_tangent_cone, in_tangent_cone_band, near_bound
+from setbased.core.tasks import EqualityTask, SetBasedTask
+
+__all__ = [
+    "EqualityTask",
+    "EvaluatedStack",
+    "ModeOrder",
+    "PriorityLevel",
+    "SetBasedTask",
+    "SetTaskStatus",
+    "StackStep",
+    "TaskStack",
+    "damped_pinv",
+    "in_tangent_cone",
+    "in_tangent_cone_band",
+    "mode_id",
+    "near_bound",
+    "nullspace_projector",
+    "select_mode",
+    "solve_mode",
+    "solve_priority",
+]

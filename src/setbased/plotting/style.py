@@ -1,0 +1,50 @@
+"""Headless figure helpers shared by all platforms (matplotlib Agg; never plt.show())."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+from matplotlib.animation import FuncAnimation, PillowWriter
+
+__all__ = ["MODE_COLORS", "new_figure", "save_figure", "write_gif"]
+
+#: Colours used for modes across platforms: path following / free vs. avoidance / frozen.
+MODE_COLORS = {"free": "tab:blue", "avoid": "tab:red", "path": "tab:green", "bound": "k"}
+
+
+def new_figure(
+    nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] = (7.0, 5.0), **kw: Any
+) -> tuple[Any, Any]:
+    """A new figure and axes (``plt.subplots``) with a consistent look."""
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, **kw)
+    return fig, axes
+
+
+def save_figure(fig: Any, path: Path, *, dpi: int = 120) -> Path:
+    """Save ``fig`` as PNG and close it."""
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def write_gif(
+    fig: Any,
+    update: Callable[[int], Any],
+    n_frames: int,
+    path: Path,
+    *,
+    fps: int = 15,
+    dpi: int = 80,
+) -> Path:
+    """Animate ``fig`` by calling ``update(frame)`` and write a GIF with Pillow (no ffmpeg)."""
+    anim = FuncAnimation(fig, update, frames=n_frames, blit=False, repeat=False)
+    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)
+    plt.close(fig)
+    return path

@@ -1,0 +1,19 @@
+"""Scenario files: one validated schema per platform, plus the built-in scenarios."""
+
+from setbased.scenarios.base import (
+    BuiltinScenario,
+    StrictModel,
+    builtin_scenarios,
+    load_scenario,
+    parse_scenario,
+    resolve_scenario_path,
+)
+
+__all__ = [
+    "BuiltinScenario",
+    "StrictModel",
+    "builtin_scenarios",
+    "load_scenario",
+    "parse_scenario",
+    "resolve_scenario_path",
+]

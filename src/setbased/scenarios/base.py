@@ -1,0 +1,151 @@
+"""Scenario files: TOML, one schema per platform, validated at the boundary.
+
+A scenario file names its platform in the top-level ``platform`` key (``"arm"``, ``"vessel"``
+or ``"unicycle"``); the rest of the file is validated by that platform's pydantic model
+(unknown keys rejected, NaN/inf rejected, units in field names, degrees only where a field's
+name says ``_deg``). Every problem becomes a :class:`~setbased.errors.ScenarioError` naming the
+file, the dotted field and the problem.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict
+from pydantic import ValidationError as PydanticValidationError
+
+from setbased.errors import ScenarioError, UnknownScenarioError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "PLATFORM_SCHEMAS",
+    "BuiltinScenario",
+    "StrictModel",
+    "builtin_scenarios",
+    "load_scenario",
+    "parse_scenario",
+    "resolve_scenario_path",
+]
+
+#: platform name -> "module:Class" of its schema (imported lazily).
+PLATFORM_SCHEMAS: dict[str, str] = {
+    "arm": "setbased.scenarios.arm:ArmScenario",
+    "vessel": "setbased.scenarios.vessel:VesselScenario",
+    "unicycle": "setbased.scenarios.unicycle:UnicycleScenario",
+}
+
+
+class StrictModel(BaseModel):
+    """Base of every schema model: frozen, unknown keys forbidden, NaN and inf rejected."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+@dataclass(frozen=True)
+class BuiltinScenario:
+    """One built-in scenario: its name, platform, one-line description and file."""
+
+    name: str
+    platform: str
+    description: str
+    path: Path
+
+
+def _builtin_dir() -> Path:
+    return Path(str(resources.files("setbased.scenarios") / "builtin"))
+
+
+def builtin_scenarios() -> list[BuiltinScenario]:
+    """All built-in scenarios, sorted by name."""
+    out: list[BuiltinScenario] = []
+    for path in sorted(_builtin_dir().glob("*.toml")):
+        data = _read_toml(path, path.stem)
+        out.append(
+            BuiltinScenario(
+                name=path.stem,
+                platform=str(data.get("platform", "?")),
+                description=str(data.get("description", "")).strip().splitlines()[0]
+                if data.get("description")
+                else "",
+                path=path,
+            )
+        )
+    return out
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """Map a built-in scenario name or a file path to a file path."""
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.exists():
+        if not candidate.is_file():
+            raise UnknownScenarioError(str(name_or_path), "", "no such scenario file")
+        return candidate
+    builtin = _builtin_dir() / f"{name_or_path}.toml"
+    if builtin.is_file():
+        return builtin
+    names = ", ".join(s.name for s in builtin_scenarios())
+    raise UnknownScenarioError(
+        str(name_or_path), "", f"unknown scenario (not a file; built-in scenarios: {names})"
+    )
+
+
+def load_scenario(name_or_path: str | Path) -> Any:
+    """Read and validate a scenario by built-in name or path.
+
+    Returns:
+        The platform's scenario model (e.g. ``ArmScenario``).
+
+    Raises:
+        ScenarioError: unreadable file, TOML syntax error, unknown platform, schema violation.
+    """
+    path = resolve_scenario_path(name_or_path)
+    source = str(name_or_path) if path.parent == _builtin_dir() else str(path)
+    return parse_scenario(_read_toml(path, source), source=source)
+
+
+def parse_scenario(data: dict[str, Any], *, source: str = "<scenario>") -> Any:
+    """Validate an already-parsed scenario mapping (see :func:`load_scenario`)."""
+    platform = data.get("platform")
+    if platform not in PLATFORM_SCHEMAS:
+        known = ", ".join(sorted(PLATFORM_SCHEMAS))
+        raise ScenarioError(source, "platform", f"must be one of {known}, got {platform!r}")
+    module_name, class_name = PLATFORM_SCHEMAS[str(platform)].split(":")
+    model: type[BaseModel] = getattr(importlib.import_module(module_name), class_name)
+    try:
+        return model.model_validate(data)
+    except PydanticValidationError as exc:
+        raise _scenario_error(source, exc) from None
+
+
+def _read_toml(path: Path, source: str) -> dict[str, Any]:
+    try:
+        with path.open("rb") as handle:
+            data: dict[str, Any] = tomllib.load(handle)
+            return data
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, "", f"TOML syntax error: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(source, "", f"cannot read file: {exc.strerror}") from None
+
+
+def _scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
+    first = exc.errors()[0]
+    field = ".".join(str(part) for part in first["loc"])
+    message = first["msg"]
+    if first["type"] == "extra_forbidden":
+        message = "unknown key (misspelled?)"
+    elif "input" in first and first["type"] not in ("missing",):
+        message = f"{message} (got {first['input']!r})"
+    more = len(exc.errors()) - 1
+    if more:
+        message += f" (and {more} more problem{'s' if more > 1 else ''})"
+    return ScenarioError(source, field, message)
