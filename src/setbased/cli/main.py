@@ -67,7 +67,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from setbased.bench import run_bench
 
-    result = run_bench(args.target, steps=args.steps, agents=args.agents)
+    result = run_bench(args.target, steps=args.steps, agents=args.agents, peer=args.peer)
     if args.json:
         print(json.dumps(result))
     else:
@@ -130,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=None, help="timed steps")
     p.add_argument("--agents", type=int, default=None, help="agents (swarm only)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--peer", action="store_true", help="also time the peer (mink / ORCA) if installed"
+    )
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("export-robotarium", help="write an uploadable Robotarium script")
