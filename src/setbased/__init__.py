@@ -6,6 +6,9 @@ priority resolver) and three thin applications on top of it: :mod:`setbased.arm`
 :mod:`setbased.multiagent` (unicycle swarms, the Robotarium).
 """
 
+import importlib
+from types import ModuleType
+
 from setbased.core import (
     EqualityTask,
     ModeOrder,
@@ -29,6 +32,18 @@ from setbased.scenarios import builtin_scenarios, load_scenario
 from setbased.sim import run_to_directory, simulate
 
 __version__ = "0.1.0"
+
+_SUBPACKAGES = frozenset(
+    {"arm", "bench", "core", "mobile", "multiagent", "platforms", "plotting", "scenarios", "sim"}
+)
+
+
+def __getattr__(name: str) -> ModuleType:
+    """Import the application subpackages on first use (``setbased.arm.ur5()`` works)."""
+    if name in _SUBPACKAGES:
+        return importlib.import_module(f"setbased.{name}")
+    raise AttributeError(f"module 'setbased' has no attribute {name!r}")
+
 
 __all__ = [
     "EqualityTask",
