@@ -102,6 +102,12 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+def _version() -> str:
+    from setbased import __version__
+
+    return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     parser = argparse.ArgumentParser(
@@ -109,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Set-based collision avoidance: UR5 arm, surface vessel, unicycle swarms.",
     )
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    parser.add_argument("--version", action="version", version=f"setbased {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("list", help="list the built-in scenarios")
