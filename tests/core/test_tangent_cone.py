@@ -1,8 +1,9 @@
 import math
 
+import numpy as np
 import pytest
 
-from setbased.core import in_tangent_cone, in_tangent_cone_band, near_bound
+from setbased.core import in_tangent_cone, in_tangent_cone_array, in_tangent_cone_band, near_bound
 
 INF = math.inf
 
@@ -59,3 +60,14 @@ def test_near_bound():
     assert not near_bound(0.2, 0.1, INF, 0.001)
     assert near_bound(-1.0, 0.1, INF, 0.001)
     assert near_bound(0.9995, 0.0, 1.0, 0.001)
+
+
+def test_array_version_matches_the_scalar_truth_table():
+    rng = np.random.default_rng(7)
+    sigma = rng.choice([-1.0, 0.0, 0.5, 1.0, 2.0], size=400)
+    rate = rng.choice([-1.0, 0.0, 1.0], size=400)
+    lo = rng.choice([0.0, -INF], size=400)
+    hi = rng.choice([1.0, INF], size=400)
+    got = in_tangent_cone_array(sigma, rate, lo, hi)
+    want = [in_tangent_cone(*args) for args in zip(sigma, rate, lo, hi)]
+    assert got.tolist() == want

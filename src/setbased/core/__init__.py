@@ -11,7 +11,12 @@ from setbased.core.stack import (
     select_mode,
     solve_mode,
 )
-from setbased.core.tangent_cone import in_tangent_cone, in_tangent_cone_band, near_bound
+from setbased.core.tangent_cone import (
+    in_tangent_cone,
+    in_tangent_cone_array,
+    in_tangent_cone_band,
+    near_bound,
+)
 from setbased.core.tasks import EqualityTask, SetBasedTask
 
 __all__ = [
@@ -25,6 +30,7 @@ __all__ = [
     "TaskStack",
     "damped_pinv",
     "in_tangent_cone",
+    "in_tangent_cone_array",
     "in_tangent_cone_band",
     "mode_id",
     "near_bound",

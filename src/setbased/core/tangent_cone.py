@@ -20,7 +20,10 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["in_tangent_cone", "in_tangent_cone_band", "near_bound"]
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["in_tangent_cone", "in_tangent_cone_array", "in_tangent_cone_band", "near_bound"]
 
 
 def in_tangent_cone(sigma: float, sigma_dot: float, sigma_min: float, sigma_max: float) -> bool:
@@ -62,3 +65,18 @@ def near_bound(sigma: float, sigma_min: float, sigma_max: float, epsilon: float)
     is what lets the mode search prune them.
     """
     return not (sigma_min + epsilon < sigma < sigma_max - epsilon)
+
+
+def in_tangent_cone_array(
+    sigma: ArrayLike, sigma_dot: ArrayLike, sigma_min: ArrayLike, sigma_max: ArrayLike
+) -> NDArray[np.bool_]:
+    """Algorithm 1 element-wise over arrays (broadcast), for many tasks or agents at once.
+
+    Same truth table as :func:`in_tangent_cone`; used by the vectorised multi-agent step.
+    """
+    s = np.asarray(sigma, dtype=np.float64)
+    r = np.asarray(sigma_dot, dtype=np.float64)
+    lo = np.asarray(sigma_min, dtype=np.float64)
+    hi = np.asarray(sigma_max, dtype=np.float64)
+    inside = (lo < s) & (s < hi)
+    return np.asarray(inside | ((s <= lo) & (r >= 0.0)) | ((s >= hi) & (r <= 0.0)))
