@@ -10,6 +10,7 @@ so joint ``i`` turns about the z axis of frame ``i-1``. Frame 0 is the base fram
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -37,8 +38,8 @@ def dh_transform(theta_rad: float, d_m: float, a_m: float, alpha_rad: float) -> 
     Returns:
         A_i, shape (4, 4).
     """
-    ct, st = np.cos(theta_rad), np.sin(theta_rad)
-    ca, sa = np.cos(alpha_rad), np.sin(alpha_rad)
+    ct, st = math.cos(theta_rad), math.sin(theta_rad)
+    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
     return np.array(
         [
             [ct, -st * ca, st * sa, a_m * ct],
@@ -117,17 +118,18 @@ class DHChain:
     def frames(self, q: ArrayLike) -> FloatArray:
         """Poses of frames 0..n in the base frame, shape (n+1, 4, 4) (frame 0 = identity)."""
         qv = self.check_q(q)
+        theta = (qv + self.offset_rad).tolist()
+        a, alpha, d = self.a_m.tolist(), self.alpha_rad.tolist(), self.d_m.tolist()
         out = np.empty((self.n + 1, 4, 4))
         out[0] = np.eye(4)
         for i in range(self.n):
-            out[i + 1] = out[i] @ dh_transform(
-                qv[i] + self.offset_rad[i], self.d_m[i], self.a_m[i], self.alpha_rad[i]
-            )
+            np.matmul(out[i], dh_transform(theta[i], d[i], a[i], alpha[i]), out=out[i + 1])
         return out
 
     def forward_kinematics(self, q: ArrayLike) -> FloatArray:
         """End-effector pose T_0n in the base frame, shape (4, 4)."""
-        return self.frames(q)[-1]
+        pose: FloatArray = self.frames(q)[-1]
+        return pose
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """Geometric Jacobian of the end-effector origin, shape (6, n).

@@ -18,7 +18,7 @@ from setbased._validation import FloatArray, finite_array
 from setbased.arm.dh import DHChain
 from setbased.errors import InvalidParameterError
 
-__all__ = ["ArmState", "LinkPoint", "end_effector"]
+__all__ = ["ArmState", "LinkPoint", "cross_rows", "end_effector"]
 
 
 class LinkPoint(NamedTuple):
@@ -31,6 +31,18 @@ class LinkPoint(NamedTuple):
 
     link: int
     offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+def cross_rows(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise cross product of (k, 3) arrays (or a (3,) broadcast), shape (k, 3).
+
+    Written out because ``np.cross`` costs tens of microseconds per call on small arrays.
+    """
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 def end_effector() -> LinkPoint:
@@ -65,7 +77,7 @@ class ArmState:
         o = frames[:n, :3, 3]
         p = frames[n, :3, 3]
         jac = np.empty((6, n))
-        jac[:3] = np.cross(z, p - o).T
+        jac[:3] = cross_rows(z, p - o).T
         jac[3:] = z.T
         return cls(chain=chain, q=qv, frames=frames, ee_jacobian=jac)
 
@@ -94,7 +106,9 @@ class ArmState:
         """Base-frame position of a point fixed on a link [m], shape (3,)."""
         link = self._link(point)
         frame = self.frames[link]
-        offset = finite_array("point.offset_m", point.offset_m, (3,))
+        offset = np.asarray(point.offset_m, dtype=np.float64)
+        if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+            finite_array("point.offset_m", point.offset_m, (3,))  # raises with the details
         out: FloatArray = frame[:3, :3] @ offset + frame[:3, 3]
         return out
 
@@ -109,7 +123,7 @@ class ArmState:
         if link > 0:
             z = self.frames[:link, :3, 2]
             o = self.frames[:link, :3, 3]
-            jac[:, :link] = np.cross(z, p - o).T
+            jac[:, :link] = cross_rows(z, p - o).T
         return jac
 
     def axis_jacobian(self) -> FloatArray:
@@ -117,5 +131,5 @@ class ArmState:
 
         nu_dot = omega x nu, so column i is z_{i-1} x nu.
         """
-        out: FloatArray = np.cross(self.ee_jacobian[3:].T, self.ee_axis).T
+        out: FloatArray = cross_rows(self.ee_jacobian[3:].T, self.ee_axis).T
         return out

@@ -12,8 +12,16 @@ from numpy.typing import ArrayLike
 from setbased._validation import FloatArray, finite_array, positive_float, unit_vector
 from setbased.arm.kinematics import ArmState, LinkPoint, end_effector
 from setbased.core.tasks import EqualityTask
+from setbased.errors import InvalidParameterError
 
-__all__ = ["FovAxisTask", "FovTask", "PositionFovTask", "PositionTask", "fov_value_jacobian"]
+__all__ = [
+    "FovAxisTask",
+    "FovTask",
+    "PositionFovTask",
+    "PositionTask",
+    "StackedTask",
+    "fov_value_jacobian",
+]
 
 #: Default epsilon added to the denominator of eq. (20) [-].
 FOV_EPSILON = 1e-6
@@ -119,7 +127,8 @@ class FovAxisTask(EqualityTask[ArmState]):
 
     def value(self, state: ArmState) -> FloatArray:
         """nu, shape (3,)."""
-        return state.ee_axis.copy()
+        axis: FloatArray = state.ee_axis.copy()
+        return axis
 
     def jacobian(self, state: ArmState) -> FloatArray:
         """d nu / d q, shape (3, n)."""
@@ -163,3 +172,40 @@ class PositionFovTask(EqualityTask[ArmState]):
         """[J_pos; J_FOV], shape (4, n)."""
         _, jac = fov_value_jacobian(state, self.view_direction, self.epsilon)
         return np.vstack([state.ee_jacobian[:3], jac[None, :]])
+
+
+class StackedTask(EqualityTask[ArmState]):
+    """Several equality tasks stacked into one priority level (as Section 4.2 stacks
+    position and field of view): values and desired values concatenated, Jacobians stacked,
+    gains block-diagonal.
+
+    Args:
+        tasks: The tasks to stack, in row order.
+        name: Task label (default: the names joined by ``+``).
+    """
+
+    def __init__(self, tasks: list[EqualityTask[ArmState]], *, name: str | None = None) -> None:
+        if not tasks:
+            raise InvalidParameterError("tasks", tasks, "must hold at least one task")
+        dims = [t.dim for t in tasks]
+        gain = np.zeros((sum(dims), sum(dims)))
+        start = 0
+        for task, dim in zip(tasks, dims):
+            gain[start : start + dim, start : start + dim] = task.gain
+            start += dim
+        label = name or "+".join(t.name for t in tasks)
+        super().__init__(
+            label,
+            desired=np.concatenate([t.desired for t in tasks]),
+            gain=gain,
+            desired_rate=np.concatenate([t.desired_rate for t in tasks]),
+        )
+        self.tasks = tuple(tasks)
+
+    def value(self, state: ArmState) -> FloatArray:
+        """Concatenated values, shape (sum m_i,)."""
+        return np.concatenate([np.atleast_1d(t.value(state)) for t in self.tasks])
+
+    def jacobian(self, state: ArmState) -> FloatArray:
+        """Stacked Jacobians, shape (sum m_i, n)."""
+        return np.vstack([np.atleast_2d(t.jacobian(state)) for t in self.tasks])

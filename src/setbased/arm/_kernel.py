@@ -1,0 +1,334 @@
+"""numba kernel of one arm controller step (imported only by :mod:`setbased.arm.fast`).
+
+Specialised for: a standard-DH chain; the stacked position + field-of-view equality task of
+Section 4.2 (eq. (15)-(23)); any number of high-priority set-based tasks (sphere eq. (6)-(7),
+infinite column eq. (10)-(13), capsule, joint limit). Mode selection is the same as
+:func:`setbased.core.stack.select_mode` with the paper's order: prune tasks not near a bound,
+try the subsets of the candidates fewest-frozen first (itertools.combinations order) and take
+the first admissible one (the last subset, every candidate frozen, always is). Needs numba.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+
+from setbased._validation import FloatArray
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+KIND_SPHERE = 0
+KIND_COLUMN = 1
+KIND_CAPSULE = 2
+KIND_JOINT = 3
+
+
+def _jit(fn: F) -> F:
+    return cast(F, numba.njit(cache=True, nogil=True)(fn))
+
+
+@_jit
+def forward_frames(q: FloatArray, dh: FloatArray, frames: FloatArray) -> None:
+    """Fill frames (n+1, 4, 4) with the base-frame poses; dh rows are (a, alpha, d, offset)."""
+    n = q.shape[0]
+    for r in range(4):
+        for c in range(4):
+            frames[0, r, c] = 1.0 if r == c else 0.0
+    for i in range(n):
+        a, alpha, d = dh[i, 0], dh[i, 1], dh[i, 2]
+        ct, st = math.cos(q[i] + dh[i, 3]), math.sin(q[i] + dh[i, 3])
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        for r in range(3):
+            x, y, z, t = frames[i, r, 0], frames[i, r, 1], frames[i, r, 2], frames[i, r, 3]
+            frames[i + 1, r, 0] = x * ct + y * st
+            frames[i + 1, r, 1] = -x * st * ca + y * ct * ca + z * sa
+            frames[i + 1, r, 2] = x * st * sa - y * ct * sa + z * ca
+            frames[i + 1, r, 3] = x * a * ct + y * a * st + z * d + t
+        frames[i + 1, 3, 0] = 0.0
+        frames[i + 1, 3, 1] = 0.0
+        frames[i + 1, 3, 2] = 0.0
+        frames[i + 1, 3, 3] = 1.0
+
+
+@_jit
+def point_jacobian(frames: FloatArray, link: int, p: FloatArray, out: FloatArray) -> None:
+    """Linear Jacobian (3, n) of the point p fixed on ``link``: z_{i-1} x (p - o_{i-1})."""
+    n = out.shape[1]
+    for i in range(n):
+        if i < link:
+            zx, zy, zz = frames[i, 0, 2], frames[i, 1, 2], frames[i, 2, 2]
+            dx, dy, dz = p[0] - frames[i, 0, 3], p[1] - frames[i, 1, 3], p[2] - frames[i, 2, 3]
+            out[0, i] = zy * dz - zz * dy
+            out[1, i] = zz * dx - zx * dz
+            out[2, i] = zx * dy - zy * dx
+        else:
+            out[0, i] = 0.0
+            out[1, i] = 0.0
+            out[2, i] = 0.0
+
+
+@_jit
+def damped_solve(jac: FloatArray, ref: FloatArray, damping: float, out: FloatArray) -> None:
+    """out = J^T (J J^T + mu^2 I)^-1 r via Cholesky (mu > 0), or pinv(J) r (mu = 0)."""
+    m, n = jac.shape
+    if damping == 0.0:
+        sol = np.linalg.pinv(jac) @ ref
+        for i in range(n):
+            out[i] = sol[i]
+        return
+    g = np.empty((m, m))
+    for i in range(m):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(n):
+                s += jac[i, k] * jac[j, k]
+            if i == j:
+                s += damping * damping
+            g[i, j] = s
+    for j in range(m):  # Cholesky, lower triangle in place
+        s = g[j, j]
+        for k in range(j):
+            s -= g[j, k] * g[j, k]
+        g[j, j] = math.sqrt(s)
+        for i in range(j + 1, m):
+            t = g[i, j]
+            for k in range(j):
+                t -= g[i, k] * g[j, k]
+            g[i, j] = t / g[j, j]
+    y = np.empty(m)
+    for i in range(m):
+        t = ref[i]
+        for k in range(i):
+            t -= g[i, k] * y[k]
+        y[i] = t / g[i, i]
+    for i in range(m - 1, -1, -1):
+        t = y[i]
+        for k in range(i + 1, m):
+            t -= g[k, i] * y[k]
+        y[i] = t / g[i, i]
+    for k in range(n):
+        s = 0.0
+        for i in range(m):
+            s += jac[i, k] * y[i]
+        out[k] = s
+
+
+@_jit
+def project_out(u: FloatArray, set_jac: FloatArray, frozen: Any, out: FloatArray) -> None:
+    """out = (I - pinv(J_f) J_f) u for the rows of set_jac whose ``frozen`` flag is set."""
+    n = u.shape[0]
+    count = 0
+    last = -1
+    for k in range(frozen.shape[0]):
+        if frozen[k]:
+            count += 1
+            last = k
+    for i in range(n):
+        out[i] = u[i]
+    if count == 0:
+        return
+    if count == 1:
+        nn = 0.0
+        ju = 0.0
+        for i in range(n):
+            nn += set_jac[last, i] * set_jac[last, i]
+            ju += set_jac[last, i] * u[i]
+        if nn > 0.0:
+            for i in range(n):
+                out[i] -= set_jac[last, i] * (ju / nn)
+        return
+    jf = np.empty((count, n))
+    r = 0
+    for k in range(frozen.shape[0]):
+        if frozen[k]:
+            jf[r, :] = set_jac[k, :]
+            r += 1
+    corr = np.linalg.pinv(jf, 1e-9) @ (jf @ np.ascontiguousarray(u))
+    for i in range(n):
+        out[i] -= corr[i]
+
+
+@_jit
+def in_cone_band(sigma: float, rate: float, lo: float, hi: float, eps: float) -> bool:
+    """Algorithm 1 on the set shrunk by the band eps (infinite bounds stay infinite)."""
+    lo_b = lo + eps if math.isfinite(lo) else lo
+    hi_b = hi - eps if math.isfinite(hi) else hi
+    if lo_b < sigma < hi_b:
+        return True
+    return (sigma <= lo_b and rate >= 0.0) or (sigma >= hi_b and rate <= 0.0)
+
+
+@_jit
+def set_task_row(
+    frames: FloatArray,
+    q: FloatArray,
+    kind: int,
+    link: int,
+    geom: FloatArray,
+    jp: FloatArray,
+    out_row: FloatArray,
+) -> float:
+    """Value of one set-based task and its Jacobian row (written into out_row).
+
+    geom = (offset(3), p0 or centre(3), axis(3), length, lower, upper).
+    """
+    n = out_row.shape[0]
+    if kind == KIND_JOINT:
+        for i in range(n):
+            out_row[i] = 0.0
+        out_row[link] = 1.0
+        return float(q[link])
+    p = np.empty(3)
+    for r in range(3):
+        p[r] = (
+            frames[link, r, 0] * geom[0]
+            + frames[link, r, 1] * geom[1]
+            + frames[link, r, 2] * geom[2]
+            + frames[link, r, 3]
+        )
+    d = np.empty(3)
+    for r in range(3):
+        d[r] = p[r] - geom[3 + r]
+    if kind == KIND_COLUMN:
+        ax, ay, az = geom[6], geom[7], geom[8]
+        al = ay * d[0] - ax * d[1]  # eq. (13)
+        be = az * d[0] - ax * d[2]
+        ga = az * d[1] - ay * d[2]
+        sigma = math.sqrt(al * al + be * be + ga * ga)  # eq. (11)
+        point_jacobian(frames, link, p, jp)
+        for i in range(n):  # eq. (12)
+            if sigma < 1e-12:
+                out_row[i] = 0.0
+            else:
+                out_row[i] = (
+                    al * (ay * jp[0, i] - ax * jp[1, i])
+                    + be * (az * jp[0, i] - ax * jp[2, i])
+                    + ga * (az * jp[1, i] - ay * jp[2, i])
+                ) / sigma
+        return sigma
+    if kind == KIND_CAPSULE:
+        k_bar = d[0] * geom[6] + d[1] * geom[7] + d[2] * geom[8]  # eq. (10), clipped
+        k_bar = min(max(k_bar, 0.0), geom[9])
+        for r in range(3):
+            d[r] -= geom[6 + r] * k_bar
+    sigma = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])  # eq. (6)
+    point_jacobian(frames, link, p, jp)
+    for i in range(n):  # eq. (7)
+        if sigma < 1e-12:
+            out_row[i] = 0.0
+        else:
+            out_row[i] = (d[0] * jp[0, i] + d[1] * jp[1, i] + d[2] * jp[2, i]) / sigma
+    return sigma
+
+
+@_jit
+def arm_step(
+    q: FloatArray,
+    dh: FloatArray,
+    eq_params: FloatArray,
+    gain: FloatArray,
+    kinds: Any,
+    geom: FloatArray,
+    damping: float,
+    band: float,
+    out_qdot: FloatArray,
+    out_values: FloatArray,
+    out_rates: FloatArray,
+    out_frozen: Any,
+    out_error: FloatArray,
+) -> tuple[int, bool, int]:
+    """One controller step; returns (mode, fallback, modes_tried).
+
+    eq_params = (goal(3), nu_des(3), fov_epsilon); kinds (k, 2) = (kind, link or joint);
+    geom (k, 12) as in :func:`set_task_row`. Outputs are written in place.
+    """
+    n = q.shape[0]
+    k_tasks = kinds.shape[0]
+    frames = np.empty((n + 1, 4, 4))
+    forward_frames(q, dh, frames)
+    jac = np.empty((4, n))
+    nu = frames[n, :3, 2]
+    dfx, dfy, dfz = eq_params[3] - nu[0], eq_params[4] - nu[1], eq_params[5] - nu[2]
+    s_fov = math.sqrt(dfx * dfx + dfy * dfy + dfz * dfz)  # eq. (19)
+    p_ee = np.empty(3)
+    for r in range(3):
+        p_ee[r] = frames[n, r, 3]
+    jp = np.empty((3, n))
+    point_jacobian(frames, n, p_ee, jp)
+    for i in range(n):
+        jac[0, i], jac[1, i], jac[2, i] = jp[0, i], jp[1, i], jp[2, i]
+        zx, zy, zz = frames[i, 0, 2], frames[i, 1, 2], frames[i, 2, 2]
+        gx = zy * nu[2] - zz * nu[1]  # eq. (18): z_{i-1} x nu
+        gy = zz * nu[0] - zx * nu[2]
+        gz = zx * nu[1] - zy * nu[0]
+        jac[3, i] = -(dfx * gx + dfy * gy + dfz * gz) / (s_fov + eq_params[6])  # eq. (20)
+    for r in range(3):
+        out_error[r] = eq_params[r] - p_ee[r]
+    out_error[3] = -s_fov
+    ref = gain @ out_error
+    u = np.zeros(n)
+    if np.any(ref != 0.0):
+        damped_solve(jac, ref, damping, u)
+    set_jac = np.empty((k_tasks, n))
+    cand = np.empty(k_tasks, dtype=np.int64)
+    c = 0
+    for k in range(k_tasks):
+        out_values[k] = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, set_jac[k])
+        if not (geom[k, 10] + band < out_values[k] < geom[k, 11] - band):
+            cand[c] = k
+            c += 1
+    tried = 0
+    found = False
+    chosen_size = 0
+    idx = np.empty(max(c, 1), dtype=np.int64)
+    for size in range(c + 1):
+        for j in range(size):  # first combination of this size
+            idx[j] = j
+        while True:
+            for k in range(k_tasks):
+                out_frozen[k] = False
+            for j in range(size):
+                out_frozen[cand[idx[j]]] = True
+            project_out(u, set_jac, out_frozen, out_qdot)
+            tried += 1
+            ok = True
+            for j in range(c):
+                k = cand[j]
+                if out_frozen[k]:
+                    continue
+                rate = 0.0
+                for i in range(n):
+                    rate += set_jac[k, i] * out_qdot[i]
+                if not in_cone_band(out_values[k], rate, geom[k, 10], geom[k, 11], band):
+                    ok = False
+                    break
+            if ok:
+                found = True
+                chosen_size = size
+                break
+            pos = size - 1  # next combination in itertools order
+            while pos >= 0 and idx[pos] == pos + c - size:
+                pos -= 1
+            if pos < 0:
+                break
+            idx[pos] += 1
+            for j in range(pos + 1, size):
+                idx[j] = idx[j - 1] + 1
+        if found:
+            break
+    # The last subset freezes every candidate and is always admissible (no free candidate
+    # left to fail), so the search always ends; "fallback" means that last subset was used.
+    fallback = c > 0 and chosen_size == c
+    mode = 1
+    for k in range(k_tasks):
+        if out_frozen[k]:
+            mode += 1 << k
+        rate = 0.0
+        for i in range(n):
+            rate += set_jac[k, i] * out_qdot[i]
+        out_rates[k] = rate
+    return mode, fallback, tried

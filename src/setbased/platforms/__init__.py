@@ -1,0 +1,1 @@
+"""Platform dynamics as pure functions plus parameter records (arm, vessel, unicycle)."""

@@ -1,0 +1,207 @@
+"""Schema of arm scenario files (``platform = "arm"``): robot, equality task, obstacles.
+
+Units are in the field names (``_m``, ``_rad``, ``_s``, ``_hz``, ``_rps``); degrees appear only
+in fields ending in ``_deg``. Every vector is checked for finiteness and length, axes for
+non-zero length, radii for positivity and DH tables for matching lengths. See ``docs/arm.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import Field, PositiveFloat, model_validator
+
+from setbased.scenarios.base import StrictModel
+
+__all__ = [
+    "ArmScenario",
+    "CapsuleObstacle",
+    "ColumnObstacle",
+    "ControllerConfig",
+    "DHTable",
+    "JointLimitsConfig",
+    "RobotConfig",
+    "SphereObstacle",
+    "TaskConfig",
+]
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+def _check_axis(axis: list[float]) -> None:
+    if math.sqrt(sum(v * v for v in axis)) < 1e-9:
+        raise ValueError(f"axis must have non-zero length, got {axis}")
+
+
+class DHTable(StrictModel):
+    """A custom standard-DH table (all rows the same length n)."""
+
+    a_m: list[float]
+    d_m: list[float]
+    alpha_deg: list[float]
+    offset_deg: list[float] | None = None
+
+    @model_validator(mode="after")
+    def _lengths(self) -> DHTable:
+        n = len(self.a_m)
+        if n < 1:
+            raise ValueError("a_m must hold at least one joint")
+        for field in ("d_m", "alpha_deg", "offset_deg"):
+            row = getattr(self, field)
+            if row is not None and len(row) != n:
+                raise ValueError(f"{field} has {len(row)} entries but a_m has {n}")
+        return self
+
+
+class RobotConfig(StrictModel):
+    """The manipulator: a UR5 preset or a custom DH table, start pose, limits, tracking lag."""
+
+    preset: Literal["ur5", "ur5-nominal", "custom"] = "ur5"
+    dh: DHTable | None = None
+    start_q_rad: list[float]
+    joint_speed_limit_rps: list[PositiveFloat] | None = None
+    tracking_time_constant_s: Annotated[float, Field(ge=0.0)] = 0.0
+
+    @model_validator(mode="after")
+    def _consistent(self) -> RobotConfig:
+        if self.preset == "custom" and self.dh is None:
+            raise ValueError("preset 'custom' needs a [robot.dh] table")
+        if self.preset != "custom" and self.dh is not None:
+            raise ValueError("[robot.dh] is only allowed with preset = 'custom'")
+        n = len(self.dh.a_m) if self.dh is not None else 6
+        if len(self.start_q_rad) != n:
+            raise ValueError(f"start_q_rad has {len(self.start_q_rad)} entries, robot has {n}")
+        limits = self.joint_speed_limit_rps
+        if limits is not None and len(limits) != n:
+            raise ValueError(f"joint_speed_limit_rps has {len(limits)} entries, robot has {n}")
+        return self
+
+
+class TaskConfig(StrictModel):
+    """The equality task: position + field of view stacked (Section 4.2, eq. (21)-(23))."""
+
+    goal_m: Vec3
+    view_direction: Vec3 = [1.0, 0.0, 0.0]
+    gain_per_s: PositiveFloat = 0.4
+    fov: Literal["norm", "axis"] = "norm"
+    fov_epsilon: PositiveFloat = 1e-6
+    position_tolerance_m: PositiveFloat = 1e-3
+    fov_tolerance: PositiveFloat = 1e-2
+
+    @model_validator(mode="after")
+    def _direction(self) -> TaskConfig:
+        _check_axis(self.view_direction)
+        return self
+
+
+class _ObstacleBase(StrictModel):
+    name: str
+    radius_m: PositiveFloat
+    link: int = -1
+    offset_m: Vec3 = [0.0, 0.0, 0.0]
+
+
+class SphereObstacle(_ObstacleBase):
+    """Spherical obstacle (eq. (5)-(7))."""
+
+    kind: Literal["sphere"]
+    center_m: Vec3
+
+
+class ColumnObstacle(_ObstacleBase):
+    """Infinite column (eq. (8)-(14))."""
+
+    kind: Literal["column"]
+    point_m: Vec3
+    axis: Vec3
+
+    @model_validator(mode="after")
+    def _axis(self) -> ColumnObstacle:
+        _check_axis(self.axis)
+        return self
+
+
+class CapsuleObstacle(_ObstacleBase):
+    """Capped column with rounded ends: segment from point_m along axis for length_m."""
+
+    kind: Literal["capsule"]
+    point_m: Vec3
+    axis: Vec3
+    length_m: PositiveFloat
+
+    @model_validator(mode="after")
+    def _axis(self) -> CapsuleObstacle:
+        _check_axis(self.axis)
+        return self
+
+
+Obstacle = Annotated[SphereObstacle | ColumnObstacle | CapsuleObstacle, Field(discriminator="kind")]
+
+
+class JointLimitsConfig(StrictModel):
+    """Joint limits as high-priority set-based tasks, one per listed joint (1-based)."""
+
+    joints: list[Annotated[int, Field(ge=1)]]
+    lower_deg: list[float]
+    upper_deg: list[float]
+
+    @model_validator(mode="after")
+    def _lengths(self) -> JointLimitsConfig:
+        n = len(self.joints)
+        if len(self.lower_deg) != n or len(self.upper_deg) != n:
+            raise ValueError("joints, lower_deg and upper_deg must have the same length")
+        for lo, hi in zip(self.lower_deg, self.upper_deg):
+            if not lo < hi:
+                raise ValueError(f"lower_deg {lo} must be below upper_deg {hi}")
+        return self
+
+
+class ControllerConfig(StrictModel):
+    """Solver options: damping mu, tangent-cone band epsilon, mode order."""
+
+    damping: Annotated[float, Field(ge=0.0)] = 1e-2
+    band: Annotated[float, Field(ge=0.0)] = 5e-3
+    mode_order: Literal["paper", "min-norm"] = "paper"
+
+
+class ArmScenario(StrictModel):
+    """An arm scenario file (see ``docs/arm.md`` for every field)."""
+
+    platform: Literal["arm"]
+    name: str
+    description: str = ""
+    duration_s: PositiveFloat = 30.0
+    rate_hz: PositiveFloat = 125.0
+    robot: RobotConfig
+    task: TaskConfig
+    obstacles: list[Obstacle] = []
+    joint_limits: JointLimitsConfig | None = None
+    controller: ControllerConfig = ControllerConfig()
+
+    @model_validator(mode="after")
+    def _names_and_links(self) -> ArmScenario:
+        n = len(self.robot.dh.a_m) if self.robot.dh is not None else 6
+        names = [o.name for o in self.obstacles]
+        if len(set(names)) != len(names):
+            raise ValueError(f"obstacle names must be unique, got {names}")
+        for o in self.obstacles:
+            if not (o.link == -1 or 0 <= o.link <= n):
+                raise ValueError(f"obstacle '{o.name}': link must be -1 or 0..{n}, got {o.link}")
+        if self.joint_limits is not None:
+            for j in self.joint_limits.joints:
+                if j > n:
+                    raise ValueError(f"joint_limits.joints: joint {j} > number of joints {n}")
+        if self.duration_s * self.rate_hz > 1e6:
+            raise ValueError("duration_s * rate_hz must not exceed 1e6 steps")
+        return self
+
+    @property
+    def dt_s(self) -> float:
+        """Sample time [s]."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps."""
+        return round(self.duration_s * self.rate_hz)

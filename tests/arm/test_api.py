@@ -1,0 +1,59 @@
+"""The curated public API of setbased.arm, name by name, plus the example and the bench."""
+
+from __future__ import annotations
+
+import runpy
+from pathlib import Path
+
+import pytest
+
+import setbased.arm
+from setbased.bench import run_bench
+
+EXPECTED = {
+    "UR5_JOINT_LIMITS_RAD",
+    "UR5_JOINT_SPEED_LIMITS_RPS",
+    "UR5_PRESETS",
+    "ArmController",
+    "ArmState",
+    "ArmStep",
+    "Backend",
+    "CapsuleTask",
+    "ColumnTask",
+    "DHChain",
+    "FastArmStep",
+    "FovAxisTask",
+    "FovTask",
+    "JointLimitTask",
+    "LinkPoint",
+    "ObstacleTask",
+    "PositionFovTask",
+    "PositionTask",
+    "Saturated",
+    "SphereTask",
+    "StackedTask",
+    "dh_transform",
+    "end_effector",
+    "numba_available",
+    "saturate_joint_speed",
+    "ur5",
+}
+
+
+def test_all_is_curated() -> None:
+    assert set(setbased.arm.__all__) == EXPECTED
+    for name in EXPECTED:
+        assert getattr(setbased.arm, name) is not None
+
+
+def test_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
+    example = Path(__file__).parents[2] / "examples" / "arm_custom_stack.py"
+    runpy.run_path(str(example), run_name="__main__")
+    assert "converged" in capsys.readouterr().out
+
+
+def test_bench_reports_figures() -> None:
+    out = run_bench("ur5-column", steps=300)
+    for key in ("median_us", "p99_us", "steps", "backend", "reference_median_us"):
+        assert key in out
+    assert out["median_us"] > 0.0

@@ -1,0 +1,113 @@
+"""The numba fast path agrees with the reference TaskStack step for step."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from setbased.arm import (
+    ArmController,
+    ArmState,
+    CapsuleTask,
+    ColumnTask,
+    DHChain,
+    FastArmStep,
+    JointLimitTask,
+    LinkPoint,
+    PositionFovTask,
+    SphereTask,
+    numba_available,
+)
+from setbased.arm import controller as controller_module
+from setbased.arm.fast import supports
+from setbased.core import ModeOrder, TaskStack
+from setbased.errors import InvalidParameterError
+from setbased.scenarios import load_scenario
+from setbased.sim.arm import ArmResult, simulate
+from setbased.sim.arm_build import build_controller
+
+pytestmark = pytest.mark.skipif(not numba_available(), reason="numba not installed")
+
+
+@pytest.mark.parametrize("name", ["ur5-column", "ur5-multi"])
+def test_fast_simulation_matches_reference(name: str, column_run: ArmResult) -> None:
+    scenario = load_scenario(name)
+    if name == "ur5-multi":
+        scenario = scenario.model_copy(update={"duration_s": 8.0})
+        reference = simulate(scenario, backend="reference")
+    else:
+        reference = column_run
+    fast = simulate(scenario, backend="fast")
+    assert fast.backend == "fast"
+    assert reference.backend == "reference"
+    np.testing.assert_array_equal(fast.mode, reference.mode)
+    np.testing.assert_array_equal(fast.frozen, reference.frozen)
+    np.testing.assert_allclose(fast.q, reference.q, atol=1e-9)
+    np.testing.assert_allclose(fast.q_dot, reference.q_dot, atol=1e-9)
+    np.testing.assert_allclose(fast.set_values, reference.set_values, atol=1e-9)
+    np.testing.assert_allclose(fast.set_rates, reference.set_rates, atol=1e-9)
+    np.testing.assert_allclose(fast.equality_error, reference.equality_error, atol=1e-9)
+
+
+def test_fast_step_matches_reference_at_random_states(
+    robot: DHChain, rng: np.random.Generator
+) -> None:
+    """Random configurations and obstacles placed right at the boundary so that several
+    set-based tasks are candidates and multi-task modes (and the fallback) occur. Five set
+    tasks on six joints: even the all-frozen mode leaves a non-zero q_dot, so no mode decision
+    rests on the sign of a rounding error."""
+    seen_modes: set[int] = set()
+    for _ in range(60):
+        q = rng.uniform(-math.pi, math.pi, 6)
+        state = ArmState.compute(robot, q)
+        tasks = []
+        for j, link in enumerate((6, 3)):
+            p = state.point_position(LinkPoint(link))
+            direction = rng.normal(size=3)
+            direction /= np.linalg.norm(direction)
+            dist = 0.1 + rng.uniform(-0.002, 0.004)
+            point = LinkPoint(link)
+            tasks.append(SphereTask(p + dist * direction, radius_m=0.1, point=point, name=f"s{j}"))
+        gap = 0.1 + rng.uniform(-0.002, 0.004, 2)
+        tasks.append(
+            ColumnTask(state.ee_position + np.array([gap[0], 0, 0]), [0, 0, 1], radius_m=0.1)
+        )
+        tasks.append(
+            CapsuleTask(
+                state.ee_position + np.array([0, gap[1], 0]), [1, 0, 0], length_m=0.1, radius_m=0.1
+            )
+        )
+        tasks.append(JointLimitTask(1, lower_rad=q[1] - 0.001, upper_rad=q[1] + 1.0))
+        eq = PositionFovTask(rng.uniform(-0.5, 0.5, 3), rng.normal(size=3), gain=0.4)
+        stack = TaskStack([*tasks, eq], 6, damping=0.01, epsilon=0.005)
+        ref = stack.step(state)
+        fast = FastArmStep(robot, stack)
+        fast.step_inplace(q)
+        assert fast.mode == ref.mode
+        assert fast.fallback == ref.fallback
+        assert fast.modes_tried == ref.modes_tried
+        np.testing.assert_allclose(fast.q_dot, ref.q_dot, atol=1e-9, rtol=1e-9)
+        np.testing.assert_allclose(fast.values, [s.value for s in ref.set_tasks], atol=1e-12)
+        seen_modes.add(ref.mode)
+    assert len(seen_modes) > 5  # several multi-task modes were exercised
+
+
+def test_unsupported_stacks_are_refused(robot: DHChain) -> None:
+    eq = PositionFovTask([0.5, 0.0, 0.3], [1, 0, 0], gain=0.4)
+    col = ColumnTask([0.5, 0, 0], [0, 0, 1], radius_m=0.1)
+    assert supports(TaskStack([col, eq], 6)) is None
+    assert supports(TaskStack([eq, col], 6)) is not None  # low-priority set task
+    assert supports(TaskStack([col, eq], 6, mode_order=ModeOrder.MIN_NORM)) is not None
+    with pytest.raises(InvalidParameterError):
+        FastArmStep(robot, TaskStack([eq, col], 6))
+    with pytest.raises(InvalidParameterError, match="backend"):
+        ArmController(robot, [eq, col], backend="fast")
+
+
+def test_auto_backend_falls_back_without_numba(monkeypatch: pytest.MonkeyPatch) -> None:
+    scenario = load_scenario("ur5-column")
+    assert build_controller(scenario, backend="auto").backend == "fast"
+    monkeypatch.setattr(controller_module, "numba_available", lambda: False)
+    assert build_controller(scenario, backend="auto").backend == "reference"
