@@ -322,7 +322,7 @@ def arm_step(
             break
     # The last subset freezes every candidate and is always admissible (no free candidate
     # left to fail), so the search always ends; "fallback" means that last subset was used.
-    fallback = c > 0 and chosen_size == c
+    fallback = c >= 2 and chosen_size == c
     mode = 1
     for k in range(k_tasks):
         if out_frozen[k]:

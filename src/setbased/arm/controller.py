@@ -45,7 +45,7 @@ class ArmStep:
         set_values: sigma of each set-based task, shape (k,).
         set_rates: J sigma q_dot before saturation, shape (k,).
         equality_error: sigma_tilde of the equality tasks, concatenated, shape (m,).
-        fallback: True when no mode passed the tangent cone.
+        fallback: True when the all-frozen fallback was used (see ``StackStep.fallback``).
     """
 
     q_dot: FloatArray

@@ -76,9 +76,10 @@ class StackStep:
         frozen: Which set-based tasks are frozen, in stack order.
         mode: Mode number ``1 + sum_k frozen_k 2^k`` (1 = all free; with one set-based task
             2 = frozen, as in the paper's Fig. 6).
-        fallback: True when every mode with fewer frozen tasks failed the tangent cone, so
-            the last-resort mode (every candidate frozen) was used. With one set-based task
-            that is Algorithm 2's mode 2.
+        fallback: True when two or more set-based tasks were candidates and every mode with
+            fewer frozen failed the tangent cone, so the last-resort mode (every candidate
+            frozen) was used. With one candidate, freezing it is simply Algorithm 2's mode 2
+            and is not counted as a fallback.
         modes_tried: Number of candidate modes solved this step.
         set_tasks: Status of each set-based task under ``q_dot``.
         equality_errors: sigma_tilde of each equality task, in stack order.
@@ -293,7 +294,7 @@ def select_mode(
             chosen, chosen_index = (frozen, q_dot), index
     if chosen is None:  # pragma: no cover - unreachable, see the comment above
         raise RuntimeError("mode search found no admissible mode")
-    fallback = bool(candidates) and chosen_index == len(subsets) - 1
+    fallback = len(candidates) >= 2 and chosen_index == len(subsets) - 1
     frozen, q_dot = chosen
     statuses = tuple(
         SetTaskStatus(
