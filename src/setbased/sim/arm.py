@@ -53,7 +53,8 @@ class ArmResult:
         is_obstacle: Which set tasks are obstacles (clearance = sigma - R_s), shape (k,).
         frozen: Frozen flags, shape (T, k).
         mode: Active mode number, shape (T,).
-        fallback: True where the all-frozen fallback was used (see ``StackStep.fallback``), shape (T,).
+        fallback: True where the all-frozen fallback was used (see
+            ``StackStep.fallback``), shape (T,).
         saturation: Joint-speed scale factor, shape (T,).
         obstacle_points_m: Base-frame position of each obstacle's watched point [m],
             shape (T, k_obstacles, 3).
