@@ -25,6 +25,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from setbased._validation import FloatArray, finite_array, finite_float, positive_float
 from setbased.errors import InvalidParameterError
@@ -158,7 +159,7 @@ class StraightPath(Path):
         end: Goal point, shape (2,) [m]; must differ from ``start``.
     """
 
-    def __init__(self, start: object, end: object) -> None:
+    def __init__(self, start: ArrayLike, end: ArrayLike) -> None:
         p0 = finite_array("path.start", start, (2,))
         p1 = finite_array("path.end", end, (2,))
         length = float(np.hypot(*(p1 - p0)))
@@ -271,7 +272,7 @@ class PolylinePath(Path):
             two distinct waypoints must remain.
     """
 
-    def __init__(self, waypoints: object) -> None:
+    def __init__(self, waypoints: ArrayLike) -> None:
         pts = finite_array("path.waypoints", waypoints, (None, 2))
         keep = [0] + [i for i in range(1, len(pts)) if np.hypot(*(pts[i] - pts[i - 1])) > 1e-9]
         pts = pts[keep] if len(pts) else pts

@@ -1,0 +1,227 @@
+"""Algorithms 3-5: when to leave the path, which obstacle to avoid and in which direction.
+
+All three use the paper's single mechanism: the tangent cone of Algorithm 1
+(:func:`setbased.core.in_tangent_cone`) applied to ``sigma_a`` (41) with ``C = [R_m, inf)`` and
+the distance rate that path following *would* produce,
+``U_des cos(phi - psi_pf - beta_des) - V_o`` (Algorithm 3 line 4, eq. (42)).
+
+The functions are pure: the state that Algorithms 3-4 keep between steps (``last_mode``,
+lambda, the active obstacle) travels in a :class:`GuidanceMemory` that is passed in and
+returned inside the :class:`GuidanceOutput`. ``obstacles`` is an argument, so the multi-agent
+priority line of Algorithm 4 ("only higher-priority agents") is just the list the caller passes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from setbased.core.tangent_cone import in_tangent_cone
+from setbased.mobile.avoidance import ObstacleGeometry, ObstacleState, obstacle_geometry
+from setbased.mobile.colregs import Situation, classify, colregs_lambda
+from setbased.mobile.cost import minimize_cost
+from setbased.mobile.records import (
+    GuidanceMemory,
+    GuidanceOutput,
+    GuidanceParams,
+    Mode,
+    oa_heading,
+)
+
+__all__ = [
+    "GuidanceMemory",
+    "GuidanceOutput",
+    "GuidanceParams",
+    "Mode",
+    "algorithm3",
+    "algorithm4",
+    "minimize_cost",
+]
+
+_INF = math.inf
+
+
+def _colregs_choice(
+    x_m: float,
+    y_m: float,
+    psi_rad: float,
+    speed: float,
+    beta: float,
+    obstacle: ObstacleState,
+    geo: ObstacleGeometry,
+    params: GuidanceParams,
+) -> tuple[int, Situation]:
+    situation = classify(
+        params.classifier, x_m=x_m, y_m=y_m, psi_rad=psi_rad, speed_mps=speed, obstacle=obstacle
+    )
+    psi_cw = oa_heading(geo, 1, speed, beta, params)[0]
+    psi_ccw = oa_heading(geo, -1, speed, beta, params)[0]
+    return colregs_lambda(situation, psi_rad, psi_cw, psi_ccw), situation
+
+
+def _evaluate(
+    x_m: float,
+    y_m: float,
+    psi_pf_rad: float,
+    speed: float,
+    beta: float,
+    obstacles: Sequence[ObstacleState],
+) -> tuple[list[ObstacleGeometry], tuple[float, ...], tuple[bool, ...], bool]:
+    """Geometry, PF distance rates, engaged flags and the tangent-cone verdict ``a``."""
+    geos = [obstacle_geometry(x_m, y_m, o) for o in obstacles]
+    rates = tuple(
+        speed * math.cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps for g in geos
+    )  # eq. (42) under path following
+    engaged = tuple(g.distance_m <= o.mode_radius_m for g, o in zip(geos, obstacles))
+    ok = all(
+        in_tangent_cone(g.distance_m, r, o.mode_radius_m, _INF)  # Algorithm 1
+        for g, r, o, e in zip(geos, rates, obstacles, engaged)
+        if e
+    )
+    return geos, rates, engaged, ok
+
+
+def algorithm3(
+    *,
+    x_m: float,
+    y_m: float,
+    psi_rad: float,
+    psi_pf_rad: float,
+    sway_mps: float,
+    obstacle: ObstacleState,
+    memory: GuidanceMemory,
+    params: GuidanceParams,
+) -> GuidanceOutput:
+    """Algorithm 3: path following or COLREGs avoidance of one obstacle.
+
+    Args:
+        x_m, y_m: Position [m].
+        psi_rad: Current heading [rad] (for the less-sharp-turn lambda).
+        psi_pf_rad: LOS heading of eq. (28) [rad].
+        sway_mps: Sway ``v`` [m/s] (0 for unicycles) for ``beta_des`` and ``U_des``.
+        obstacle: The obstacle.
+        memory: Previous step's memory (``GuidanceMemory()`` at start).
+        params: Options.
+    """
+    u = params.surge_des_mps
+    speed, beta = math.hypot(u, sway_mps), math.atan2(sway_mps, u)
+    geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, (obstacle,))
+    geo = geos[0]
+    if ok:  # lines 5-8
+        mem = GuidanceMemory(Mode.PATH_FOLLOWING, memory.lam, -1, memory.situation)
+        return GuidanceOutput(
+            psi_pf_rad,
+            Mode.PATH_FOLLOWING,
+            -1,
+            memory.lam,
+            memory.situation,
+            (geo.distance_m,),
+            rates,
+            engaged,
+            0.0,
+            True,
+            mem,
+        )
+    lam, situation = memory.lam, memory.situation
+    if memory.last_mode is Mode.PATH_FOLLOWING:  # lines 10-11: choose and latch lambda
+        lam, situation = _colregs_choice(x_m, y_m, psi_rad, speed, beta, obstacle, geo, params)
+    psi, k, feasible = oa_heading(geo, lam, speed, beta, params)  # line 12, eq. (30)
+    mem = GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, lam, 0, situation)
+    return GuidanceOutput(
+        psi,
+        Mode.OBSTACLE_AVOIDANCE,
+        0,
+        lam,
+        situation,
+        (geo.distance_m,),
+        rates,
+        engaged,
+        k,
+        feasible,
+        mem,
+    )
+
+
+def algorithm4(
+    *,
+    x_m: float,
+    y_m: float,
+    psi_rad: float,
+    psi_pf_rad: float,
+    sway_mps: float,
+    obstacles: Sequence[ObstacleState],
+    memory: GuidanceMemory,
+    params: GuidanceParams,
+) -> GuidanceOutput:
+    """Algorithm 4: several, possibly overlapping obstacles (engaged = inside ``R_m``).
+
+    Path following is kept while the PF rate is in the tangent cone of every engaged
+    obstacle (lines 11-17); otherwise :func:`minimize_cost` (or, with
+    ``params.single_rule == "colregs"`` and one engaged obstacle, the COLREGs rule) picks the
+    active obstacle, and lambda is re-chosen only when the active obstacle changes (line 21).
+    Pass only the obstacles this robot must avoid (line 2: higher-priority agents).
+
+    Args: as :func:`algorithm3`, with ``obstacles`` a sequence (may be empty).
+    """
+    u = params.surge_des_mps
+    speed, beta = math.hypot(u, sway_mps), math.atan2(sway_mps, u)
+    geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, obstacles)
+    sigmas = tuple(g.distance_m for g in geos)
+    if ok:
+        mem = GuidanceMemory(Mode.PATH_FOLLOWING, memory.lam, -1, memory.situation)
+        return GuidanceOutput(
+            psi_pf_rad,
+            Mode.PATH_FOLLOWING,
+            -1,
+            memory.lam,
+            memory.situation,
+            sigmas,
+            rates,
+            engaged,
+            0.0,
+            True,
+            mem,
+        )
+    idx = [i for i, e in enumerate(engaged) if e]
+    lam, situation = memory.lam, memory.situation
+    if params.single_rule == "colregs" and len(idx) == 1:
+        active = idx[0]
+        if memory.last_mode is Mode.PATH_FOLLOWING or active != memory.active:  # line 21-22
+            lam, situation = _colregs_choice(
+                x_m, y_m, psi_rad, speed, beta, obstacles[active], geos[active], params
+            )
+    else:
+        active, lam_new = minimize_cost(
+            x_m=x_m,
+            y_m=y_m,
+            psi_rad=psi_rad,
+            sway_mps=sway_mps,
+            obstacles=obstacles,
+            engaged=idx,
+            params=params,
+        )
+        if memory.last_mode is Mode.PATH_FOLLOWING or active != memory.active:  # line 21-22
+            lam = lam_new
+            situation = classify(
+                params.classifier,
+                x_m=x_m,
+                y_m=y_m,
+                psi_rad=psi_rad,
+                speed_mps=speed,
+                obstacle=obstacles[active],
+            )
+    psi, k, feasible = oa_heading(geos[active], lam, speed, beta, params)  # line 23, eq. (30)
+    mem = GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, lam, active, situation)
+    return GuidanceOutput(
+        psi,
+        Mode.OBSTACLE_AVOIDANCE,
+        active,
+        lam,
+        situation,
+        sigmas,
+        rates,
+        engaged,
+        k,
+        feasible,
+        mem,
+    )

@@ -1,0 +1,271 @@
+"""Surface-vessel dynamics as pure functions plus parameter records (NED, SI units).
+
+Two models share one state layout, a 6-tuple ``(x_m, y_m, psi_rad, u_r_mps, v_r_mps, r_radps)``
+(north, east, heading clockwise from north, surge and sway *relative to the water*, yaw rate):
+
+* :class:`GunnerusParams`: the 3-DOF manoeuvring model of R/V Gunnerus with the figures of
+  ``reference/marine.md`` (NTNU MCSim / SFI-AutoShip COLAV simulator)::
+
+      eta_dot = R(psi) nu_r + v_c                                   (v_c: NED current)
+      M nu_r_dot = -C_RB(nu_r) nu_r - C_A(nu_r) nu_r - D(nu_r) nu_r + tau
+
+  integrating the water-relative velocity (for a constant, irrotational current this equals
+  the ``nu_r = nu - nu_c`` formulation of the reference). One equivalent azimuth thruster at
+  ``x = -15.56 m`` gives ``tau = (X, Y, l_x Y)`` with ``|X| <= 154.273 kN``,
+  ``|Y| <= 0.6 * 154.273 kN``; :func:`gunnerus_control` is a surge-speed controller
+  (feedback linearising, saturated) and a cascaded heading autopilot (heading error ->
+  rate-limited yaw-rate reference -> yaw moment) that track ``(u_des, psi_des)``.
+* :class:`KinematicVesselParams`: first-order heading and speed responses with rate limits
+  (no sway), for fast studies.
+
+Both step with fixed-step RK4 (default ``dt = 0.1 s``); the control input is held constant
+over a step (zero-order hold). All functions are pure and return new tuples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from setbased._validation import positive_float
+
+__all__ = [
+    "AutopilotGains",
+    "GunnerusParams",
+    "KinematicVesselParams",
+    "State",
+    "gunnerus_control",
+    "gunnerus_rhs",
+    "gunnerus_step",
+    "kinematic_step",
+]
+
+#: ``(x_m, y_m, psi_rad, u_r_mps, v_r_mps, r_radps)``.
+State = tuple[float, float, float, float, float, float]
+
+_M_RB = np.diag([574127.69, 574127.69, 41237080.0])
+_M_A = np.array([[26599.25, 0.0, 0.0], [0.0, 132619.44, -473277.78], [0.0, -571162.06, 13320142.0]])
+
+
+@dataclass(frozen=True)
+class GunnerusParams:
+    """R/V Gunnerus 3-DOF manoeuvring model (LOA 31.25 m, beam 9.6 m; ``marine.md``).
+
+    Attributes:
+        mass_kg: Rigid-body mass ``m`` (``M_RB[0,0]``) [kg].
+        inertia_kgm2: ``I_z`` [kg m^2].
+        added_mass: ``M_A``, shape (3, 3) row-major tuple (not symmetric, as published).
+        linear_damping: ``diag(D_l)`` [N s/m, N s/m, N m s].
+        quadratic_damping: ``D_u[0,0], D_v[1,1], D_r[2,2]`` (times |u_r|, |v_r|, |r|).
+        max_surge_force_n: Thruster surge-force limit [N].
+        max_sway_force_n: Thruster sway-force limit [N].
+        thruster_x_m: Thruster position along the hull [m] (negative: aft), ``N = x Y``.
+    """
+
+    mass_kg: float = 574127.69
+    inertia_kgm2: float = 41237080.0
+    added_mass: tuple[float, ...] = tuple(float(v) for v in _M_A.ravel())
+    linear_damping: tuple[float, float, float] = (1117.598, 22288.64, 1949686.56)
+    quadratic_damping: tuple[float, float, float] = (1671.600, 23611.351, 3.65427334e8)
+    max_surge_force_n: float = 154273.0
+    max_sway_force_n: float = 0.6 * 154273.0
+    thruster_x_m: float = -15.56
+    #: ``(M_RB + M_A)^-1`` row-major, derived.
+    m_inv: tuple[float, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        m = np.diag([self.mass_kg, self.mass_kg, self.inertia_kgm2]) + np.reshape(
+            np.array(self.added_mass, dtype=float), (3, 3)
+        )
+        object.__setattr__(self, "m_inv", tuple(float(v) for v in np.linalg.inv(m).ravel()))
+
+
+@dataclass(frozen=True)
+class AutopilotGains:
+    """Gains of :func:`gunnerus_control`.
+
+    Attributes:
+        surge_bandwidth_radps: First-order surge-speed response rate ``k_u`` [1/s].
+        heading_gain_radps: Heading error -> yaw-rate reference gain [1/s].
+        yaw_rate_gain_radps: Yaw-rate tracking rate [1/s].
+        max_yaw_rate_radps: Yaw-rate reference limit [rad/s] (about 6 deg/s for Gunnerus).
+    """
+
+    surge_bandwidth_radps: float = 0.1
+    heading_gain_radps: float = 0.15
+    yaw_rate_gain_radps: float = 0.8
+    max_yaw_rate_radps: float = math.radians(6.0)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "surge_bandwidth_radps",
+            "heading_gain_radps",
+            "yaw_rate_gain_radps",
+            "max_yaw_rate_radps",
+        ):
+            positive_float(f"autopilot.{name}", getattr(self, name))
+
+
+@dataclass(frozen=True)
+class KinematicVesselParams:
+    """First-order kinematic vessel: ``psi_dot = sat(wrap(psi_des - psi) / T_psi, r_max)``,
+    ``u_dot = sat((u_des - u) / T_u, a_max)``, no sway.
+
+    Attributes:
+        heading_time_constant_s: ``T_psi`` [s].
+        speed_time_constant_s: ``T_u`` [s].
+        max_yaw_rate_radps: ``r_max`` [rad/s].
+        max_accel_mps2: ``a_max`` [m/s^2].
+    """
+
+    heading_time_constant_s: float = 10.0
+    speed_time_constant_s: float = 20.0
+    max_yaw_rate_radps: float = math.radians(3.0)
+    max_accel_mps2: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in (
+            "heading_time_constant_s",
+            "speed_time_constant_s",
+            "max_yaw_rate_radps",
+            "max_accel_mps2",
+        ):
+            positive_float(f"kinematic.{name}", getattr(self, name))
+
+
+def _clip(value: float, limit: float) -> float:
+    return limit if value > limit else -limit if value < -limit else value
+
+
+def gunnerus_control(
+    state: State, u_des_mps: float, psi_des_rad: float, p: GunnerusParams, g: AutopilotGains
+) -> tuple[float, float, float]:
+    """Surge-speed controller and heading autopilot: ``tau = (X [N], Y [N], N [N m])``.
+
+    Surge: ``X = m_11 k_u (u_des - u_r) + (C nu)_1 + d_1(u_r)`` (exact feedback linearisation
+    of the decoupled surge row), saturated. Heading: ``r_ref = sat(k_psi wrap(psi_des - psi),
+    r_max)``, ``N = m_33 k_r (r_ref - r) + d_3(r)``, realised by the thruster's sway force
+    ``Y = N / x_thr`` within its limit (which also pushes the hull sideways, as a real
+    azimuth thruster does).
+    """
+    _, _, psi, u, v, r = state
+    ma = p.added_mass
+    m11 = p.mass_kg + ma[0]
+    # surge row of -C_RB nu - C_A nu: m v r - (Y_vdot v + Y_rdot r) r, Y_vdot = -M_A[1,1] ...
+    coriolis_1 = -p.mass_kg * v * r + (-ma[4] * v - ma[5] * r) * r
+    d1 = (p.linear_damping[0] + p.quadratic_damping[0] * abs(u)) * u
+    x_force = _clip(
+        m11 * g.surge_bandwidth_radps * (u_des_mps - u) + coriolis_1 + d1, p.max_surge_force_n
+    )
+    err = math.remainder(psi_des_rad - psi, 2.0 * math.pi)
+    r_ref = _clip(g.heading_gain_radps * err, g.max_yaw_rate_radps)
+    m33 = p.inertia_kgm2 + ma[8]
+    d3 = (p.linear_damping[2] + p.quadratic_damping[2] * abs(r)) * r
+    n_req = m33 * g.yaw_rate_gain_radps * (r_ref - r) + d3
+    y_force = _clip(n_req / p.thruster_x_m, p.max_sway_force_n)
+    return x_force, y_force, p.thruster_x_m * y_force
+
+
+def gunnerus_rhs(
+    state: State,
+    tau: tuple[float, float, float],
+    p: GunnerusParams,
+    current_ne_mps: tuple[float, float] = (0.0, 0.0),
+) -> State:
+    """Time derivative of the state under generalised force ``tau`` and a constant current."""
+    _, _, psi, u, v, r = state
+    c, s = math.cos(psi), math.sin(psi)
+    m = p.mass_kg
+    ma = p.added_mass
+    xu, yv, yr = -ma[0], -ma[4], -ma[5]  # added-mass derivatives X_udot, Y_vdot, Y_rdot
+    a13 = yv * v + yr * r
+    dl, dq = p.linear_damping, p.quadratic_damping
+    # right-hand side: -C_RB nu - C_A nu - D nu + tau
+    f1 = m * v * r - a13 * r - (dl[0] + dq[0] * abs(u)) * u + tau[0]
+    f2 = -m * u * r + xu * u * r - (dl[1] + dq[1] * abs(v)) * v + tau[1]
+    f3 = a13 * u - xu * u * v - (dl[2] + dq[2] * abs(r)) * r + tau[2]
+    mi = p.m_inv
+    return (
+        c * u - s * v + current_ne_mps[0],
+        s * u + c * v + current_ne_mps[1],
+        r,
+        mi[0] * f1 + mi[1] * f2 + mi[2] * f3,
+        mi[3] * f1 + mi[4] * f2 + mi[5] * f3,
+        mi[6] * f1 + mi[7] * f2 + mi[8] * f3,
+    )
+
+
+def _axpy(a: State, h: float, k: State) -> State:
+    return (
+        a[0] + h * k[0],
+        a[1] + h * k[1],
+        a[2] + h * k[2],
+        a[3] + h * k[3],
+        a[4] + h * k[4],
+        a[5] + h * k[5],
+    )
+
+
+def _rk4(state: State, k1: State, k2: State, k3: State, k4: State, dt: float) -> State:
+    h = dt / 6.0
+    return tuple(  # type: ignore[return-value]
+        s + h * (a + 2.0 * b + 2.0 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4)
+    )
+
+
+def gunnerus_step(
+    state: State,
+    tau: tuple[float, float, float],
+    dt_s: float,
+    p: GunnerusParams,
+    current_ne_mps: tuple[float, float] = (0.0, 0.0),
+) -> State:
+    """One RK4 step of :func:`gunnerus_rhs` with ``tau`` held constant [s]."""
+    k1 = gunnerus_rhs(state, tau, p, current_ne_mps)
+    k2 = gunnerus_rhs(_axpy(state, 0.5 * dt_s, k1), tau, p, current_ne_mps)
+    k3 = gunnerus_rhs(_axpy(state, 0.5 * dt_s, k2), tau, p, current_ne_mps)
+    k4 = gunnerus_rhs(_axpy(state, dt_s, k3), tau, p, current_ne_mps)
+    return _rk4(state, k1, k2, k3, k4, dt_s)
+
+
+def _kin_rhs(
+    state: State,
+    u_des: float,
+    psi_des: float,
+    p: KinematicVesselParams,
+    current: tuple[float, float],
+) -> State:
+    _, _, psi, u, _, _ = state
+    r = _clip(
+        math.remainder(psi_des - psi, 2.0 * math.pi) / p.heading_time_constant_s,
+        p.max_yaw_rate_radps,
+    )
+    du = _clip((u_des - u) / p.speed_time_constant_s, p.max_accel_mps2)
+    return (math.cos(psi) * u + current[0], math.sin(psi) * u + current[1], r, du, 0.0, 0.0)
+
+
+def kinematic_step(
+    state: State,
+    u_des_mps: float,
+    psi_des_rad: float,
+    dt_s: float,
+    p: KinematicVesselParams,
+    current_ne_mps: tuple[float, float] = (0.0, 0.0),
+) -> State:
+    """One RK4 step of the kinematic vessel; the returned state carries ``r`` in slot 5."""
+    f = _kin_rhs
+    k1 = f(state, u_des_mps, psi_des_rad, p, current_ne_mps)
+    k2 = f(_axpy(state, 0.5 * dt_s, k1), u_des_mps, psi_des_rad, p, current_ne_mps)
+    k3 = f(_axpy(state, 0.5 * dt_s, k2), u_des_mps, psi_des_rad, p, current_ne_mps)
+    k4 = f(_axpy(state, dt_s, k3), u_des_mps, psi_des_rad, p, current_ne_mps)
+    x, y, psi, u, _, _ = _rk4(state, k1, k2, k3, k4, dt_s)
+    return (
+        x,
+        y,
+        psi,
+        u,
+        0.0,
+        f((x, y, psi, u, 0.0, 0.0), u_des_mps, psi_des_rad, p, current_ne_mps)[2],
+    )

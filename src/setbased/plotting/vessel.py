@@ -1,0 +1,211 @@
+"""Figures of a vessel run: the north-east map (Figs. 11a-14a, 15), distance against R_s and
+R_m over time (Fig. 11b), mode / lambda / cross-track error over time, and a GIF.
+
+Maps are drawn east to the right and north up (``x`` north is the vertical axis), as a chart.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from matplotlib.patches import Circle
+
+from setbased.plotting.style import MODE_COLORS, new_figure, save_figure, write_gif
+
+if TYPE_CHECKING:
+    from setbased.sim.vessel import VesselResult
+
+__all__ = ["plot_distance", "plot_map", "plot_modes", "write_animation", "write_figures"]
+
+#: Frames of the GIF animation.
+GIF_FRAMES = 60
+
+
+def _instants(res: VesselResult) -> list[int]:
+    """Steps worth drawing the circles at: avoidance on, closest approach, avoidance off."""
+    mode = res.column("mode")
+    change = [int(i) for i in np.flatnonzero(mode[1:] != mode[:-1]) + 1]
+    picks: list[int] = [0, *change]
+    if res.distance_m.size:
+        picks.append(int(np.argmin(np.min(res.distance_m - res.safe_radius_m, axis=1))))
+    picks.append(res.steps - 1)
+    return sorted(set(picks))[:6]
+
+
+def _draw_circles(ax: Any, res: VesselResult, k: int, alpha: float) -> list[Any]:
+    artists = []
+    for j in range(len(res.names)):
+        ox, oy = res.obstacle_xy_m[k, j]
+        for radius, style in (
+            (res.safe_radius_m[j], dict(ec="tab:red", ls="-")),
+            (res.mode_radius_m[j], dict(ec="k", ls="--")),
+        ):
+            c = Circle((oy, ox), radius, fill=False, lw=1.0, alpha=alpha, **style)
+            ax.add_patch(c)
+            artists.append(c)
+    vx, vy, vr = (res.column(n)[k] for n in ("virtual_x_m", "virtual_y_m", "virtual_safe_radius_m"))
+    if np.isfinite(vr):
+        c = Circle((vy, vx), vr, fill=False, lw=1.5, ec="tab:purple", ls="-.", alpha=alpha)
+        ax.add_patch(c)
+        artists.append(c)
+    return artists
+
+
+def _base_map(res: VesselResult, ax: Any) -> None:
+    x, y = res.column("x_m"), res.column("y_m")
+    pts = res.path.points(np.linspace(res.path.theta_start, res.path.theta_end, 800))
+    ax.plot(pts[:, 1], pts[:, 0], color=MODE_COLORS["path"], lw=1.5, label="desired path")
+    for j, _name in enumerate(res.names):
+        track = res.obstacle_xy_m[:, j]
+        ax.plot(track[:, 1], track[:, 0], color="tab:orange", lw=1.0, ls=":")
+        ax.plot(
+            track[0, 1],
+            track[0, 0],
+            "s",
+            color="tab:orange",
+            ms=4,
+            label="obstacle start" if j == 0 else None,
+        )
+    ax.plot(y[0], x[0], "o", color="k", ms=4, label="start")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+
+
+def plot_map(res: VesselResult, path: FsPath) -> FsPath:
+    """Trajectory on a north-east map with R_s / R_m circles at a few instants."""
+    fig, ax = new_figure(figsize=(8.0, 7.0))
+    _base_map(res, ax)
+    x, y, mode = res.column("x_m"), res.column("y_m"), res.column("mode")
+    pf = np.where(mode == 0, 1.0, np.nan)
+    oa = np.where(mode == 1, 1.0, np.nan)
+    ax.plot(y * pf, x * pf, color=MODE_COLORS["free"], ls="--", lw=1.5, label="path following")
+    ax.plot(y * oa, x * oa, color=MODE_COLORS["avoid"], lw=2.0, label="collision avoidance")
+    instants = _instants(res)
+    for i, k in enumerate(instants):
+        alpha = 0.35 + 0.65 * (i + 1) / len(instants)
+        _draw_circles(ax, res, k, alpha)
+        ax.plot(y[k], x[k], "^", color="k", ms=6, alpha=alpha)
+        ax.annotate(
+            f"{res.column('t_s')[k]:.0f} s",
+            (y[k], x[k]),
+            fontsize=7,
+            xytext=(4, 4),
+            textcoords="offset points",
+        )
+    ax.plot([], [], color="tab:red", label="$R_s$")
+    ax.plot([], [], color="k", ls="--", label="$R_m$")
+    if np.isfinite(res.column("virtual_safe_radius_m")).any():
+        ax.plot([], [], color="tab:purple", ls="-.", label="virtual obstacle $R_s$ (merged)")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"{res.scenario.name}: trajectory (east-north)")
+    return save_figure(fig, path)
+
+
+def plot_distance(res: VesselResult, path: FsPath) -> FsPath:
+    """Distance to each obstacle against its R_s and R_m over time (Fig. 11b)."""
+    fig, ax = new_figure(figsize=(8.0, 4.0))
+    t = res.column("t_s")
+    for j, name in enumerate(res.names):
+        line = ax.plot(t, res.distance_m[:, j], lw=1.5, label=f"distance to {name}")[0]
+        ax.axhline(res.safe_radius_m[j], color="tab:red", lw=1.0, label="$R_s$" if j == 0 else None)
+        ax.axhline(
+            res.mode_radius_m[j], color="k", ls="--", lw=1.0, label="$R_m$" if j == 0 else None
+        )
+        line.set_zorder(3)
+    _shade_avoidance(ax, res)
+    top = 2.5 * float(np.max(res.mode_radius_m)) if len(res.names) else 1.0
+    ax.set_ylim(0.0, top)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("distance [m]")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    return save_figure(fig, path)
+
+
+def _shade_avoidance(ax: Any, res: VesselResult) -> None:
+    t, mode = res.column("t_s"), res.column("mode")
+    ax.fill_between(
+        t,
+        0,
+        1,
+        where=mode == 1,
+        color=MODE_COLORS["avoid"],
+        alpha=0.08,
+        transform=ax.get_xaxis_transform(),
+        label="avoidance active",
+    )
+
+
+def plot_modes(res: VesselResult, path: FsPath) -> FsPath:
+    """Mode, lambda, headings and cross-track error over time."""
+    fig, axes = new_figure(4, 1, figsize=(8.0, 7.5), sharex=True)
+    t = res.column("t_s")
+    mode = res.column("mode")
+    axes[0].step(t, mode, where="post", color="k")
+    axes[0].set_yticks([0, 1], ["path following", "avoidance"])
+    axes[0].set_title("active mode")
+    lam = np.where(mode == 1, res.column("lam"), np.nan)
+    axes[1].step(t, lam, where="post", color="tab:purple")
+    axes[1].set_yticks([-1, 1], ["-1 (ccw)", "+1 (cw)"])
+    axes[1].set_ylim(-1.5, 1.5)
+    axes[1].set_title("direction lambda (in avoidance)")
+    axes[2].plot(t, np.degrees(res.column("psi_rad")), label="heading psi")
+    axes[2].plot(t, np.degrees(res.column("psi_des_rad")), lw=0.8, label="psi_des")
+    axes[2].set_ylabel("[deg]")
+    axes[2].legend(fontsize=8, loc="best")
+    axes[3].plot(t, res.column("cross_track_m"), color="tab:green")
+    axes[3].set_ylabel("y_e [m]")
+    axes[3].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return save_figure(fig, path)
+
+
+def write_animation(res: VesselResult, path: FsPath, *, frames: int = GIF_FRAMES) -> FsPath:
+    """A ~60-frame GIF of the encounter (ship, obstacles with R_s / R_m, trail)."""
+    fig, ax = new_figure(figsize=(6.0, 6.0))
+    _base_map(res, ax)
+    x, y = res.column("x_m"), res.column("y_m")
+    trail = ax.plot([], [], color=MODE_COLORS["free"], lw=1.5)[0]
+    ship = ax.plot([], [], "^", color="k", ms=7)[0]
+    title = ax.set_title("")
+    ax.set_aspect("equal", adjustable="box")  # fixed limits below; the box adapts
+    pad = float(np.max(res.mode_radius_m)) if len(res.names) else 100.0
+    east = np.concatenate((y, res.obstacle_xy_m[..., 1].ravel()))
+    north = np.concatenate((x, res.obstacle_xy_m[..., 0].ravel()))
+    half = 0.5 * max(np.ptp(east), np.ptp(north)) + pad  # square view, equal aspect
+    ce, cn = 0.5 * (east.min() + east.max()), 0.5 * (north.min() + north.max())
+    ax.set_xlim(ce - half, ce + half)
+    ax.set_ylim(cn - half, cn + half)
+    steps = np.linspace(0, res.steps - 1, frames).astype(int)
+    live: list[Any] = []
+
+    def update(i: int) -> Any:
+        k = int(steps[i])
+        for a in live:
+            a.remove()
+        live.clear()
+        live.extend(_draw_circles(ax, res, k, 0.9))
+        trail.set_data(y[: k + 1], x[: k + 1])
+        ship.set_data([y[k]], [x[k]])
+        mode = "avoidance" if res.column("mode")[k] == 1 else "path following"
+        title.set_text(f"{res.scenario.name}  t = {res.column('t_s')[k]:.0f} s  ({mode})")
+        return trail, ship
+
+    return write_gif(fig, update, frames, path, fps=12)
+
+
+def write_figures(result: VesselResult, out_dir: FsPath, *, animate: bool) -> list[FsPath]:
+    """``map.png``, ``distance.png``, ``modes.png`` (and ``animation.gif``) in ``out_dir``."""
+    files = [
+        plot_map(result, out_dir / "map.png"),
+        plot_distance(result, out_dir / "distance.png"),
+        plot_modes(result, out_dir / "modes.png"),
+    ]
+    if animate:
+        files.append(write_animation(result, out_dir / "animation.gif"))
+    return files

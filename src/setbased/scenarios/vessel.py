@@ -1,0 +1,237 @@
+"""Schema of surface-vessel scenario files (``platform = "vessel"``); see ``docs/vessel.md``.
+
+NED coordinates: ``x`` north, ``y`` east [m]; headings and courses clockwise from north, in
+fields ending ``_deg``. A scenario is a general encounter: the own ship's path, model and
+speed; any number of islands (stationary circles) and target ships (initial position, course,
+speed), each with a safe radius ``R_s`` and a mode-change radius ``R_m > R_s``; an optional
+constant current. Checks that need several fields (``R_m > R_s``, the start outside every safe
+radius, targets slower than the own ship) are made here so that ``setbased validate`` finds
+them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
+
+from setbased.mobile.paths import Path, PolylinePath, SinePath, StraightPath
+from setbased.platforms.vessel import KinematicVesselParams
+from setbased.scenarios.base import StrictModel
+
+__all__ = [
+    "CurrentConfig",
+    "IslandConfig",
+    "KinematicConfig",
+    "PolylinePathConfig",
+    "SinePathConfig",
+    "StraightPathConfig",
+    "TargetConfig",
+    "VesselScenario",
+]
+
+Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+
+class StraightPathConfig(StrictModel):
+    """Straight line from ``start_m`` to ``end_m`` (eq. (48) with ``A = 0``)."""
+
+    kind: Literal["straight"]
+    start_m: Vec2
+    end_m: Vec2
+
+    def build(self) -> Path:
+        """The library path."""
+        return StraightPath(self.start_m, self.end_m)
+
+    @model_validator(mode="after")
+    def _buildable(self) -> StraightPathConfig:
+        self.build()
+        return self
+
+
+class SinePathConfig(StrictModel):
+    """Sine path: the paper's eq. (45)-(46) (``alpha_rad``, ``amplitude_m``, ``omega_radpm``),
+    or with ``general = true`` eq. (59)-(60) (``amplitude_x_m`` ... ``a``, ``b``)."""
+
+    kind: Literal["sine"]
+    general: bool = False
+    alpha_rad: float = 0.0
+    amplitude_m: float = 0.0
+    omega_radpm: float = 0.0
+    amplitude_x_m: float = 0.0
+    amplitude_y_m: float = 0.0
+    omega_x_radpm: float = 0.0
+    omega_y_radpm: float = 0.0
+    a: float = 1.0
+    b: float = 0.0
+    x0_m: float = 0.0
+    y0_m: float = 0.0
+    length: PositiveFloat = 5000.0
+
+    def build(self) -> Path:
+        """The library path."""
+        if self.general:
+            return SinePath(
+                amplitude_x_m=self.amplitude_x_m,
+                amplitude_y_m=self.amplitude_y_m,
+                omega_x=self.omega_x_radpm,
+                omega_y=self.omega_y_radpm,
+                x0_m=self.x0_m,
+                y0_m=self.y0_m,
+                a=self.a,
+                b=self.b,
+                theta_end=self.length,
+            )
+        return SinePath.from_heading(
+            alpha_rad=self.alpha_rad,
+            amplitude_m=self.amplitude_m,
+            omega=self.omega_radpm,
+            x0_m=self.x0_m,
+            y0_m=self.y0_m,
+            length_m=self.length,
+        )
+
+    @model_validator(mode="after")
+    def _buildable(self) -> SinePathConfig:
+        self.build()
+        return self
+
+
+class PolylinePathConfig(StrictModel):
+    """Waypoint polyline, ``waypoints_m`` shape (n, 2), at least two distinct points."""
+
+    kind: Literal["polyline"]
+    waypoints_m: list[Vec2]
+
+    def build(self) -> Path:
+        """The library path."""
+        return PolylinePath(self.waypoints_m)
+
+    @model_validator(mode="after")
+    def _buildable(self) -> PolylinePathConfig:
+        self.build()
+        return self
+
+
+PathConfig = Annotated[
+    StraightPathConfig | SinePathConfig | PolylinePathConfig, Field(discriminator="kind")
+]
+
+
+class _Circle(StrictModel):
+    name: str = ""
+    safe_radius_m: PositiveFloat
+    mode_radius_m: PositiveFloat
+
+    @model_validator(mode="after")
+    def _radii(self) -> _Circle:
+        if self.mode_radius_m <= self.safe_radius_m:
+            raise ValueError(
+                f"mode_radius_m ({self.mode_radius_m}) must exceed safe_radius_m "
+                f"({self.safe_radius_m})"
+            )
+        return self
+
+
+class IslandConfig(_Circle):
+    """A stationary circular obstacle (e.g. Munkholmen)."""
+
+    center_m: Vec2
+
+
+class TargetConfig(_Circle):
+    """A target ship moving at constant course and speed over ground (it does not react)."""
+
+    position_m: Vec2
+    course_deg: float = 0.0
+    speed_mps: Annotated[float, Field(ge=0.0)] = 0.0
+
+
+class CurrentConfig(StrictModel):
+    """A constant ocean current flowing *towards* ``direction_deg``."""
+
+    speed_mps: Annotated[float, Field(ge=0.0)] = 0.0
+    direction_deg: float = 0.0
+
+    @property
+    def velocity_ne_mps(self) -> tuple[float, float]:
+        """``(v_north, v_east)`` [m/s]."""
+        d = math.radians(self.direction_deg)
+        return self.speed_mps * math.cos(d), self.speed_mps * math.sin(d)
+
+
+class KinematicConfig(StrictModel):
+    """Parameters of the kinematic vessel (``vessel_model = "kinematic"``)."""
+
+    heading_time_constant_s: PositiveFloat = 10.0
+    speed_time_constant_s: PositiveFloat = 20.0
+    max_yaw_rate_deg_s: PositiveFloat = 3.0
+    max_accel_mps2: PositiveFloat = 0.1
+
+    def build(self) -> KinematicVesselParams:
+        """The platform parameter record."""
+        return KinematicVesselParams(
+            heading_time_constant_s=self.heading_time_constant_s,
+            speed_time_constant_s=self.speed_time_constant_s,
+            max_yaw_rate_radps=math.radians(self.max_yaw_rate_deg_s),
+            max_accel_mps2=self.max_accel_mps2,
+        )
+
+
+class VesselScenario(StrictModel):
+    """A surface-vessel scenario (Sections 6-7 of the paper)."""
+
+    platform: Literal["vessel"]
+    name: str
+    description: str = ""
+    vessel_model: Literal["gunnerus", "kinematic"] = "gunnerus"
+    kinematic: KinematicConfig = KinematicConfig()
+    speed_mps: PositiveFloat = 4.0
+    duration_s: PositiveFloat = 1800.0
+    dt_s: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1
+    lookahead_pf_m: PositiveFloat = 150.0
+    lookahead_oa_m: PositiveFloat = 100.0
+    colregs_classifier: Literal["omega", "bearing"] = "omega"
+    overlap_handling: Literal["cost", "merge"] = "cost"
+    side_slip: Literal["ground", "off"] = "ground"
+    side_slip_filter_s: PositiveFloat = 20.0
+    k1: Annotated[float, Field(ge=0.0)] = 0.03
+    k2: Annotated[float, Field(ge=0.0)] = 1.0
+    start_m: Vec2 | None = None
+    start_heading_deg: float | None = None
+    path: PathConfig
+    islands: list[IslandConfig] = []
+    targets: list[TargetConfig] = []
+    current: CurrentConfig = CurrentConfig()
+
+    @field_validator("islands", "targets")
+    @classmethod
+    def _outside_at_start(cls, items: list[Any], info: ValidationInfo) -> list[Any]:
+        path_cfg = info.data.get("path")
+        if path_cfg is None:  # the path itself was invalid; that error is reported
+            return items
+        path = path_cfg.build()
+        start = info.data.get("start_m")
+        x0, y0 = start if start is not None else path.point_xy(path.theta_start)
+        for i, item in enumerate(items):
+            cx, cy = item.center_m if isinstance(item, IslandConfig) else item.position_m
+            if math.hypot(x0 - cx, y0 - cy) < item.safe_radius_m:
+                raise ValueError(
+                    f"the vessel starts inside the safe radius of {info.field_name}[{i}] "
+                    f"({item.name or 'unnamed'}, R_s = {item.safe_radius_m} m)"
+                )
+        speed = info.data.get("speed_mps")
+        for i, item in enumerate(items):
+            if (
+                isinstance(item, TargetConfig)
+                and speed is not None
+                and (item.speed_mps >= 0.95 * speed)
+            ):
+                raise ValueError(
+                    f"targets[{i}] ({item.name or 'unnamed'}) moves at {item.speed_mps} m/s, "
+                    f"not below 95 % of the own speed {speed} m/s: the avoidance law (37) "
+                    "cannot keep the safe radius from an obstacle that closes faster"
+                )
+        return items

@@ -1,0 +1,154 @@
+"""Metrics and series files of a vessel run (``metrics.json``, ``series.npz``).
+
+The metrics keys are listed in ``docs/vessel.md``. Encounter figures follow
+``reference/marine.md``: per obstacle the minimum range and its time, the depth of any
+safe-radius violation, DCPA/TCPA of the encounter as it stood at ``t = 0`` (constant
+velocities, no avoidance: how severe the encounter was), the COLREGs situation latched when
+avoidance of that obstacle started and the direction (lambda) taken.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path as FsPath
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from setbased.mobile.colregs import Situation
+from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
+
+if TYPE_CHECKING:
+    from setbased.sim.vessel import VesselResult
+
+__all__ = ["compute_metrics", "save_series"]
+
+#: Safe-set violations count steps more than this far inside some ``R_s`` [m].
+VIOLATION_TOLERANCE_M = 1.0
+#: The vessel counts as back on its path when the final |cross-track error| is below this [m].
+REJOIN_TOLERANCE_M = 10.0
+
+_SITUATIONS = list(Situation)
+
+
+def _cpa(p_rel: np.ndarray, v_rel: np.ndarray) -> tuple[float, float]:
+    """DCPA [m] and TCPA [s] (>= 0) for relative position and velocity."""
+    w2 = float(v_rel @ v_rel)
+    tcpa = max(0.0, -float(p_rel @ v_rel) / w2) if w2 > 1e-12 else 0.0
+    return float(np.hypot(*(p_rel + v_rel * tcpa))), tcpa
+
+
+def _arc_length(res: VesselResult, theta0: float, theta1: float) -> float:
+    thetas = np.linspace(theta0, theta1, 2001)
+    pts = res.path.points(thetas)
+    return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+
+
+def _shortest_dwell_s(mode: np.ndarray, dt: float) -> float | None:
+    change = np.flatnonzero(mode[1:] != mode[:-1]) + 1
+    if len(change) < 2:
+        return None
+    return float(np.min(np.diff(change)) * dt)  # completed dwell periods only
+
+
+def compute_metrics(result: VesselResult) -> dict[str, Any]:
+    """JSON-ready metrics of a vessel run (common keys first)."""
+    res, sc = result, result.scenario
+    dt = sc.dt_s
+    mode = res.column("mode")
+    active = res.column("active").astype(int)
+    lam = res.column("lam")
+    sit = res.column("situation").astype(int)
+    y_e = res.column("cross_track_m")
+    clearance = res.distance_m - res.safe_radius_m[None, :]
+    x, y, psi = res.column("x_m"), res.column("y_m"), res.column("psi_rad")
+    metrics: dict[str, Any] = {
+        "scenario": sc.name,
+        "platform": "vessel",
+        "steps": res.steps,
+        "duration_s": float(res.column("t_s")[-1]),
+        "min_clearance_m": float(np.min(clearance)) if clearance.size else None,
+        "safe_set_violations": count_below(clearance, -VIOLATION_TOLERANCE_M)
+        if clearance.size
+        else 0,
+        "mode_switches": count_mode_switches(mode),
+        "time_in_avoidance_s": time_in_mode(mode == 1, dt),
+    }
+    u0, v0 = res.column("u_r_mps")[0], res.column("v_r_mps")[0]
+    cur = np.array(sc.current.velocity_ne_mps)
+    own_v = (
+        np.array(
+            [
+                u0 * math.cos(psi[0]) - v0 * math.sin(psi[0]),
+                u0 * math.sin(psi[0]) + v0 * math.cos(psi[0]),
+            ]
+        )
+        + cur
+    )
+    obstacles = []
+    for j, name in enumerate(res.names):
+        d = res.distance_m[:, j]
+        i_min = int(np.argmin(d))
+        p_rel = np.array([x[0], y[0]]) - res.obstacle_xy_m[0, j]
+        dcpa, tcpa = _cpa(p_rel, own_v - res.velocity_ne_mps[j])
+        mine = np.flatnonzero((active == j) & (mode == 1))
+        starts = int(
+            np.count_nonzero(np.diff(np.concatenate(([0], (active == j).astype(int)))) == 1)
+        )
+        first = int(mine[0]) if len(mine) else None
+        obstacles.append(
+            {
+                "name": name,
+                "kind": res.kinds[j],
+                "safe_radius_m": float(res.safe_radius_m[j]),
+                "mode_radius_m": float(res.mode_radius_m[j]),
+                "min_distance_m": float(d[i_min]),
+                "time_of_min_distance_s": float(i_min * dt),
+                "violation_depth_m": max(0.0, float(res.safe_radius_m[j] - d[i_min])),
+                "dcpa_m": dcpa,
+                "tcpa_s": tcpa,
+                "avoidance_activations": starts,
+                "situation": _SITUATIONS[sit[first]].value if first is not None else None,
+                "direction": int(lam[first]) if first is not None else None,
+                "direction_name": (
+                    ("clockwise" if lam[first] > 0 else "counter-clockwise")
+                    if first is not None
+                    else None
+                ),
+            }
+        )
+    metrics["obstacles"] = obstacles
+    virtual = np.flatnonzero(active == -2)
+    metrics["virtual_obstacle_steps"] = len(virtual)
+    pf = mode == 0
+    metrics["crosstrack_rms_m"] = float(np.sqrt(np.mean(y_e[pf] ** 2))) if pf.any() else None
+    metrics["max_crosstrack_m"] = float(np.max(np.abs(y_e)))
+    metrics["final_crosstrack_m"] = float(abs(y_e[-1]))
+    metrics["rejoined_path"] = bool(abs(y_e[-1]) < REJOIN_TOLERANCE_M and mode[-1] == 0)
+    travelled = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+    theta = res.column("theta")
+    metrics["travelled_m"] = travelled
+    metrics["extra_path_length_m"] = travelled - _arc_length(res, theta[0], theta[-1])
+    metrics["shortest_dwell_s"] = _shortest_dwell_s(mode, dt)
+    metrics["k_saturated_steps"] = int(np.count_nonzero(res.column("k_feasible") == 0.0))
+    metrics["reached_path_end"] = bool(theta[-1] >= res.path.theta_end)
+    return metrics
+
+
+def save_series(result: VesselResult, out_dir: FsPath) -> list[FsPath]:
+    """Write ``series.npz`` (keys in ``docs/vessel.md``); returns the written paths."""
+    from setbased.sim.vessel import COLUMNS
+
+    res = result
+    arrays: dict[str, Any] = {name: res.record[:, i] for i, name in enumerate(COLUMNS)}
+    arrays.update(
+        obstacle_xy_m=res.obstacle_xy_m,
+        distance_m=res.distance_m,
+        safe_radius_m=res.safe_radius_m,
+        mode_radius_m=res.mode_radius_m,
+        obstacle_names=np.array(res.names, dtype=str),
+        path_xy_m=res.path.points(np.linspace(res.path.theta_start, res.path.theta_end, 1000)),
+    )
+    out = out_dir / "series.npz"
+    np.savez_compressed(out, **arrays)
+    return [out]

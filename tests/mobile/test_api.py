@@ -1,0 +1,51 @@
+import setbased.mobile as mobile
+
+
+def test_public_api_names():
+    names = [
+        "Path",
+        "StraightPath",
+        "SinePath",
+        "PolylinePath",
+        "PathErrors",
+        "LosOutput",
+        "los_guidance",
+        "los_heading",
+        "side_slip",
+        "ObstacleState",
+        "ObstacleGeometry",
+        "make_obstacle",
+        "obstacle_geometry",
+        "k_term",
+        "k_term_saturated",
+        "KTerm",
+        "avoidance_heading",
+        "distance_rate",
+        "Situation",
+        "classify",
+        "classify_omega",
+        "classify_bearing",
+        "colregs_lambda",
+        "contact_angle",
+        "less_sharp_lambda",
+        "check_classifier",
+        "CLASSIFIERS",
+        "HEAD_ON_HALF_ANGLE_RAD",
+        "Mode",
+        "GuidanceMemory",
+        "GuidanceParams",
+        "GuidanceOutput",
+        "algorithm3",
+        "algorithm4",
+        "minimize_cost",
+        "merge_engaged",
+        "enclosing_obstacle",
+        "MergedObstacles",
+        "wrap_to_pi",
+        "wrap_to_2pi",
+        "angle_diff",
+        "bearing",
+    ]
+    for name in names:
+        assert hasattr(mobile, name), name
+    assert sorted(mobile.__all__) == sorted(names)
