@@ -73,3 +73,27 @@ def test_console_script_exit_status(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.count("\n") == 1
+
+
+def test_start_inside_safe_set_names_file_and_task(capsys, tmp_path):
+    from setbased.scenarios import resolve_scenario_path
+
+    text = resolve_scenario_path("ur5-column").read_text()
+    bad = tmp_path / "inside.toml"
+    # Put the column's axis through the start position of the end effector.
+    bad.write_text(text.replace("point_m = [0.52, 0.0, 0.15]", "point_m = [0.50, -0.40, 0.30]"))
+    code, _, err = _run(capsys, "run", str(bad), "--out", str(tmp_path / "out"))
+    assert code == 2
+    _assert_one_line_error(err, "inside.toml", "column", "start")
+
+
+def test_value_error_message_is_short(capsys, tmp_path):
+    from setbased.scenarios import resolve_scenario_path
+
+    text = resolve_scenario_path("ur5-column").read_text()
+    bad = tmp_path / "axis.toml"
+    bad.write_text(text.replace("axis = [0.0, 0.0, -1.0]", "axis = [0.0, 0.0, 0.0]"))
+    code, _, err = _run(capsys, "validate", str(bad))
+    assert code == 2
+    _assert_one_line_error(err, "axis.toml", "obstacles.0", "non-zero length")
+    assert len(err) < 200

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from setbased.errors import SetbasedError
+from setbased.errors import ScenarioError, SetbasedError
 
 __all__ = ["main"]
 
@@ -161,8 +161,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
         code: int = args.func(args)
-    except SetbasedError as exc:
+    except ScenarioError as exc:
         print(f"setbased: error: {exc}", file=sys.stderr)
+        return 2
+    except SetbasedError as exc:
+        # Raised after the file parsed (e.g. a start inside an obstacle): name the file too.
+        source = getattr(args, "scenario", None)
+        prefix = f"{source}: " if source and not str(exc).startswith(str(source)) else ""
+        print(f"setbased: error: {prefix}{exc}", file=sys.stderr)
         return 2
     return code
 

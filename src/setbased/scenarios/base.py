@@ -143,8 +143,11 @@ def _scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
     message = first["msg"]
     if first["type"] == "extra_forbidden":
         message = "unknown key (misspelled?)"
-    elif "input" in first and first["type"] not in ("missing",):
-        message = f"{message} (got {first['input']!r})"
+    elif first["type"] == "value_error":
+        message = message.removeprefix("Value error, ")
+    elif "input" in first and first["type"] != "missing":
+        shown = repr(first["input"])
+        message = f"{message} (got {shown if len(shown) <= 60 else shown[:57] + '...'})"
     more = len(exc.errors()) - 1
     if more:
         message += f" (and {more} more problem{'s' if more > 1 else ''})"
