@@ -1,0 +1,43 @@
+"""Multi-agent unicycles (Sections 8-9): vectorised Algorithms 4-5, the Robotarium judge and export.
+
+* :class:`SwarmController` (:mod:`~setbased.multiagent.kernel`): one numpy step of Algorithms
+  4-5 for all N agents, with the priority hierarchy and a grid spatial index;
+* :class:`ReferenceController`: the per-agent loop over :mod:`setbased.mobile`'s Algorithm 4;
+* :data:`PRESETS`: the paper's constants (GRITSBot) and those derived for today's robots;
+* :func:`judge_run` / :func:`check_run_dir`: the Robotarium's safety judgement;
+* :func:`export_robotarium`: an uploadable ``main.py`` plus the controller module.
+"""
+
+from setbased.multiagent.export import export_robotarium
+from setbased.multiagent.judge import RobotariumVerdict, check_run_dir, judge_run
+from setbased.multiagent.kernel import (
+    PATH_FOLLOWING,
+    ControllerParams,
+    PathArrays,
+    StepOutput,
+    SwarmController,
+    neighbour_pairs,
+)
+from setbased.multiagent.presets import PAPER_PARAMS, PRESETS, Preset, derive_preset
+from setbased.multiagent.reference import ReferenceController
+from setbased.multiagent.setup import Setup, build
+
+__all__ = [
+    "PAPER_PARAMS",
+    "PATH_FOLLOWING",
+    "PRESETS",
+    "ControllerParams",
+    "PathArrays",
+    "Preset",
+    "ReferenceController",
+    "RobotariumVerdict",
+    "Setup",
+    "StepOutput",
+    "SwarmController",
+    "build",
+    "check_run_dir",
+    "derive_preset",
+    "export_robotarium",
+    "judge_run",
+    "neighbour_pairs",
+]

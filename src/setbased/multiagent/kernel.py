@@ -1,0 +1,458 @@
+"""Vectorised Algorithms 4 and 5 for N unicycles in one step (Section 8), numpy only.
+
+This module is the controller that runs everywhere: in the library's simulator, in the swarm
+benchmark and, copied verbatim by ``setbased export-robotarium``, on the Robotarium (which has
+no numba and no package folders). It therefore imports nothing but ``math``, ``dataclasses``
+and ``numpy``, and restates the few formulas it needs from :mod:`setbased.core` and
+:mod:`setbased.mobile` (tests check it against them step for step).
+
+Per step, for all agents at once:
+
+1. path parameter by Gauss-Newton projection and the LOS heading psi_pf (eq. (28), (58));
+2. engaged sets: higher-priority agents j < i with sigma_a = |p_i - p_j| <= R_m, from a
+   uniform grid of cell size R_m (:func:`neighbour_pairs`: O(N log N), no N^2 array);
+3. Algorithm 4, line 13: the tangent cone (Algorithm 1 on C = [R_m, inf)) of
+   sigma_dot = U_des cos(phi - psi_pf) - V_o (eq. (42)) over every engaged obstacle;
+4. Algorithm 5 for the agents that fail: one moving engaged obstacle -> go behind it (lambda
+   from the angle omega); otherwise the cost function over (obstacle, direction) candidates;
+5. lambda is kept while the active obstacle stays the same (``last_mode``), psi_oa by eq. (30)
+   with k of eq. (36)-(40); (x_dot, y_dot) = u_des (cos psi_des, sin psi_des) (eq. (50)-(51)).
+
+Obstacle velocities: ``planned=True`` uses the higher-priority agents' velocities planned in
+this same step (the paper's reading: "based on the planned motion of agent 1 and 2, agent 3
+..."); these are resolved by fixed-point sweeps over the agents that have engaged obstacles
+(exact: agent i is final once every engaged j < i is, so the sweeps stop after the longest
+engagement chain). ``planned=False`` uses measured velocities: the finite difference of the
+last two poses, as a camera-tracked testbed sees them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "PATH_FOLLOWING",
+    "ControllerParams",
+    "PathArrays",
+    "StepOutput",
+    "SwarmController",
+    "avoidance_heading",
+    "in_tangent_cone_lower",
+    "los_headings",
+    "neighbour_pairs",
+    "update_theta",
+]
+
+F = NDArray[np.float64]
+I = NDArray[np.int64]
+
+#: ``active`` value of an agent in path-following mode (otherwise the obstacle's index).
+PATH_FOLLOWING = -1
+_EMPTY = np.zeros(0, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Guidance constants shared by all agents (Section 9.1, eq. (52)-(55)).
+
+    Attributes:
+        safe_radius_m: R_s [m].
+        mode_radius_m: R_m [m] (> R_s).
+        speed_mps: u_des [m/s].
+        lookahead_m: Delta [m] (for LOS and eq. (30)).
+        k1: Heading-change weight of the cost function (Algorithm 5, line 15) [1/rad].
+        k2: Distance-rate weight of the cost function [s/m].
+        dt_s: Control period [s] (for measured velocities).
+        planned: Obstacle velocities planned this step (True) or measured (False).
+        speed_guard: Obstacle approach speeds |V_o| are capped at this fraction of u_des in
+            eq. (37)-(38), which have no real root when |V_o| >= u_des (equal-speed agents);
+            0.99 as ``setbased.mobile.avoidance.INFEASIBLE_RATIO``.
+    """
+
+    safe_radius_m: float
+    mode_radius_m: float
+    speed_mps: float
+    lookahead_m: float
+    k1: float
+    k2: float
+    dt_s: float
+    planned: bool = True
+    speed_guard: float = 0.99
+
+
+@dataclass(frozen=True)
+class PathArrays:
+    """N paths of the form of eq. (59)-(60), each shape (N,).
+
+    x_p = amp_x sin(omega_x theta) + x0 + a theta, y_p = amp_y sin(omega_y theta) + y0 +
+    b theta; a straight line (eq. (56)-(57)) has zero amplitudes and (a, b) its unit direction.
+    An agent whose theta reaches ``theta_end`` has arrived and stops.
+    """
+
+    amp_x: F
+    omega_x: F
+    x0: F
+    a: F
+    amp_y: F
+    omega_y: F
+    y0: F
+    b: F
+    theta_end: F
+
+    def points(self, theta: F) -> tuple[F, F, F, F]:
+        """Path points and derivatives (x_p, y_p, x_p', y_p') at theta, each (N,)."""
+        sx, sy = self.omega_x * theta, self.omega_y * theta
+        xp = self.amp_x * np.sin(sx) + self.x0 + self.a * theta
+        yp = self.amp_y * np.sin(sy) + self.y0 + self.b * theta
+        dx = self.amp_x * self.omega_x * np.cos(sx) + self.a
+        dy = self.amp_y * self.omega_y * np.cos(sy) + self.b
+        return xp, yp, dx, dy
+
+
+class StepOutput(NamedTuple):
+    """One controller step for all N agents.
+
+    Attributes:
+        dxi: Desired (x_dot, y_dot) [m/s], shape (2, N) (eq. (50)-(51)).
+        psi_des: Desired heading [rad], (N,).
+        active: Active obstacle index per agent, or ``PATH_FOLLOWING`` (-1), (N,).
+        lam: lambda in {-1, +1} per agent, (N,).
+        n_engaged: Number of engaged obstacles per agent, (N,).
+        theta: Path parameter, (N,).
+        cross_track: Cross-track error y_e [m], (N,).
+        arrived: Agents that reached their path's end, (N,) bool.
+        sweeps: Fixed-point sweeps used (1 with measured velocities).
+    """
+
+    dxi: F
+    psi_des: F
+    active: I
+    lam: F
+    n_engaged: I
+    theta: F
+    cross_track: F
+    arrived: NDArray[np.bool_]
+    sweeps: int
+
+
+def update_theta(paths: PathArrays, theta: F, x: F, y: F, *, iterations: int = 2) -> F:
+    """Gauss-Newton projection onto the paths, theta += x_e / |p'| (never below 0)."""
+    for _ in range(iterations):
+        xp, yp, dx, dy = paths.points(theta)
+        step = (dx * (x - xp) + dy * (y - yp)) / (dx * dx + dy * dy)
+        theta = np.maximum(0.0, theta + step)
+    return theta
+
+
+def los_headings(paths: PathArrays, theta: F, x: F, y: F, lookahead_m: float) -> tuple[F, F]:
+    """LOS heading psi_pf = gamma_p - atan(y_e / Delta) (eq. (28), (58)) and y_e, each (N,)."""
+    xp, yp, dx, dy = paths.points(theta)
+    y_e = (-dy * (x - xp) + dx * (y - yp)) / np.hypot(dx, dy)
+    psi = np.arctan2(dy, dx) - np.arctan(y_e / lookahead_m)
+    return np.remainder(psi + math.pi, 2.0 * math.pi) - math.pi, y_e
+
+
+def in_tangent_cone_lower(sigma: F, rate: F, lower: float) -> NDArray[np.bool_]:
+    """Algorithm 1 on C = [lower, inf), elementwise: inside, or on/below with rate >= 0."""
+    return (sigma > lower) | (rate >= 0.0)
+
+
+def avoidance_heading(phi: F, sigma: F, v_o: F, lam: F, params: ControllerParams) -> F:
+    """psi_oa of eq. (30) with e (35) and k (36)-(40), beta_des = 0, elementwise.
+
+    Args:
+        phi: Bearing from obstacle to agent (eq. (32)) [rad].
+        sigma: Distance [m].
+        v_o: Obstacle approach speed V_o (eq. (34)) [m/s].
+        lam: Direction lambda (+1 or -1).
+        params: Controller constants.
+    """
+    u = params.speed_mps
+    cap = params.speed_guard * u
+    v = np.clip(v_o, -cap, cap)
+    e = params.safe_radius_m - sigma
+    v2 = v * v
+    a = u * u - v2
+    b = -2.0 * v2 * e
+    c = -v2 * (params.lookahead_m**2 + e * e)
+    root = np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))
+    k = np.where(v >= 0.0, (-b + root) / (2.0 * a), (-b - root) / (2.0 * a))
+    return phi + lam * (0.5 * math.pi - np.arctan((e + k) / params.lookahead_m))
+
+
+def neighbour_pairs(x: F, y: F, radius: float) -> tuple[I, I, F]:
+    """All pairs (i, j) with j < i and |p_i - p_j| <= radius, sorted by i then j.
+
+    A uniform grid of cell size ``radius``: each agent looks at its own cell and the four
+    "forward" neighbour cells (the other four are covered by the neighbours' own look-ups), so
+    every pair is a candidate exactly once. Cell ranges come from a dense cell table when the
+    occupied bounding box is small (O(N + pairs)), otherwise from ``searchsorted`` over the
+    sorted cell keys (O(N log N + pairs)). No N x N array is ever formed.
+
+    Args:
+        x, y: Positions [m], each (N,).
+        radius: Search radius [m].
+
+    Returns:
+        (i, j, distance [m]), each (P,).
+    """
+    n = x.shape[0]
+    if n < 2:
+        return _EMPTY, _EMPTY, np.zeros(0)
+    inv = 1.0 / (radius * (1.0 + 1e-9))  # cells a hair larger than radius: no pair is missed
+    cx = ((x - x.min()) * inv).astype(np.int64) + 1
+    cy = ((y - y.min()) * inv).astype(np.int64) + 1
+    rows = int(cy.max()) + 2
+    cells = (int(cx.max()) + 2) * rows
+    key = cx * rows + cy
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    offsets = np.array([0, rows - 1, rows, rows + 1, 1], dtype=np.int64)
+    targets = (sorted_key[None, :] + offsets[:, None]).ravel()
+    if cells <= 8 * n + 4096:
+        per_cell = np.bincount(key, minlength=cells)
+        lo = (np.cumsum(per_cell) - per_cell)[targets]
+        counts = per_cell[targets]
+    else:
+        lo = np.searchsorted(sorted_key, targets, side="left")
+        counts = np.searchsorted(sorted_key, targets, side="right") - lo
+    total = int(counts.sum())
+    if total == 0:
+        return _EMPTY, _EMPTY, np.zeros(0)
+    a = np.repeat(np.tile(order, 5), counts)
+    first = np.repeat(lo - (np.cumsum(counts) - counts), counts)
+    b = order[first + np.arange(total)]
+    own_cell = np.arange(total) < int(counts[:n].sum())
+    keep = ~own_cell | (b < a)
+    a, b = a[keep], b[keep]
+    dist = np.hypot(x[a] - x[b], y[a] - y[b])
+    keep = dist <= radius
+    a, b, dist = a[keep], b[keep], dist[keep]
+    i, j = np.maximum(a, b), np.minimum(a, b)
+    sort = np.argsort(i * n + j, kind="stable")
+    return i[sort], j[sort], dist[sort]
+
+
+def _wrap(angle: F) -> F:
+    return np.remainder(angle + math.pi, 2.0 * math.pi) - math.pi
+
+
+class _Pairs(NamedTuple):
+    """Geometry of the engaged pairs of one step (agent i avoids obstacle j)."""
+
+    i: I
+    j: I
+    sigma: F
+    phi: F
+    cos_phi: F
+    sin_phi: F
+    start: I  # first pair index of each pair's agent
+    size: I  # number of engaged obstacles of each pair's agent
+
+
+def _engaged(x: F, y: F, params: ControllerParams) -> _Pairs:
+    i, j, sigma = neighbour_pairs(x, y, params.mode_radius_m)
+    phi = np.arctan2(y[i] - y[j], x[i] - x[j])
+    new = np.ones(i.shape[0], dtype=bool)
+    new[1:] = i[1:] != i[:-1]
+    heads = np.flatnonzero(new)
+    sizes = np.diff(np.append(heads, i.shape[0]))
+    start = np.repeat(heads, sizes)
+    size = np.repeat(sizes, sizes)
+    return _Pairs(i, j, sigma, phi, np.cos(phi), np.sin(phi), start, size)
+
+
+class _Plan(NamedTuple):
+    psi: F
+    active: I
+    lam: F
+
+
+def _plan(
+    pairs: _Pairs,
+    psi_pf: F,
+    heading: F,
+    vel: F,
+    last_active: I,
+    last_lam: F,
+    params: ControllerParams,
+) -> _Plan:
+    """Algorithms 4 and 5 for every agent given obstacle velocities ``vel`` (2, N)."""
+    n = psi_pf.shape[0]
+    u = params.speed_mps
+    pi, pj = pairs.i, pairs.j
+    vx, vy = vel[0, pj], vel[1, pj]
+    v_o = vx * pairs.cos_phi + vy * pairs.sin_phi  # eq. (34)
+    rate = u * np.cos(pairs.phi - psi_pf[pi]) - v_o  # eq. (42) under path following
+    ok = in_tangent_cone_lower(pairs.sigma, rate, params.mode_radius_m)
+    fail = np.zeros(n, dtype=bool)
+    fail[pi[~ok]] = True  # Algorithm 4, lines 11-14
+    psi = psi_pf.copy()
+    active = np.full(n, PATH_FOLLOWING, dtype=np.int64)
+    lam = last_lam.copy()
+    sel = np.flatnonzero(fail[pi])  # every engaged pair of every avoiding agent
+    if sel.size == 0:
+        return _Plan(psi, active, lam)
+    ai, aj, sig, phi = pi[sel], pj[sel], pairs.sigma[sel], pairs.phi[sel]
+    vo, cnt = v_o[sel], pairs.size[sel]
+    m = sel.size
+    psi_cand = np.empty((2, m))  # row 0: lambda = -1 (psi_cc), row 1: lambda = +1 (psi_c)
+    psi_cand[0] = avoidance_heading(phi, sig, vo, np.full(m, -1.0), params)
+    psi_cand[1] = avoidance_heading(phi, sig, vo, np.full(m, 1.0), params)
+    # Algorithm 5, line 15: k1 |psi - psi_oa| - k2 sum over the other engaged obstacles of
+    # sigma_dot under psi_oa; the sum is linear in (cos psi_oa, sin psi_oa).
+    sum_c = np.bincount(ai, weights=pairs.cos_phi[sel], minlength=n)[ai] - pairs.cos_phi[sel]
+    sum_s = np.bincount(ai, weights=pairs.sin_phi[sel], minlength=n)[ai] - pairs.sin_phi[sel]
+    sum_v = np.bincount(ai, weights=vo, minlength=n)[ai] - vo
+    others = u * (sum_c * np.cos(psi_cand) + sum_s * np.sin(psi_cand)) - sum_v
+    cost = params.k1 * np.abs(_wrap(heading[ai] - psi_cand)) - params.k2 * others
+    column = sel - pairs.start[sel]
+    # ties: first engaged obstacle, then lambda = -1 (column-major, as MATLAB's min and
+    # setbased.mobile.algorithms.minimize_cost)
+    tie = np.stack((2 * column, 2 * column + 1))
+    flat_agent = np.concatenate((ai, ai))
+    flat_cost = cost.ravel()
+    order = np.lexsort((tie.ravel(), flat_cost, flat_agent))
+    head = np.ones(order.shape[0], dtype=bool)
+    head[1:] = flat_agent[order[1:]] != flat_agent[order[:-1]]
+    best = order[head]
+    best_row, best_pair = best // m, best % m
+    lam_cost = np.where(best_row == 0, -1.0, 1.0)
+    # Algorithm 5, lines 2-9: a single moving engaged obstacle: go behind it (sign of omega).
+    speed_o = np.hypot(vel[0, aj[best_pair]], vel[1, aj[best_pair]])
+    single = (cnt[best_pair] == 1) & (speed_o > 0.0)
+    if np.any(single):
+        bp = best_pair[single]
+        course = np.arctan2(vel[1, aj[bp]], vel[0, aj[bp]])
+        omega = _wrap(phi[bp] - course)
+        lam_cost[single] = np.where(omega > 0.0, 1.0, -1.0)
+    agents = ai[best_pair]
+    obstacle = aj[best_pair]
+    changed = obstacle != last_active[agents]  # Algorithm 4, lines 21-22
+    lam[agents] = np.where(changed, lam_cost, last_lam[agents])
+    active[agents] = obstacle
+    row = (lam[agents] > 0.0).astype(np.int64)
+    psi[agents] = _wrap(psi_cand[row, best_pair])  # eq. (30)
+    return _Plan(psi, active, lam)
+
+
+def _subset(pairs: _Pairs, agents: NDArray[np.bool_]) -> _Pairs:
+    """The pairs of the flagged agents only (whole groups, ``start`` re-based)."""
+    keep = agents[pairs.i]
+    new_index = np.cumsum(keep) - 1
+    return _Pairs(
+        pairs.i[keep],
+        pairs.j[keep],
+        pairs.sigma[keep],
+        pairs.phi[keep],
+        pairs.cos_phi[keep],
+        pairs.sin_phi[keep],
+        new_index[pairs.start[keep]],
+        pairs.size[keep],
+    )
+
+
+def _planned(
+    pairs: _Pairs,
+    psi_pf: F,
+    heading: F,
+    moving: F,
+    last_active: I,
+    last_lam: F,
+    params: ControllerParams,
+) -> tuple[_Plan, int]:
+    """Plans with this step's planned obstacle velocities, by fixed-point sweeps.
+
+    Sweep 1 plans everyone against path-following velocities; each further sweep re-plans
+    only the agents that engage an agent whose velocity changed in the previous sweep. Agent
+    i depends only on engaged j < i, so after d + 1 sweeps every agent at depth d of the chain
+    of avoiding agents is final; the sweep that changes nothing proves the result equals the
+    sequential (agent 1, 2, ...) one, the unique fixed point.
+
+    Returns:
+        The plan and the number of sweeps.
+    """
+    n = psi_pf.shape[0]
+    vel = moving * np.stack((np.cos(psi_pf), np.sin(psi_pf)))
+    plan = _plan(pairs, psi_pf, heading, vel, last_active, last_lam, params)
+    psi, active, lam = plan.psi, plan.active, plan.lam
+    sweeps = 1
+    while sweeps <= n:
+        new_vel = moving * np.stack((np.cos(psi), np.sin(psi)))
+        changed = np.any(new_vel != vel, axis=0)
+        vel = new_vel
+        dirty = np.zeros(n, dtype=bool)
+        dirty[pairs.i[changed[pairs.j]]] = True
+        if not np.any(dirty):
+            break
+        sub = _plan(_subset(pairs, dirty), psi_pf, heading, vel, last_active, last_lam, params)
+        psi = np.where(dirty, sub.psi, psi)
+        active = np.where(dirty, sub.active, active)
+        lam = np.where(dirty, sub.lam, lam)
+        sweeps += 1
+    return _Plan(psi, active, lam), sweeps
+
+
+class SwarmController:
+    """Algorithms 4-5 for N agents with their per-agent memory (last_mode, lambda, theta).
+
+    Agent index is priority: agent 0 has right of way over everyone (the paper's agent 1).
+
+    Args:
+        paths: The N paths.
+        params: Guidance constants.
+        theta0: Initial path parameters, (N,) (agents start on their paths).
+    """
+
+    def __init__(self, paths: PathArrays, params: ControllerParams, theta0: F) -> None:
+        self.paths = paths
+        self.params = params
+        n = theta0.shape[0]
+        self.theta = np.array(theta0, dtype=np.float64)
+        self.last_active = np.full(n, PATH_FOLLOWING, dtype=np.int64)
+        self.lam = np.full(n, -1.0)  # Algorithm 4, line 4
+        self.arrived = np.zeros(n, dtype=bool)
+        self.last_xy: F | None = None
+
+    def step(self, poses: F) -> StepOutput:
+        """One control step (updates the memory in place).
+
+        Args:
+            poses: Measured poses, shape (3, N): x [m], y [m], heading [rad].
+        """
+        p = self.params
+        x, y, heading = poses[0], poses[1], poses[2]
+        self.theta = update_theta(self.paths, self.theta, x, y)
+        self.arrived |= self.theta >= self.paths.theta_end
+        psi_pf, y_e = los_headings(self.paths, self.theta, x, y, p.lookahead_m)
+        pairs = _engaged(x, y, p)
+        moving = np.where(self.arrived, 0.0, p.speed_mps)
+        sweeps = 1
+        if p.planned:
+            plan, sweeps = _planned(pairs, psi_pf, heading, moving, self.last_active, self.lam, p)
+        else:
+            xy = poses[:2].copy()
+            vel = np.zeros_like(xy) if self.last_xy is None else (xy - self.last_xy) / p.dt_s
+            self.last_xy = xy
+            plan = _plan(pairs, psi_pf, heading, vel, self.last_active, self.lam, p)
+        active = np.where(self.arrived, PATH_FOLLOWING, plan.active)
+        self.last_active = active
+        self.lam = plan.lam
+        dxi = moving * np.stack((np.cos(plan.psi), np.sin(plan.psi)))  # eq. (50)-(51)
+        n_engaged = np.bincount(pairs.i, minlength=x.shape[0]).astype(np.int64)
+        return StepOutput(
+            dxi=dxi,
+            psi_des=plan.psi,
+            active=active,
+            lam=self.lam.copy(),
+            n_engaged=n_engaged,
+            theta=self.theta.copy(),
+            cross_track=y_e,
+            arrived=self.arrived.copy(),
+            sweeps=sweeps,
+        )

@@ -1,0 +1,1 @@
+"""Template of the exported Robotarium ``main.py`` (read as text, never imported)."""
