@@ -11,7 +11,9 @@ core alone (figures from the issue; pyrvo is not a dependency).
 
 from __future__ import annotations
 
+import dataclasses
 import gc
+import math
 import time
 from typing import Any
 
@@ -19,12 +21,15 @@ import numpy as np
 
 from setbased.bench.timing import TimingStats
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.kernel import SwarmController
+from setbased.multiagent.kernel import ControllerParams, PathArrays, SwarmController
 from setbased.multiagent.setup import build
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios import load_scenario
 
-__all__ = ["DENSE", "GOAL_1000_US", "PEER_ORCA_1000_US", "run"]
+__all__ = ["CROWD_NEIGHBOURS", "DENSE", "GOAL_1000_US", "PEER_ORCA_1000_US", "crowd", "run"]
+
+#: Mean number of agents within R_m of each agent in the crowd measurement.
+CROWD_NEIGHBOURS = 3.0
 
 #: The benchmark's dense variant of swarm-crossing: four streams, lanes 0.65 m apart.
 DENSE: dict[str, object] = {"streams": 4, "spacing_m": 0.65, "gap_m": 0.3}
@@ -99,4 +104,73 @@ def run(
         goal_1000_us=GOAL_1000_US,
         peer_orca_cpp_1000_us=PEER_ORCA_1000_US,
     )
+    crowd_steps = max(5, min(timed, 20))
+    for planned in (True, False):
+        figures = crowd(n, setup.params, planned=planned, steps=crowd_steps)
+        tag = "planned" if planned else "measured"
+        out_dict[f"crowd_{tag}_median_us"] = figures["median_us"]
+        out_dict[f"crowd_{tag}_p99_us"] = figures["p99_us"]
+        if planned:
+            out_dict["crowd_engaged_pairs_per_step"] = figures["engaged_pairs_per_step"]
+            out_dict["crowd_max_sweeps"] = figures["max_sweeps"]
+    out_dict["crowd_steps"] = crowd_steps
     return out_dict
+
+
+def crowd(
+    n: int, params: ControllerParams, *, planned: bool, steps: int, seed: int = 0
+) -> dict[str, float]:
+    """The worst case for the engaged sets: a uniform random crowd on crossing straight lines.
+
+    N agents are placed uniformly at random (seeded) at a density giving on average
+    :data:`CROWD_NEIGHBOURS` other agents within R_m, each on a straight path in a random
+    direction, so most agents are engaged from the first step and long priority chains form.
+    Each controller step is timed (the integration between steps is not).
+
+    Args:
+        n: Number of agents.
+        params: Guidance constants (``planned`` is overridden).
+        planned: Use this step's planned velocities (sequential priority sweeps) or measured.
+        steps: Timed steps.
+        seed: Generator seed.
+
+    Returns:
+        ``median_us``, ``p99_us``, ``engaged_pairs_per_step``, ``max_sweeps``.
+    """
+    rng = np.random.default_rng(seed)
+    p = dataclasses.replace(params, planned=planned)
+    side = math.sqrt(n * math.pi * p.mode_radius_m**2 / CROWD_NEIGHBOURS)
+    x, y = rng.uniform(0.0, side, size=(2, n))
+    heading = rng.uniform(-math.pi, math.pi, size=n)
+    zeros = np.zeros(n)
+    paths = PathArrays(
+        amp_x=zeros,
+        omega_x=zeros,
+        x0=x,
+        a=np.cos(heading),
+        amp_y=zeros,
+        omega_y=zeros,
+        y0=y,
+        b=np.sin(heading),
+        theta_end=np.full(n, 1e9),
+    )
+    ctrl = SwarmController(paths, p, zeros.copy())
+    poses = np.stack((x, y, heading))
+    samples = np.empty(steps)
+    engaged = 0
+    max_sweeps = 0
+    for k in range(steps):
+        t0 = time.perf_counter_ns()
+        out = ctrl.step(poses)
+        samples[k] = time.perf_counter_ns() - t0
+        engaged += int(out.n_engaged.sum())
+        max_sweeps = max(max_sweeps, out.sweeps)
+        poses = poses + p.dt_s * np.stack((out.dxi[0], out.dxi[1], zeros))
+        poses[2] = np.arctan2(out.dxi[1], out.dxi[0])
+    us = samples / 1000.0
+    return {
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "engaged_pairs_per_step": engaged / steps,
+        "max_sweeps": float(max_sweeps),
+    }
