@@ -81,6 +81,30 @@ def _evaluate(
     return geos, rates, engaged, ok
 
 
+def _path_following(
+    psi_pf_rad: float,
+    memory: GuidanceMemory,
+    sigmas: tuple[float, ...],
+    rates: tuple[float, ...],
+    engaged: tuple[bool, ...],
+) -> GuidanceOutput:
+    """Path-following output; lambda and the situation are kept (they re-latch on entry)."""
+    mem = GuidanceMemory(Mode.PATH_FOLLOWING, memory.lam, -1, memory.situation)
+    return GuidanceOutput(
+        psi_pf_rad,
+        Mode.PATH_FOLLOWING,
+        -1,
+        memory.lam,
+        memory.situation,
+        sigmas,
+        rates,
+        engaged,
+        0.0,
+        True,
+        mem,
+    )
+
+
 def algorithm3(
     *,
     x_m: float,
@@ -108,20 +132,7 @@ def algorithm3(
     geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, (obstacle,))
     geo = geos[0]
     if ok:  # lines 5-8
-        mem = GuidanceMemory(Mode.PATH_FOLLOWING, memory.lam, -1, memory.situation)
-        return GuidanceOutput(
-            psi_pf_rad,
-            Mode.PATH_FOLLOWING,
-            -1,
-            memory.lam,
-            memory.situation,
-            (geo.distance_m,),
-            rates,
-            engaged,
-            0.0,
-            True,
-            mem,
-        )
+        return _path_following(psi_pf_rad, memory, (geo.distance_m,), rates, engaged)
     lam, situation = memory.lam, memory.situation
     if memory.last_mode is Mode.PATH_FOLLOWING:  # lines 10-11: choose and latch lambda
         lam, situation = _colregs_choice(x_m, y_m, psi_rad, speed, beta, obstacle, geo, params)
@@ -167,21 +178,8 @@ def algorithm4(
     speed, beta = math.hypot(u, sway_mps), math.atan2(sway_mps, u)
     geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, obstacles)
     sigmas = tuple(g.distance_m for g in geos)
-    if ok:
-        mem = GuidanceMemory(Mode.PATH_FOLLOWING, memory.lam, -1, memory.situation)
-        return GuidanceOutput(
-            psi_pf_rad,
-            Mode.PATH_FOLLOWING,
-            -1,
-            memory.lam,
-            memory.situation,
-            sigmas,
-            rates,
-            engaged,
-            0.0,
-            True,
-            mem,
-        )
+    if ok:  # lines 15-17
+        return _path_following(psi_pf_rad, memory, sigmas, rates, engaged)
     idx = [i for i, e in enumerate(engaged) if e]
     lam, situation = memory.lam, memory.situation
     if params.single_rule == "colregs" and len(idx) == 1:

@@ -11,6 +11,7 @@ chooses ``psi_des``; the controller and RK4 advance the vessel by ``dt``. The ru
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -212,39 +213,29 @@ class VesselLoop:
             gamma - math.atan(y_e / sc.lookahead_pf_m) - math.atan(v_g / u_des), _TWO_PI
         )
         virt = (_NAN, _NAN, _NAN)
+        considered: Sequence[ObstacleState] = obstacles
         if self.merge:
             merged = merge_engaged(x, y, obstacles, sticky=self._groups)
             self._groups = merged.members
-            out = algorithm4(
-                x_m=x,
-                y_m=y,
-                psi_rad=psi,
-                psi_pf_rad=psi_pf,
-                sway_mps=v_g,
-                obstacles=merged.obstacles,
-                memory=self.memory,
-                params=self.params,
-            )
-            active = out.active
-            if active >= 0:
-                members = merged.members[active]
-                if len(members) > 1:
-                    o = merged.obstacles[active]
-                    virt, active = (o.x_m, o.y_m, o.safe_radius_m), -2
-                else:
-                    active = members[0]
-        else:
-            out = algorithm4(
-                x_m=x,
-                y_m=y,
-                psi_rad=psi,
-                psi_pf_rad=psi_pf,
-                sway_mps=v_g,
-                obstacles=obstacles,
-                memory=self.memory,
-                params=self.params,
-            )
-            active = out.active
+            considered = merged.obstacles
+        out = algorithm4(
+            x_m=x,
+            y_m=y,
+            psi_rad=psi,
+            psi_pf_rad=psi_pf,
+            sway_mps=v_g,
+            obstacles=considered,
+            memory=self.memory,
+            params=self.params,
+        )
+        active = out.active
+        if self.merge and active >= 0:
+            members = merged.members[active]
+            if len(members) > 1:
+                o = merged.obstacles[active]
+                virt, active = (o.x_m, o.y_m, o.safe_radius_m), -2
+            else:
+                active = members[0]
         self.memory = out.memory
         psi_des = out.psi_des_rad
         if self.dynamic:
