@@ -46,3 +46,10 @@ def test_misspelled_key_is_rejected(capsys, tmp_path):
     assert "typo.toml" in err
     assert "descripton" in err
     assert "unknown key" in err
+
+
+def test_builtin_name_wins_over_a_directory_of_that_name(tmp_path, monkeypatch):
+    # A previous `setbased run NAME --out NAME` leaves a directory called NAME behind.
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / BUILTINS[0].name).mkdir()
+    assert load_scenario(BUILTINS[0].name).name == BUILTINS[0].name

@@ -85,12 +85,12 @@ def builtin_scenarios() -> list[BuiltinScenario]:
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
     """Map a built-in scenario name or a file path to a file path."""
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise UnknownScenarioError(str(name_or_path), "", "no such scenario file")
+    if candidate.is_file():
         return candidate
-    builtin = _builtin_dir() / f"{name_or_path}.toml"
-    if builtin.is_file():
+    if candidate.suffix == ".toml":
+        raise UnknownScenarioError(str(name_or_path), "", "no such scenario file")
+    builtin = _builtin_dir() / f"{candidate.name}.toml"
+    if candidate.name == str(name_or_path) and builtin.is_file():
         return builtin
     names = ", ".join(s.name for s in builtin_scenarios())
     raise UnknownScenarioError(
