@@ -68,7 +68,7 @@ def test_run_to_directory_writes_everything(tmp_path: Path) -> None:
     out = run_to_directory(scenario, tmp_path, animate=True)
     names = {p.name for p in out.files}
     assert {"metrics.json", "series.npz", "fig5_trajectory.png", "fig6_tasks.png"} <= names
-    assert "arm.gif" in names
+    assert "animation.gif" in names
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     for key in (
         "scenario",
@@ -84,4 +84,4 @@ def test_run_to_directory_writes_everything(tmp_path: Path) -> None:
         "converged",
     ):
         assert key in metrics
-    assert (tmp_path / "arm.gif").stat().st_size < 2_000_000
+    assert (tmp_path / "animation.gif").stat().st_size < 2_000_000

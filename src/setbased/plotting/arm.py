@@ -223,11 +223,11 @@ def _gif(result: ArmResult, out_dir: Path) -> Path:
         title.set_text(f"t = {result.time_s[i]:.1f} s, mode {int(result.mode[i])}")
         return arm_line, trail
 
-    return write_gif(fig, update, GIF_FRAMES, out_dir / "arm.gif", fps=12, dpi=70)
+    return write_gif(fig, update, GIF_FRAMES, out_dir / "animation.gif", fps=12, dpi=70)
 
 
 def write_figures(result: ArmResult, out_dir: Path, *, animate: bool) -> list[Path]:
-    """Write ``fig5_trajectory.png``, ``fig6_tasks.png`` and (animate) ``arm.gif``."""
+    """Write ``fig5_trajectory.png``, ``fig6_tasks.png`` and (animate) ``animation.gif``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [_fig5(result, out_dir), _fig6(result, out_dir)]
     if animate:
