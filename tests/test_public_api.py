@@ -6,7 +6,20 @@ import pytest
 
 import setbased
 
-MODULES = ["setbased", "setbased.core", "setbased.scenarios", "setbased.sim", "setbased.plotting"]
+MODULES = [
+    "setbased",
+    "setbased.core",
+    "setbased.arm",
+    "setbased.mobile",
+    "setbased.multiagent",
+    "setbased.platforms.arm",
+    "setbased.platforms.vessel",
+    "setbased.platforms.unicycle",
+    "setbased.scenarios",
+    "setbased.sim",
+    "setbased.plotting",
+    "setbased.bench",
+]
 
 
 def test_top_level_names():
@@ -47,3 +60,11 @@ def test_all_names_import(module_name):
 def test_errors_share_one_root():
     for name in ("InvalidParameterError", "UnsafeStartError", "InfeasibleError", "ScenarioError"):
         assert issubclass(getattr(setbased, name), setbased.SetbasedError)
+
+
+def test_subpackages_are_reachable_from_the_top_level():
+    model = setbased.arm.ur5()
+    assert model.forward_kinematics([0.0] * 6).shape == (4, 4)
+    assert setbased.mobile.StraightPath is not None
+    with pytest.raises(AttributeError):
+        _ = setbased.no_such_thing
