@@ -111,3 +111,15 @@ def test_auto_backend_falls_back_without_numba(monkeypatch: pytest.MonkeyPatch) 
     assert build_controller(scenario, backend="auto").backend == "fast"
     monkeypatch.setattr(controller_module, "numba_available", lambda: False)
     assert build_controller(scenario, backend="auto").backend == "reference"
+
+
+def test_scenario_backend_field_selects_the_kernel() -> None:
+    base = load_scenario("ur5-column")
+    controller = base.controller.model_copy(update={"backend": "auto"})
+    scenario = base.model_copy(update={"duration_s": 2.0, "controller": controller})
+    fast = simulate(scenario)
+    assert fast.backend == "fast"
+    reference = simulate(scenario, backend="reference")
+    assert reference.backend == "reference"
+    np.testing.assert_allclose(fast.q, reference.q, atol=1e-9)
+    np.testing.assert_array_equal(fast.mode, reference.mode)

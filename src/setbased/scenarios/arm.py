@@ -158,11 +158,17 @@ class JointLimitsConfig(StrictModel):
 
 
 class ControllerConfig(StrictModel):
-    """Solver options: damping mu, tangent-cone band epsilon, mode order."""
+    """Solver options: damping mu, tangent-cone band epsilon, mode order, backend.
+
+    ``backend``: ``"reference"`` (the core TaskStack, numpy), ``"fast"`` (the numba kernel;
+    needs ``setbased[fast]``) or ``"auto"`` (fast when numba is installed and the stack is one
+    the kernel implements). Both give the same numbers to rounding (tested).
+    """
 
     damping: Annotated[float, Field(ge=0.0)] = 1e-2
     band: Annotated[float, Field(ge=0.0)] = 5e-3
     mode_order: Literal["paper", "min-norm"] = "paper"
+    backend: Literal["reference", "fast", "auto"] = "reference"
 
 
 class ArmScenario(StrictModel):

@@ -91,19 +91,20 @@ class ArmResult:
 
 
 def simulate(
-    scenario: ArmScenario, *, progress: ProgressFn | None = None, backend: Backend = "reference"
+    scenario: ArmScenario, *, progress: ProgressFn | None = None, backend: Backend | None = None
 ) -> ArmResult:
     """Run an arm scenario for its fixed duration.
 
     Args:
         scenario: A validated :class:`ArmScenario`.
         progress: Called as ``progress(done, total)`` every 250 steps.
-        backend: Controller backend (``"reference"`` TaskStack, ``"fast"`` numba, ``"auto"``).
+        backend: Controller backend (``"reference"`` TaskStack, ``"fast"`` numba, ``"auto"``);
+            None uses the scenario's ``controller.backend``.
 
     Raises:
         UnsafeStartError: the start configuration violates a high-priority set-based task.
     """
-    controller = build_controller(scenario, backend=backend)
+    controller = build_controller(scenario, backend=backend or scenario.controller.backend)
     chain = controller.chain
     q = np.array(scenario.robot.start_q_rad, dtype=np.float64)
     try:
