@@ -122,6 +122,28 @@ def test_low_priority_set_task_blocks_tasks_below_it():
     assert abs(step.set_tasks[0].rate) < 1e-12
 
 
+def test_fast_approach_freezes_before_the_band():
+    # 0.05 m outside the band, closing at about 10 m/s: one 8 ms step would overshoot R_s.
+    sphere = SphereDistance("s", I3, np.array([1.0, 0.0, 0.0]), 0.5)
+    goal = LinearPosition(I3, np.array([2.0, 0.0, 0.01]), gain=7.0)
+    start = np.array([0.45, 0.0, 0.0])  # sigma = 0.55
+    plain = TaskStack([sphere, goal], 3, epsilon=0.001).step(start)
+    predicted = TaskStack([sphere, goal], 3, epsilon=0.001, dt_s=0.008).step(start)
+    assert plain.frozen == (False,)
+    assert predicted.frozen == (True,)
+    assert predicted.modes_tried == 2  # mode 1, then the late candidate's mode 2
+    assert abs(predicted.set_tasks[0].rate) < 1e-9
+
+
+def test_band_must_fit_inside_the_set():
+    with pytest.raises(InvalidParameterError, match="wider than twice"):
+        TaskStack(
+            [Coordinate("narrow", 0, 3, 0.0, 0.004), LinearPosition(I3, np.zeros(3))],
+            3,
+            epsilon=0.005,
+        )
+
+
 def test_stack_validation():
     with pytest.raises(InvalidParameterError, match="levels"):
         TaskStack([], 3)
@@ -167,4 +189,27 @@ def test_high_priority_set_task_that_starts_valid_stays_valid(n, seed, n_spheres
         step = stack.step(q)
         q = q + dt * step.q_dot
         worst = min(worst, *(s.value(q) - s.lower for s in spheres))
+    assert worst >= -1e-9
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), gain=st.floats(1.0, 60.0))
+def test_prediction_keeps_the_set_at_any_speed(seed, gain):
+    """Property: with the one-step prediction a tiny band (1e-4) suffices at high gains."""
+    rng = np.random.default_rng(seed)
+    n = 4
+    A = rng.normal(size=(3, n))
+    A /= np.linalg.norm(A, 2)
+    q = rng.normal(size=n)
+    p0 = A @ q
+    goal = p0 + rng.uniform(1.0, 2.0) * rng.normal(size=3) / 2.0
+    centre = 0.5 * (p0 + goal) + rng.uniform(-0.05, 0.05, size=3)
+    radius = 0.8 * float(np.linalg.norm(p0 - centre))
+    sphere = SphereDistance("s", A, centre, radius)
+    dt = 0.008
+    stack = TaskStack([sphere, LinearPosition(A, goal, gain=gain)], n, epsilon=1e-4, dt_s=dt)
+    worst = math.inf
+    for _ in range(300):
+        q = q + dt * stack.step(q).q_dot
+        worst = min(worst, sphere.value(q) - radius)
     assert worst >= -1e-9

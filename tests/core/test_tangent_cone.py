@@ -71,3 +71,18 @@ def test_array_version_matches_the_scalar_truth_table():
     got = in_tangent_cone_array(sigma, rate, lo, hi)
     want = [in_tangent_cone(*args) for args in zip(sigma, rate, lo, hi)]
     assert got.tolist() == want
+
+
+def test_discrete_prediction():
+    from setbased.core import in_tangent_cone_discrete
+
+    # dt = 0: the band test
+    assert in_tangent_cone_discrete(0.2, -1.0, 0.1, INF, 0.001, 0.0)
+    # fast enough to enter the band within one step: refused now, one step early
+    assert not in_tangent_cone_discrete(0.2, -20.0, 0.1, INF, 0.001, 0.008)
+    # the same speed moving away is fine
+    assert in_tangent_cone_discrete(0.2, 20.0, 0.1, INF, 0.001, 0.008)
+    # slow: the prediction stays outside the band
+    assert in_tangent_cone_discrete(0.2, -1.0, 0.1, INF, 0.001, 0.008)
+    # upper bounds too
+    assert not in_tangent_cone_discrete(0.9, 20.0, -INF, 1.0, 0.001, 0.008)

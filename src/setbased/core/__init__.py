@@ -15,6 +15,7 @@ from setbased.core.tangent_cone import (
     in_tangent_cone,
     in_tangent_cone_array,
     in_tangent_cone_band,
+    in_tangent_cone_discrete,
     near_bound,
 )
 from setbased.core.tasks import EqualityTask, SetBasedTask
@@ -32,6 +33,7 @@ __all__ = [
     "in_tangent_cone",
     "in_tangent_cone_array",
     "in_tangent_cone_band",
+    "in_tangent_cone_discrete",
     "mode_id",
     "near_bound",
     "nullspace_projector",

@@ -7,19 +7,23 @@ Each step the modes are tried in a fixed order (fewest frozen first, then priori
 the first whose every free set-based task passes the (discrete) tangent-cone test is used; the
 all-frozen mode is the fallback, and it always passes since it leaves no task free.
 
-Only a task within ``epsilon`` of a bound can fail the test (Algorithm 1, line 1), so only
-those *candidates* are ever frozen: the search visits at most 2^c modes for c candidates, and
-c is usually 0 or 1 however many set-based tasks the stack holds.
+Only a task within ``epsilon`` of a bound can fail the band test (Algorithm 1, line 1), so
+only those *candidates* are ever frozen: the search visits at most 2^c modes for c candidates,
+and c is usually 0 or 1 however many set-based tasks the stack holds. With a control period
+``dt_s`` the test also looks one step ahead (``sigma + sigma_dot dt``); a task the selected
+velocity would carry into the band becomes a candidate and the search is repeated, so fast
+approaches freeze in time and a frozen task that drifts just past the band is not released
+while it is still heading in.
 
-With one set-based task the search is exactly Algorithm 2: mode 1 (free, eq. (3)) if it passes
-the tangent cone, otherwise mode 2 (frozen, eq. (4)).
+With one set-based task, ``epsilon = 0`` and no prediction, the search is exactly Algorithm 2:
+mode 1 (free, eq. (3)) if it passes the tangent cone, otherwise mode 2 (frozen, eq. (4)).
 """
 
 from __future__ import annotations
 
 import enum
 import itertools
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
@@ -27,7 +31,7 @@ import numpy as np
 
 from setbased._validation import FloatArray, nonnegative_float
 from setbased.core.priority import PriorityLevel, solve_priority
-from setbased.core.tangent_cone import in_tangent_cone_band, near_bound
+from setbased.core.tangent_cone import in_tangent_cone_discrete, near_bound
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError
 
@@ -134,7 +138,11 @@ class TaskStack(Generic[S]):
         n: Number of degrees of freedom.
         damping: mu of the damped least-squares pseudo-inverse.
         epsilon: Band of the discrete tangent cone [task units]; see
-            :mod:`setbased.core.tangent_cone`.
+            :mod:`setbased.core.tangent_cone`. Every finite set must be wider than
+            ``2 epsilon``, else the shrunk set is empty and the task could never be enforced.
+        dt_s: Control period [s] for the one-step prediction of the discrete tangent cone
+            (a free task must not enter the band during the next step); ``None`` (or 0)
+            disables the prediction and leaves the plain band test.
         mode_order: :class:`ModeOrder` policy.
     """
 
@@ -145,6 +153,7 @@ class TaskStack(Generic[S]):
         *,
         damping: float = 1e-2,
         epsilon: float = 1e-3,
+        dt_s: float | None = None,
         mode_order: ModeOrder = ModeOrder.PAPER,
     ) -> None:
         if not levels:
@@ -161,9 +170,18 @@ class TaskStack(Generic[S]):
         self.n = int(n)
         self.damping = nonnegative_float("damping", damping)
         self.epsilon = nonnegative_float("epsilon", epsilon)
+        self.dt_s = 0.0 if dt_s is None else nonnegative_float("dt_s", dt_s)
         self.mode_order = ModeOrder(mode_order)
         self.set_tasks = tuple(t for t in levels if isinstance(t, SetBasedTask))
         self.equality_tasks = tuple(t for t in levels if isinstance(t, EqualityTask))
+        for task in self.set_tasks:
+            if task.upper - task.lower <= 2.0 * self.epsilon:
+                raise InvalidParameterError(
+                    f"{task.name}.upper",
+                    task.upper,
+                    f"the set [{task.lower}, {task.upper}] must be wider than twice the "
+                    f"tangent-cone band epsilon = {self.epsilon}",
+                )
         first_eq = (
             next(i for i, t in enumerate(levels) if isinstance(t, EqualityTask))
             if (self.equality_tasks)
@@ -212,6 +230,7 @@ class TaskStack(Generic[S]):
             self.n,
             damping=self.damping,
             epsilon=self.epsilon,
+            dt_s=self.dt_s,
             mode_order=self.mode_order,
         )
 
@@ -236,54 +255,36 @@ def solve_mode(ev: EvaluatedStack, frozen: Sequence[bool], n: int, *, damping: f
     return solve_priority(levels, n, damping=damping)
 
 
-def select_mode(
+def _search(
     ev: EvaluatedStack,
     n: int,
+    candidates: Sequence[int],
+    admissible: Callable[[int, FloatArray], bool],
+    solved: dict[tuple[bool, ...], FloatArray],
     *,
     damping: float,
-    epsilon: float,
-    mode_order: ModeOrder = ModeOrder.PAPER,
-) -> StackStep:
-    """Mode selection over the 2^c modes of the c candidate set-based tasks.
+    mode_order: ModeOrder,
+) -> tuple[tuple[tuple[bool, ...], FloatArray], bool]:
+    """Try the modes over ``candidates``; returns ((frozen, q_dot), last_resort).
 
-    Args:
-        ev: The evaluated stack.
-        n: Degrees of freedom.
-        damping: mu of the damped pseudo-inverse.
-        epsilon: Tangent-cone band.
-        mode_order: Selection policy.
+    ``solved`` caches each mode's velocity within one step (a repeated search after a late
+    candidate joins does not solve the same mode twice).
+
+    The last subset freezes every candidate: it has no free candidate left to fail, so the
+    search always ends with an admissible mode. It is the pruned equivalent of the paper's
+    all-frozen fallback (the non-candidates pass the tangent cone for any rate).
     """
     j = len(ev.set_values)
-    set_jac = [jac[0] for kind, jac in zip(ev.kinds, ev.jacobians) if kind == "set"]
-    candidates = [
-        k
-        for k in range(j)
-        if near_bound(ev.set_values[k], ev.set_lower[k], ev.set_upper[k], epsilon)
-    ]
-    # The last subset freezes every candidate: it has no free candidate left to fail, so the
-    # search always ends with an admissible mode. It is the pruned equivalent of the paper's
-    # all-frozen fallback (the non-candidates pass the tangent cone for any rate).
     subsets = list(candidate_modes(candidates))
     chosen: tuple[tuple[bool, ...], FloatArray] | None = None
     chosen_index = len(subsets) - 1
     best_norm = np.inf
-    tried = 0
     for index, subset in enumerate(subsets):
         frozen = tuple(k in subset for k in range(j))
-        q_dot = solve_mode(ev, frozen, n, damping=damping)
-        tried += 1
-        admissible = all(
-            in_tangent_cone_band(
-                ev.set_values[k],
-                float(set_jac[k] @ q_dot),
-                ev.set_lower[k],
-                ev.set_upper[k],
-                epsilon,
-            )
-            for k in candidates
-            if not frozen[k]
-        )
-        if not admissible:
+        if frozen not in solved:
+            solved[frozen] = solve_mode(ev, frozen, n, damping=damping)
+        q_dot = solved[frozen]
+        if not all(admissible(k, q_dot) for k in candidates if not frozen[k]):
             continue
         if mode_order is ModeOrder.PAPER:
             chosen, chosen_index = (frozen, q_dot), index
@@ -292,9 +293,64 @@ def select_mode(
         if norm < best_norm - 1e-15:
             best_norm = norm
             chosen, chosen_index = (frozen, q_dot), index
-    if chosen is None:  # pragma: no cover - unreachable, see the comment above
+    if chosen is None:  # pragma: no cover - unreachable, see the docstring
         raise RuntimeError("mode search found no admissible mode")
-    fallback = len(candidates) >= 2 and chosen_index == len(subsets) - 1
+    return chosen, chosen_index == len(subsets) - 1
+
+
+def select_mode(
+    ev: EvaluatedStack,
+    n: int,
+    *,
+    damping: float,
+    epsilon: float,
+    dt_s: float = 0.0,
+    mode_order: ModeOrder = ModeOrder.PAPER,
+) -> StackStep:
+    """Mode selection over the 2^c modes of the c candidate set-based tasks.
+
+    Candidates are the tasks within ``epsilon`` of a bound. With ``dt_s > 0`` a free task is
+    admissible only if both its value and its predicted next value ``sigma + sigma_dot dt``
+    pass the band test (:func:`~setbased.core.tangent_cone.in_tangent_cone_discrete`); a task
+    outside the candidate set that the selected velocity would carry into the band joins the
+    candidates and the search is repeated (at most once per task).
+
+    Args:
+        ev: The evaluated stack.
+        n: Degrees of freedom.
+        damping: mu of the damped pseudo-inverse.
+        epsilon: Tangent-cone band.
+        dt_s: Control period for the one-step prediction [s]; 0 disables it.
+        mode_order: Selection policy.
+    """
+    j = len(ev.set_values)
+    set_jac = [jac[0] for kind, jac in zip(ev.kinds, ev.jacobians) if kind == "set"]
+
+    def admissible(k: int, q_dot: FloatArray) -> bool:
+        return in_tangent_cone_discrete(
+            ev.set_values[k],
+            float(set_jac[k] @ q_dot),
+            ev.set_lower[k],
+            ev.set_upper[k],
+            epsilon,
+            dt_s,
+        )
+
+    candidates = [
+        k
+        for k in range(j)
+        if near_bound(ev.set_values[k], ev.set_lower[k], ev.set_upper[k], epsilon)
+    ]
+    solved: dict[tuple[bool, ...], FloatArray] = {}
+    while True:
+        chosen, last_resort = _search(
+            ev, n, candidates, admissible, solved, damping=damping, mode_order=mode_order
+        )
+        late = [k for k in range(j) if k not in candidates and not admissible(k, chosen[1])]
+        if not late:
+            break
+        candidates = sorted(candidates + late)
+    fallback = len(candidates) >= 2 and last_resort
     frozen, q_dot = chosen
     statuses = tuple(
         SetTaskStatus(
@@ -312,7 +368,7 @@ def select_mode(
         frozen=frozen,
         mode=mode_id(frozen),
         fallback=fallback,
-        modes_tried=tried,
+        modes_tried=len(solved),
         set_tasks=statuses,
         equality_errors=ev.equality_errors,
     )

@@ -23,7 +23,13 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["in_tangent_cone", "in_tangent_cone_array", "in_tangent_cone_band", "near_bound"]
+__all__ = [
+    "in_tangent_cone",
+    "in_tangent_cone_array",
+    "in_tangent_cone_band",
+    "in_tangent_cone_discrete",
+    "near_bound",
+]
 
 
 def in_tangent_cone(sigma: float, sigma_dot: float, sigma_min: float, sigma_max: float) -> bool:
@@ -56,6 +62,30 @@ def in_tangent_cone_band(
     lo = sigma_min + epsilon if math.isfinite(sigma_min) else sigma_min
     hi = sigma_max - epsilon if math.isfinite(sigma_max) else sigma_max
     return in_tangent_cone(sigma, sigma_dot, lo, hi)
+
+
+def in_tangent_cone_discrete(
+    sigma: float,
+    sigma_dot: float,
+    sigma_min: float,
+    sigma_max: float,
+    epsilon: float,
+    dt_s: float,
+) -> bool:
+    """Band test on the current value and on the one-step prediction ``sigma + sigma_dot dt``.
+
+    With ``dt_s = 0`` it is :func:`in_tangent_cone_band`.
+
+    Args:
+        sigma: Task value.
+        sigma_dot: Task rate under the candidate velocity.
+        sigma_min, sigma_max: Valid set.
+        epsilon: Band inside each finite bound (>= 0).
+        dt_s: Control period [s] (>= 0).
+    """
+    return in_tangent_cone_band(
+        sigma, sigma_dot, sigma_min, sigma_max, epsilon
+    ) and in_tangent_cone_band(sigma + sigma_dot * dt_s, sigma_dot, sigma_min, sigma_max, epsilon)
 
 
 def near_bound(sigma: float, sigma_min: float, sigma_max: float, epsilon: float) -> bool:
