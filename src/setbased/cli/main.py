@@ -33,8 +33,10 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from setbased.scenarios import load_scenario
+    from setbased.sim import check_scenario
 
     scenario = load_scenario(args.scenario)
+    check_scenario(scenario)
     print(f"{args.scenario}: valid {scenario.platform} scenario '{scenario.name}'")
     return 0
 

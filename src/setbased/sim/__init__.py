@@ -1,11 +1,18 @@
 """The closed loop: platform simulations, preallocated results, metrics."""
 
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
-from setbased.sim.runner import PLATFORM_MODULES, RunOutput, run_to_directory, simulate
+from setbased.sim.runner import (
+    PLATFORM_MODULES,
+    RunOutput,
+    check_scenario,
+    run_to_directory,
+    simulate,
+)
 
 __all__ = [
     "PLATFORM_MODULES",
     "RunOutput",
+    "check_scenario",
     "count_below",
     "count_mode_switches",
     "run_to_directory",

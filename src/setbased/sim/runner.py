@@ -7,6 +7,8 @@ functions, so the CLI and this runner never need to know which robot they are dr
 * ``setbased.sim.<platform>.compute_metrics(result) -> dict`` (JSON-ready, common keys first)
 * ``setbased.sim.<platform>.save_series(result, out_dir) -> list[Path]``
 * ``setbased.plotting.<platform>.write_figures(result, out_dir, *, animate) -> list[Path]``
+* optionally ``setbased.sim.<platform>.check(scenario) -> None``: the checks ``simulate``
+  makes before its first step (a start inside an obstacle's safe set, ...), without running.
 """
 
 from __future__ import annotations
@@ -21,7 +23,14 @@ from typing import Any
 from setbased.errors import InvalidParameterError
 from setbased.sim.metrics import write_metrics_json
 
-__all__ = ["PLATFORM_MODULES", "ProgressFn", "RunOutput", "run_to_directory", "simulate"]
+__all__ = [
+    "PLATFORM_MODULES",
+    "ProgressFn",
+    "RunOutput",
+    "check_scenario",
+    "run_to_directory",
+    "simulate",
+]
 
 #: Called as ``progress(done_steps, total_steps)`` during a run.
 ProgressFn = Callable[[int, int], None]
@@ -49,6 +58,18 @@ def _modules(scenario: Any) -> tuple[ModuleType, ModuleType]:
         raise InvalidParameterError("scenario.platform", platform, "is not a known platform")
     sim_name, plot_name = PLATFORM_MODULES[platform]
     return importlib.import_module(sim_name), importlib.import_module(plot_name)
+
+
+def check_scenario(scenario: Any) -> None:
+    """Run the platform's pre-simulation checks (what ``simulate`` would reject at start).
+
+    Raises:
+        SetbasedError: the same errors ``simulate`` raises before its first step.
+    """
+    sim, _ = _modules(scenario)
+    check = getattr(sim, "check", None)
+    if check is not None:
+        check(scenario)
 
 
 def simulate(scenario: Any, *, progress: ProgressFn | None = None) -> Any:
