@@ -29,14 +29,15 @@ def main() -> None:
     wrist = SphereTask([0.33, 0.10, 0.10], radius_m=0.15, point=LinkPoint(3), name="wrist")
     limit = JointLimitTask(3, lower_rad=-np.pi, upper_rad=np.radians(42.0))
     goal = PositionFovTask([0.55, 0.40, 0.30], [1, 0, 0], gain=0.8)
+    dt_s = 1.0 / 125.0  # the UR5's 125 Hz
     controller = ArmController(
         robot,
         [post, wrist, limit, goal],  # set-based tasks above the equality task: guaranteed
         band=0.005,
-        speed_limits_rps=UR5_JOINT_SPEED_LIMITS_RPS,
+        dt_s=dt_s,  # one-step prediction of the tangent cone: freeze before the band is crossed
+        speed_limits_rps=UR5_JOINT_SPEED_LIMITS_RPS,  # the default; None turns saturation off
         backend="auto",  # numba kernel when installed, the reference TaskStack otherwise
     )
-    dt_s = 1.0 / 125.0
     closest = np.inf
     modes = set()
     for _ in range(int(12.0 / dt_s)):

@@ -54,6 +54,15 @@ def test_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_bench_reports_figures() -> None:
     out = run_bench("ur5-column", steps=300)
-    for key in ("median_us", "p99_us", "steps", "backend", "reference_median_us"):
+    for key in (
+        "median_us",
+        "p99_us",
+        "steps",
+        "backend",
+        "reference_median_us",
+        "controller_median_us",
+        "controller_p99_us",
+    ):
         assert key in out
     assert out["median_us"] > 0.0
+    assert out["controller_median_us"] > 0.0

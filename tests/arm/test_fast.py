@@ -51,26 +51,31 @@ def test_fast_simulation_matches_reference(name: str, column_run: ArmResult) -> 
     np.testing.assert_allclose(fast.equality_error, reference.equality_error, atol=1e-9)
 
 
+@pytest.mark.parametrize("dt_s", [0.0, 1.0 / 125.0])
 def test_fast_step_matches_reference_at_random_states(
-    robot: DHChain, rng: np.random.Generator
+    robot: DHChain, rng: np.random.Generator, dt_s: float
 ) -> None:
     """Random configurations and obstacles placed right at the boundary so that several
     set-based tasks are candidates and multi-task modes (and the fallback) occur. Five set
     tasks on six joints: even the all-frozen mode leaves a non-zero q_dot, so no mode decision
-    rests on the sign of a rounding error."""
+    rests on the sign of a rounding error. With the one-step prediction (dt_s > 0), gains up
+    to 20/s and gaps up to 3 cm outside the band make tasks join the candidates late (frozen
+    although not within the band at the start of the step) and the search repeat."""
     seen_modes: set[int] = set()
-    for _ in range(60):
+    late = 0
+    for _ in range(80):
         q = rng.uniform(-math.pi, math.pi, 6)
         state = ArmState.compute(robot, q)
         tasks = []
+        far = 0.03 if dt_s > 0.0 else 0.004
         for j, link in enumerate((6, 3)):
             p = state.point_position(LinkPoint(link))
             direction = rng.normal(size=3)
             direction /= np.linalg.norm(direction)
-            dist = 0.1 + rng.uniform(-0.002, 0.004)
+            dist = 0.1 + rng.uniform(-0.002, far)
             point = LinkPoint(link)
             tasks.append(SphereTask(p + dist * direction, radius_m=0.1, point=point, name=f"s{j}"))
-        gap = 0.1 + rng.uniform(-0.002, 0.004, 2)
+        gap = 0.1 + rng.uniform(-0.002, far, 2)
         tasks.append(
             ColumnTask(state.ee_position + np.array([gap[0], 0, 0]), [0, 0, 1], radius_m=0.1)
         )
@@ -80,8 +85,9 @@ def test_fast_step_matches_reference_at_random_states(
             )
         )
         tasks.append(JointLimitTask(1, lower_rad=q[1] - 0.001, upper_rad=q[1] + 1.0))
-        eq = PositionFovTask(rng.uniform(-0.5, 0.5, 3), rng.normal(size=3), gain=0.4)
-        stack = TaskStack([*tasks, eq], 6, damping=0.01, epsilon=0.005)
+        gain = rng.uniform(0.4, 20.0) if dt_s > 0.0 else 0.4
+        eq = PositionFovTask(rng.uniform(-0.5, 0.5, 3), rng.normal(size=3), gain=gain)
+        stack = TaskStack([*tasks, eq], 6, damping=0.01, epsilon=0.005, dt_s=dt_s)
         ref = stack.step(state)
         fast = FastArmStep(robot, stack)
         fast.step_inplace(q)
@@ -90,8 +96,30 @@ def test_fast_step_matches_reference_at_random_states(
         assert fast.modes_tried == ref.modes_tried
         np.testing.assert_allclose(fast.q_dot, ref.q_dot, atol=1e-9, rtol=1e-9)
         np.testing.assert_allclose(fast.values, [s.value for s in ref.set_tasks], atol=1e-12)
+        np.testing.assert_allclose(fast.rates, [s.rate for s in ref.set_tasks], atol=1e-9)
         seen_modes.add(ref.mode)
+        late += any(s.frozen and s.lower + 0.005 < s.value < s.upper - 0.005 for s in ref.set_tasks)
     assert len(seen_modes) > 5  # several multi-task modes were exercised
+    if dt_s > 0.0:
+        assert late >= 3  # late candidates (frozen outside the band) were exercised
+
+
+def test_fast_path_reads_the_prediction_period(robot: DHChain) -> None:
+    """A column 12 mm away approached at 10/s: the band test alone leaves it free, the
+    one-step prediction freezes it; the kernel follows the stack's dt_s."""
+    q = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
+    ee = ArmState.compute(robot, q).ee_position
+    column = ColumnTask(ee + np.array([0.0, 0.112, 0.0]), [0, 0, 1], radius_m=0.1)
+    eq = PositionFovTask([0.55, 0.40, 0.30], [1, 0, 0], gain=10.0)
+    modes = []
+    for dt_s in (None, 1.0 / 125.0):
+        stack = TaskStack([column, eq], 6, damping=0.01, epsilon=0.005, dt_s=dt_s)
+        fast = FastArmStep(robot, stack)
+        fast.step_inplace(q)
+        ref = stack.step(ArmState.compute(robot, q))
+        assert (fast.mode, fast.modes_tried) == (ref.mode, ref.modes_tried)
+        modes.append(fast.mode)
+    assert modes == [1, 2]
 
 
 def test_unsupported_stacks_are_refused(robot: DHChain) -> None:
@@ -123,3 +151,10 @@ def test_scenario_backend_field_selects_the_kernel() -> None:
     assert reference.backend == "reference"
     np.testing.assert_allclose(fast.q, reference.q, atol=1e-9)
     np.testing.assert_array_equal(fast.mode, reference.mode)
+
+
+def test_fast_controller_rejects_bad_joint_angles() -> None:
+    controller = build_controller(load_scenario("ur5-column"), backend="fast")
+    for bad in ([0.0, float("nan"), 0, 0, 0, 0], [0.0] * 5, ["a"] * 6):
+        with pytest.raises(InvalidParameterError, match=r"^q:"):
+            controller.step(bad)

@@ -1,79 +1,87 @@
 """Property: a high-priority set-based task that starts valid stays valid (up to tolerance).
 
-The documented tolerance: the discrete tangent cone freezes a task within the band epsilon of
-its bound, so the task can only cross the bound by the second-order drift of one sample of a
-frozen motion, far below 1 mm at 125 Hz with the UR5's speed limits.
+The obstacle (a sphere or an infinite column of radius 10 cm) is put on the straight path
+from the end effector to the goal, a few centimetres ahead, so that every example reaches the
+boundary and freezes; the gain ranges from the paper's 0.4/s to 20/s, where one 8 ms step
+moves the end effector further than the 5 mm band and only the one-step prediction of the
+discrete tangent cone (``dt_s``) freezes the task in time.
+
+The documented tolerance: the task can cross its bound only by the second-order drift of one
+sample (the prediction is linear), far below 1 mm at 125 Hz with the UR5's speed limits.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from setbased.arm import (
-    UR5_JOINT_SPEED_LIMITS_RPS,
-    ArmController,
-    ArmState,
-    ColumnTask,
-    LinkPoint,
-    PositionFovTask,
-    SphereTask,
-    ur5,
-)
+from setbased.arm import ArmController, ArmState, ColumnTask, PositionFovTask, SphereTask, ur5
+
+from .conftest import Q0
 
 TOLERANCE_M = 1e-3
+RADIUS_M = 0.1
 ROBOT = ur5()
 DT_S = 1.0 / 125.0
+STEPS = 150
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    out: np.ndarray = v / np.linalg.norm(v)
+    return out
 
 
 @settings(
     max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None
 )
 @given(
-    q0=st.lists(st.floats(-math.pi, math.pi), min_size=6, max_size=6),
-    goal=st.lists(st.floats(-0.6, 0.6), min_size=3, max_size=3),
-    offset=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
-    distance=st.floats(0.12, 0.3),
+    dq=st.lists(st.floats(-0.4, 0.4), min_size=6, max_size=6),
+    heading=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
+    side=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
+    gap_m=st.floats(0.01, 0.05),
+    miss_m=st.floats(0.0, 0.04),
+    beyond_m=st.floats(0.02, 0.2),
+    gain_per_s=st.one_of(st.floats(0.4, 2.0), st.floats(2.0, 20.0)),
     column=st.booleans(),
-    link=st.sampled_from([6, 4, 3]),
 )
 def test_high_priority_set_task_stays_valid(
-    q0: list[float],
-    goal: list[float],
-    offset: list[float],
-    distance: float,
+    dq: list[float],
+    heading: list[float],
+    side: list[float],
+    gap_m: float,
+    miss_m: float,
+    beyond_m: float,
+    gain_per_s: float,
     column: bool,
-    link: int,
 ) -> None:
-    q = np.array(q0)
-    state = ArmState.compute(ROBOT, q)
-    point = LinkPoint(link)
-    p = state.point_position(point)
-    direction = np.array(offset) + np.array([1e-3, 0.0, 0.0])
-    direction /= np.linalg.norm(direction)
-    # Place the obstacle between the watched point and the goal side, start outside R_s.
-    radius = 0.1
+    q = Q0 + np.array(dq)
+    p = ArmState.compute(ROBOT, q).ee_position
+    u = _unit(np.array(heading) + np.array([1e-3, 0.0, 0.0]))  # straight path p -> goal
+    lateral = np.array(side) + np.array([0.0, 1e-3, 1e-3])
+    lateral = _unit(lateral - (lateral @ u) * u)  # a sideways miss, so no exact saddle
+    ahead = RADIUS_M + gap_m
+    goal = p + (ahead + RADIUS_M + beyond_m) * u  # past the obstacle, outside it
+    centre = p + ahead * u + miss_m * lateral
+    obstacle: ColumnTask | SphereTask
     if column:
-        helper = [0.0, 0.0, 1.0] if abs(direction[2]) < 0.9 else [1.0, 0.0, 0.0]
-        axis = np.cross(direction, helper)
-        axis /= np.linalg.norm(axis)  # perpendicular to direction: the gap is `distance`
-        obstacle: ColumnTask | SphereTask = ColumnTask(
-            p + distance * direction, axis, radius_m=radius, point=point
-        )
+        axis = np.cross(u, lateral)  # perpendicular to the path: the column blocks it
+        obstacle = ColumnTask(centre, axis, radius_m=RADIUS_M)
     else:
-        obstacle = SphereTask(p + distance * direction, radius_m=radius, point=point)
-    assume(obstacle.value(state) >= radius)
+        obstacle = SphereTask(centre, radius_m=RADIUS_M)
+    assume(obstacle.value(ArmState.compute(ROBOT, q)) > RADIUS_M + 0.005)
     controller = ArmController(
         ROBOT,
-        [obstacle, PositionFovTask(goal, [1, 0, 0], gain=0.8)],
+        [obstacle, PositionFovTask(goal, [1, 0, 0], gain=gain_per_s)],
         band=5e-3,
-        speed_limits_rps=UR5_JOINT_SPEED_LIMITS_RPS,
+        dt_s=DT_S,  # speed limits: the UR5's pi rad/s (the default)
     )
     lowest = np.inf
-    for _ in range(150):
-        q = q + controller.step(q).q_dot * DT_S
+    frozen_steps = 0
+    for _ in range(STEPS):
+        step = controller.step(q)
+        frozen_steps += int(step.frozen[0])
+        q = q + step.q_dot * DT_S
         lowest = min(lowest, obstacle.value(ArmState.compute(ROBOT, q)))
-    assert lowest >= radius - TOLERANCE_M
+    assert frozen_steps >= 1  # the boundary was reached
+    assert lowest >= RADIUS_M - TOLERANCE_M

@@ -38,8 +38,12 @@ def test_distance_held_at_radius_while_frozen(column_run: ArmResult) -> None:
     frozen = column_run.frozen[:, 0]
     dist = column_run.set_values[frozen, 0]
     band = column_run.scenario.controller.band
+    # The prediction freezes the task up to one step's travel (|sigma_dot| dt, under 3 mm
+    # here) before it reaches the band.
+    step_m = np.max(np.abs(column_run.set_rates[:, 0])) * column_run.scenario.dt_s
+    assert step_m < 3e-3
     assert np.all(dist >= 0.10 - 1e-3)
-    assert np.all(dist <= 0.10 + band + 1e-3)  # circling on the boundary, not leaving it
+    assert np.all(dist <= 0.10 + band + step_m + 1e-4)  # circling on the boundary
     assert np.all(np.abs(column_run.set_rates[frozen, 0]) < 1e-9)  # eq. (4): zero rate
 
 

@@ -5,7 +5,10 @@ Section 4.2 (eq. (15)-(23)); any number of high-priority set-based tasks (sphere
 infinite column eq. (10)-(13), capsule, joint limit). Mode selection is the same as
 :func:`setbased.core.stack.select_mode` with the paper's order: prune tasks not near a bound,
 try the subsets of the candidates fewest-frozen first (itertools.combinations order) and take
-the first admissible one (the last subset, every candidate frozen, always is). Needs numba.
+the first admissible one (the last subset, every candidate frozen, always is); with a period
+dt > 0 the test includes the one-step prediction, a task the chosen velocity would carry into
+the band joins the candidates and the search repeats, and ``modes_tried`` counts the distinct
+modes solved in the step. Needs numba.
 """
 
 from __future__ import annotations
@@ -163,6 +166,25 @@ def in_cone_band(sigma: float, rate: float, lo: float, hi: float, eps: float) ->
 
 
 @_jit
+def in_cone_discrete(
+    sigma: float, rate: float, lo: float, hi: float, eps: float, dt: float
+) -> bool:
+    """:func:`in_cone_band` on sigma and on the one-step prediction sigma + rate dt."""
+    return in_cone_band(sigma, rate, lo, hi, eps) and in_cone_band(
+        sigma + rate * dt, rate, lo, hi, eps
+    )
+
+
+@_jit
+def _rate(set_jac: FloatArray, k: int, q_dot: FloatArray) -> float:
+    """Rate J_k q_dot of set task k."""
+    s = 0.0
+    for i in range(q_dot.shape[0]):
+        s += set_jac[k, i] * q_dot[i]
+    return s
+
+
+@_jit
 def set_task_row(
     frames: FloatArray,
     q: FloatArray,
@@ -235,18 +257,24 @@ def arm_step(
     geom: FloatArray,
     damping: float,
     band: float,
+    dt: float,
     out_qdot: FloatArray,
     out_values: FloatArray,
     out_rates: FloatArray,
     out_frozen: Any,
     out_error: FloatArray,
 ) -> tuple[int, bool, int]:
-    """One controller step; returns (mode, fallback, modes_tried).
+    """One controller step; returns (mode, fallback, modes_tried), or (0, False, 0) when q
+    holds a NaN or an infinite value (nothing is written then).
 
     eq_params = (goal(3), nu_des(3), fov_epsilon); kinds (k, 2) = (kind, link or joint);
-    geom (k, 12) as in :func:`set_task_row`. Outputs are written in place.
+    geom (k, 12) as in :func:`set_task_row`; dt is the one-step prediction period [s] (0 turns
+    it off). modes_tried counts the distinct modes solved. Outputs are written in place.
     """
     n = q.shape[0]
+    for i in range(n):
+        if not math.isfinite(q[i]):
+            return 0, False, 0
     k_tasks = kinds.shape[0]
     frames = np.empty((n + 1, 4, 4))
     forward_frames(q, dh, frames)
@@ -274,61 +302,104 @@ def arm_step(
     if np.any(ref != 0.0):
         damped_solve(jac, ref, damping, u)
     set_jac = np.empty((k_tasks, n))
-    cand = np.empty(k_tasks, dtype=np.int64)
-    c = 0
+    is_cand = np.zeros(k_tasks, dtype=np.bool_)
     for k in range(k_tasks):
         out_values[k] = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, set_jac[k])
-        if not (geom[k, 10] + band < out_values[k] < geom[k, 11] - band):
-            cand[c] = k
-            c += 1
-    tried = 0
-    found = False
+        if not (geom[k, 10] + band < out_values[k] < geom[k, 11] - band):  # near_bound
+            is_cand[k] = True
+    cand = np.empty(k_tasks, dtype=np.int64)
+    idx = np.empty(max(k_tasks, 1), dtype=np.int64)
+    solved = np.empty(16, dtype=np.int64)  # bit masks of the modes solved this step
+    n_solved = 0
+    c = 0
     chosen_size = 0
-    idx = np.empty(max(c, 1), dtype=np.int64)
-    for size in range(c + 1):
-        for j in range(size):  # first combination of this size
-            idx[j] = j
-        while True:
-            for k in range(k_tasks):
-                out_frozen[k] = False
-            for j in range(size):
-                out_frozen[cand[idx[j]]] = True
-            project_out(u, set_jac, out_frozen, out_qdot)
-            tried += 1
-            ok = True
-            for j in range(c):
-                k = cand[j]
-                if out_frozen[k]:
-                    continue
-                rate = 0.0
-                for i in range(n):
-                    rate += set_jac[k, i] * out_qdot[i]
-                if not in_cone_band(out_values[k], rate, geom[k, 10], geom[k, 11], band):
-                    ok = False
+    while True:
+        c = 0
+        for k in range(k_tasks):  # candidates in stack order, as sorted() in the core
+            if is_cand[k]:
+                cand[c] = k
+                c += 1
+        found = False
+        for size in range(c + 1):
+            for j in range(size):  # first combination of this size
+                idx[j] = j
+            while True:
+                mask = 0
+                for k in range(k_tasks):
+                    out_frozen[k] = False
+                for j in range(size):
+                    out_frozen[cand[idx[j]]] = True
+                    mask |= 1 << cand[idx[j]]
+                project_out(u, set_jac, out_frozen, out_qdot)
+                seen = False
+                for s in range(n_solved):
+                    if solved[s] == mask:
+                        seen = True
+                        break
+                if not seen:
+                    if n_solved == solved.shape[0]:
+                        grown = np.empty(2 * n_solved, dtype=np.int64)
+                        grown[:n_solved] = solved
+                        solved = grown
+                    solved[n_solved] = mask
+                    n_solved += 1
+                ok = True
+                for j in range(c):
+                    k = cand[j]
+                    if out_frozen[k]:
+                        continue
+                    if not in_cone_discrete(
+                        out_values[k],
+                        _rate(set_jac, k, out_qdot),
+                        geom[k, 10],
+                        geom[k, 11],
+                        band,
+                        dt,
+                    ):
+                        ok = False
+                        break
+                if ok:
+                    found = True
+                    chosen_size = size
                     break
-            if ok:
-                found = True
-                chosen_size = size
+                pos = size - 1  # next combination in itertools order
+                while pos >= 0 and idx[pos] == pos + c - size:
+                    pos -= 1
+                if pos < 0:
+                    break
+                idx[pos] += 1
+                for j in range(pos + 1, size):
+                    idx[j] = idx[j - 1] + 1
+            if found:
                 break
-            pos = size - 1  # next combination in itertools order
-            while pos >= 0 and idx[pos] == pos + c - size:
-                pos -= 1
-            if pos < 0:
-                break
-            idx[pos] += 1
-            for j in range(pos + 1, size):
-                idx[j] = idx[j - 1] + 1
-        if found:
+        # The last subset freezes every candidate and is always admissible (no free
+        # candidate left to fail), so each search ends. A task outside the candidates that
+        # the chosen velocity would carry into the band joins them, and the search repeats.
+        late = False
+        for k in range(k_tasks):
+            if not is_cand[k] and not in_cone_discrete(
+                out_values[k], _rate(set_jac, k, out_qdot), geom[k, 10], geom[k, 11], band, dt
+            ):
+                is_cand[k] = True
+                late = True
+        if not late:
             break
-    # The last subset freezes every candidate and is always admissible (no free candidate
-    # left to fail), so the search always ends; "fallback" means that last subset was used.
+    # "fallback": two or more candidates and the last subset (all of them frozen) was used.
     fallback = c >= 2 and chosen_size == c
     mode = 1
     for k in range(k_tasks):
         if out_frozen[k]:
             mode += 1 << k
-        rate = 0.0
-        for i in range(n):
-            rate += set_jac[k, i] * out_qdot[i]
-        out_rates[k] = rate
-    return mode, fallback, tried
+        out_rates[k] = _rate(set_jac, k, out_qdot)
+    return mode, fallback, n_solved
+
+
+@_jit
+def saturation_scale(q_dot: FloatArray, limits: FloatArray) -> float:
+    """Factor in (0, 1] that brings every |q_dot_i| within limits_i (1 when none exceeds)."""
+    ratio = 0.0
+    for i in range(q_dot.shape[0]):
+        r = abs(q_dot[i]) / limits[i]
+        if r > ratio:
+            ratio = r
+    return 1.0 / ratio if ratio > 1.0 else 1.0

@@ -1,7 +1,9 @@
 """The arm's kinematic controller: a task stack, a backend and joint-speed saturation.
 
 ``ArmController.step(q)`` evaluates the stack at q (one forward kinematics), selects the mode,
-and scales the resulting q_dot to the joint-speed limits. The ``"reference"`` backend is the
+and scales the resulting q_dot to the joint-speed limits (pi rad/s per joint, the UR5's, unless
+given; ``speed_limits_rps=None`` turns saturation off). The recorded set-task rates are those of
+the velocity actually applied (after saturation). The ``"reference"`` backend is the
 platform-independent :class:`~setbased.core.stack.TaskStack`; ``"fast"`` is the numba kernel
 of :mod:`setbased.arm.fast` (same numbers to rounding); ``"auto"`` uses the fast path when
 numba is installed and the stack is one the kernel implements.
@@ -22,15 +24,19 @@ from setbased.arm.dh import DHChain
 from setbased.arm.fast import FastArmStep, numba_available, supports
 from setbased.arm.kinematics import ArmState
 from setbased.arm.saturation import saturate_joint_speed
+from setbased.arm.ur5 import UR5_JOINT_SPEED_LIMITS_RPS
 from setbased.core.stack import ModeOrder, TaskStack
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError, SetbasedError, UnsafeStartError
 
-__all__ = ["ArmController", "ArmStep", "Backend"]
+__all__ = ["DEFAULT_SPEED_LIMIT_RPS", "ArmController", "ArmStep", "Backend"]
 
 log = logging.getLogger(__name__)
 
 Backend = Literal["reference", "fast", "auto"]
+
+#: Joint speed limit applied to every joint when none is given [rad/s] (the UR5's pi rad/s).
+DEFAULT_SPEED_LIMIT_RPS = float(UR5_JOINT_SPEED_LIMITS_RPS[0])
 
 
 @dataclass(frozen=True)
@@ -43,7 +49,7 @@ class ArmStep:
         mode: Mode number (1 = all set-based tasks free; see :func:`setbased.core.mode_id`).
         frozen: Frozen flag per set-based task, shape (k,).
         set_values: sigma of each set-based task, shape (k,).
-        set_rates: J sigma q_dot before saturation, shape (k,).
+        set_rates: J sigma q_dot of the saturated (applied) q_dot, shape (k,).
         equality_error: sigma_tilde of the equality tasks, concatenated, shape (m,).
         fallback: True when the all-frozen fallback was used (see ``StackStep.fallback``).
     """
@@ -65,9 +71,15 @@ class ArmController:
         chain: The manipulator.
         levels: Equality and set-based tasks over :class:`ArmState`, highest priority first.
         damping: mu of the damped pseudo-inverse.
-        band: Tangent-cone band epsilon [task units].
+        band: Tangent-cone band epsilon [task units]; every finite set must be wider than
+            ``2 band``.
+        dt_s: Control period [s] of the tangent cone's one-step prediction (see
+            :class:`~setbased.core.stack.TaskStack`); None (or 0) disables it. A closed loop
+            at rate f should pass ``1 / f``.
         mode_order: Mode selection policy.
-        speed_limits_rps: Joint speed limits [rad/s], shape (n,); None disables saturation.
+        speed_limits_rps: Joint speed limits [rad/s], shape (n,) or one value for every
+            joint; ``"default"`` is :data:`DEFAULT_SPEED_LIMIT_RPS` (the UR5's pi rad/s) for
+            every joint; ``None`` disables saturation.
         backend: ``"reference"``, ``"fast"`` or ``"auto"``.
 
     Raises:
@@ -82,19 +94,38 @@ class ArmController:
         *,
         damping: float = 1e-2,
         band: float = 5e-3,
+        dt_s: float | None = None,
         mode_order: ModeOrder | str = ModeOrder.PAPER,
-        speed_limits_rps: ArrayLike | None = None,
+        speed_limits_rps: ArrayLike | Literal["default"] | None = "default",
         backend: Backend = "reference",
     ) -> None:
         self.chain = chain
         self.stack: TaskStack[ArmState] = TaskStack(
-            levels, chain.n, damping=damping, epsilon=band, mode_order=ModeOrder(mode_order)
+            levels,
+            chain.n,
+            damping=damping,
+            epsilon=band,
+            dt_s=dt_s,
+            mode_order=ModeOrder(mode_order),
         )
-        self.speed_limits_rps = (
-            None
-            if speed_limits_rps is None
-            else finite_array("speed_limits_rps", speed_limits_rps, (chain.n,))
-        )
+        self.speed_limits_rps: FloatArray | None = None
+        if isinstance(speed_limits_rps, str):
+            if speed_limits_rps != "default":
+                raise InvalidParameterError(
+                    "speed_limits_rps", speed_limits_rps, "must be limits, 'default' or None"
+                )
+            self.speed_limits_rps = np.full(chain.n, DEFAULT_SPEED_LIMIT_RPS)
+        elif speed_limits_rps is not None:
+            limits = finite_array("speed_limits_rps", speed_limits_rps)
+            if limits.ndim == 0:
+                limits = np.full(chain.n, float(limits))
+            if limits.shape != (chain.n,) or np.any(limits <= 0.0):
+                raise InvalidParameterError(
+                    "speed_limits_rps",
+                    speed_limits_rps,
+                    f"must be one positive value or {chain.n} positive values",
+                )
+            self.speed_limits_rps = limits
         if backend not in ("reference", "fast", "auto"):
             raise InvalidParameterError("backend", backend, "must be reference, fast or auto")
         self._fast: FastArmStep | None = None
@@ -127,15 +158,24 @@ class ArmController:
 
     def step(self, q: ArrayLike) -> ArmStep:
         """One step at joint angles ``q`` [rad], shape (n,)."""
-        qv = np.ascontiguousarray(self.chain.check_q(q))
-        if self._fast is not None:
-            fast = self._fast
-            fast.step_inplace(qv)
-            raw = fast.q_dot.copy()
-            frozen = fast.frozen.copy()
-            values, rates = fast.values.copy(), fast.rates.copy()
+        fast = self._fast
+        limits = self.speed_limits_rps
+        scale = 1.0
+        if fast is not None:
+            try:
+                qv = np.ascontiguousarray(q, dtype=np.float64)
+            except (TypeError, ValueError):
+                qv = self.chain.check_q(q)  # raises, naming the field
+            if qv.shape != (self.chain.n,):
+                qv = self.chain.check_q(q)  # raises, naming the shape
+            fast.step_inplace(qv)  # raises on NaN / inf
+            raw, rates = fast.q_dot, fast.rates
+            frozen, values = fast.frozen.copy(), fast.values.copy()
             error, mode, fallback = fast.error.copy(), fast.mode, fast.fallback
+            if limits is not None:
+                scale = fast.saturation_scale(limits)
         else:
+            qv = self.chain.check_q(q)
             rec = self.stack.step(ArmState.compute(self.chain, qv))
             raw = rec.q_dot
             frozen = np.array(rec.frozen, dtype=np.bool_)
@@ -143,16 +183,16 @@ class ArmController:
             rates = np.array([s.rate for s in rec.set_tasks])
             error = np.concatenate(rec.equality_errors) if rec.equality_errors else np.zeros(0)
             mode, fallback = rec.mode, rec.fallback
-        scale = 1.0
-        if self.speed_limits_rps is not None:
-            raw, scale = saturate_joint_speed(raw, self.speed_limits_rps)
+            if limits is not None:
+                scale = saturate_joint_speed(raw, limits).scale
+        # The rates are linear in q_dot: scaling q_dot scales every J q_dot by the same factor.
         return ArmStep(
-            q_dot=raw,
+            q_dot=raw * scale,
             scale=scale,
             mode=mode,
             frozen=frozen,
             set_values=values,
-            set_rates=rates,
+            set_rates=rates * scale,
             equality_error=error,
             fallback=fallback,
         )

@@ -4,7 +4,8 @@
 :class:`~setbased.core.stack.TaskStack` and computes the same step (to rounding), about ten
 times faster. It supports a :class:`DHChain`, one :class:`PositionFovTask` and any number of
 high-priority :class:`SphereTask`, :class:`ColumnTask`, :class:`CapsuleTask` and
-:class:`JointLimitTask` with the paper's mode order. numba is the optional extra
+:class:`JointLimitTask` with the paper's mode order, including the stack's one-step prediction
+(``dt_s``) and its late candidates. numba is the optional extra
 ``setbased[fast]``; :func:`numba_available` says whether it can be used.
 """
 
@@ -32,6 +33,9 @@ __all__ = ["FastArmStep", "numba_available", "supports"]
 
 _KINDS = {SphereTask: 0, ColumnTask: 1, CapsuleTask: 2, JointLimitTask: 3}
 
+#: Modes are int64 bit masks inside the kernel.
+_MAX_SET_TASKS = 62
+
 
 def numba_available() -> bool:
     """True when numba can be imported (the ``setbased[fast]`` extra is installed)."""
@@ -56,6 +60,8 @@ def supports(stack: TaskStack[ArmState]) -> str | None:
     for task in levels[:-1]:
         if type(task) not in _KINDS:
             return f"set-based task {task.name!r} of type {type(task).__name__} is not supported"
+    if len(levels) - 1 > _MAX_SET_TASKS:
+        return f"the fast path handles at most {_MAX_SET_TASKS} set-based tasks"
     return None
 
 
@@ -112,6 +118,7 @@ class FastArmStep:
                 self._geom[row, 9] = task.length_m
         self._damping = float(stack.damping)
         self._band = float(stack.epsilon)
+        self._dt = float(stack.dt_s)
         self.q_dot = np.zeros(n)
         self.values = np.zeros(k)
         self.rates = np.zeros(k)
@@ -123,7 +130,11 @@ class FastArmStep:
 
     def step_inplace(self, q: FloatArray) -> int:
         """Run one step at ``q`` (float64, shape (n,)); results land in this object's
-        ``q_dot``, ``values``, ``rates``, ``frozen``, ``error`` arrays. Returns the mode."""
+        ``q_dot``, ``values``, ``rates``, ``frozen``, ``error`` arrays. Returns the mode.
+
+        Raises:
+            InvalidParameterError: q holds a NaN or an infinite value.
+        """
         mode, fallback, tried = self._k.arm_step(
             q,
             self._dh,
@@ -133,21 +144,29 @@ class FastArmStep:
             self._geom,
             self._damping,
             self._band,
+            self._dt,
             self.q_dot,
             self.values,
             self.rates,
             self.frozen,
             self.error,
         )
+        if mode == 0:
+            raise InvalidParameterError("q", q, "must contain only finite values")
         self.mode = int(mode)
         self.fallback = bool(fallback)
         self.modes_tried = int(tried)
         return self.mode
 
+    def saturation_scale(self, limits_rps: FloatArray) -> float:
+        """Scale factor in (0, 1] of :func:`~setbased.arm.saturation.saturate_joint_speed`
+        for the current ``q_dot`` and the limits [rad/s], shape (n,) (compiled)."""
+        return float(self._k.saturation_scale(self.q_dot, limits_rps))
+
     def step(self, q: ArrayLike) -> FloatArray:
         """Copying convenience wrapper: q_dot [rad/s], shape (n,), for joint angles ``q``."""
         qv = np.ascontiguousarray(q, dtype=np.float64)
-        if qv.shape != (self.n,) or not np.all(np.isfinite(qv)):
+        if qv.shape != (self.n,):
             raise InvalidParameterError("q", q, f"must be {self.n} finite joint angles")
         self.step_inplace(qv)
         out: FloatArray = self.q_dot.copy()

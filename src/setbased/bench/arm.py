@@ -4,8 +4,11 @@ A step is everything the kinematic controller does at 125 Hz: forward kinematics
 end-effector, field-of-view and column Jacobians, mode selection (Algorithm 2) and the
 damped task-priority solution. The joint angles are replayed from a ur5-column run so the
 timed steps include both modes (free and frozen). The fast (numba) path is timed when numba
-is installed; the reference :class:`~setbased.core.stack.TaskStack` path is always timed,
-over fewer steps, for comparison. The benchmark reports; it asserts nothing.
+is installed, both bare (``FastArmStep.step_inplace``: the kernel) and through the public
+``ArmController.step`` on the fast backend (what a user calls: input check, copies of the
+outputs, saturation, the :class:`~setbased.arm.controller.ArmStep` record); the reference
+:class:`~setbased.core.stack.TaskStack` path is always timed, over fewer steps, for
+comparison. The benchmark reports; it asserts nothing.
 """
 
 from __future__ import annotations
@@ -43,7 +46,9 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
 
     Returns:
         JSON-ready figures: ``median_us``, ``p99_us``, ``steps``, ``backend`` of the fastest
-        available path, and ``reference_median_us`` / ``reference_p99_us``.
+        available path (the bare kernel with numba), ``controller_median_us`` /
+        ``controller_p99_us`` of ``ArmController.step`` on that backend, and
+        ``reference_median_us`` / ``reference_p99_us``.
     """
     if agents not in (None, 1):
         raise InvalidParameterError("agents", agents, "the arm benchmark has one robot")
@@ -78,14 +83,32 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
             return fast.step_inplace(configs[k % count])
 
         timed = measure(fast_step, steps=n_steps, warmup=500)
+        wrapped = build_controller(scenario, backend="fast")
+
+        def controller_step(k: int) -> object:
+            return wrapped.step(configs[k % count])
+
+        public = measure(controller_step, steps=n_steps, warmup=500)
         out.update(
             backend="numba",
             median_us=timed.median_us,
             p99_us=timed.p99_us,
             mean_us=timed.mean_us,
             steps=n_steps,
+            controller_backend="fast",
         )
+    else:
+        wrapped = controller
+
+        def controller_step(k: int) -> object:
+            return wrapped.step(configs[k % count])
+
+        public = measure(controller_step, steps=ref_steps, warmup=20)
+        out.update(controller_backend="reference")
     out.update(
+        controller_median_us=public.median_us,
+        controller_p99_us=public.p99_us,
+        controller_steps=public.steps,
         reference_median_us=reference.median_us,
         reference_p99_us=reference.p99_us,
         reference_steps=ref_steps,

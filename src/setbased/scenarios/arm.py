@@ -8,9 +8,10 @@ non-zero length, radii for positivity and DH tables for matching lengths. See ``
 from __future__ import annotations
 
 import math
+import re
 from typing import Annotated, Literal
 
-from pydantic import Field, PositiveFloat, model_validator
+from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from setbased.scenarios.base import StrictModel
 
@@ -28,10 +29,18 @@ __all__ = [
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
+#: Most control steps a run may have (every series is preallocated).
+MAX_STEPS = 1_000_000
 
-def _check_axis(axis: list[float]) -> None:
+#: Names the builder gives its own tasks; an obstacle may not take one.
+_BUILTIN_TASK_NAMES = ("position", "fov", "fov-axis", "position+fov", "position+fov-axis")
+_JOINT_LIMIT_NAME = re.compile(r"joint-limit-\d+")
+
+
+def _check_axis(axis: list[float]) -> list[float]:
     if math.sqrt(sum(v * v for v in axis)) < 1e-9:
-        raise ValueError(f"axis must have non-zero length, got {axis}")
+        raise ValueError(f"must have non-zero length, got {axis}")
+    return axis
 
 
 class DHTable(StrictModel):
@@ -55,12 +64,17 @@ class DHTable(StrictModel):
 
 
 class RobotConfig(StrictModel):
-    """The manipulator: a UR5 preset or a custom DH table, start pose, limits, tracking lag."""
+    """The manipulator: a UR5 preset or a custom DH table, start pose, limits, tracking lag.
+
+    ``joint_speed_limit_rps`` defaults to the UR5's pi rad/s per joint (also for a custom
+    chain); ``saturate_joint_speed = false`` turns the saturation off.
+    """
 
     preset: Literal["ur5", "ur5-nominal", "custom"] = "ur5"
     dh: DHTable | None = None
     start_q_rad: list[float]
     joint_speed_limit_rps: list[PositiveFloat] | None = None
+    saturate_joint_speed: bool = True
     tracking_time_constant_s: Annotated[float, Field(ge=0.0)] = 0.0
 
     @model_validator(mode="after")
@@ -89,10 +103,10 @@ class TaskConfig(StrictModel):
     position_tolerance_m: PositiveFloat = 1e-3
     fov_tolerance: PositiveFloat = 1e-2
 
-    @model_validator(mode="after")
-    def _direction(self) -> TaskConfig:
-        _check_axis(self.view_direction)
-        return self
+    @field_validator("view_direction")
+    @classmethod
+    def _direction(cls, value: list[float]) -> list[float]:
+        return _check_axis(value)
 
 
 class _ObstacleBase(StrictModel):
@@ -100,6 +114,13 @@ class _ObstacleBase(StrictModel):
     radius_m: PositiveFloat
     link: int = -1
     offset_m: Vec3 = [0.0, 0.0, 0.0]
+
+    @field_validator("name")
+    @classmethod
+    def _not_builtin(cls, value: str) -> str:
+        if value in _BUILTIN_TASK_NAMES or _JOINT_LIMIT_NAME.fullmatch(value):
+            raise ValueError(f"{value!r} is the name of a built-in task; choose another name")
+        return value
 
 
 class SphereObstacle(_ObstacleBase):
@@ -116,10 +137,10 @@ class ColumnObstacle(_ObstacleBase):
     point_m: Vec3
     axis: Vec3
 
-    @model_validator(mode="after")
-    def _axis(self) -> ColumnObstacle:
-        _check_axis(self.axis)
-        return self
+    @field_validator("axis")
+    @classmethod
+    def _axis(cls, value: list[float]) -> list[float]:
+        return _check_axis(value)
 
 
 class CapsuleObstacle(_ObstacleBase):
@@ -130,10 +151,10 @@ class CapsuleObstacle(_ObstacleBase):
     axis: Vec3
     length_m: PositiveFloat
 
-    @model_validator(mode="after")
-    def _axis(self) -> CapsuleObstacle:
-        _check_axis(self.axis)
-        return self
+    @field_validator("axis")
+    @classmethod
+    def _axis(cls, value: list[float]) -> list[float]:
+        return _check_axis(value)
 
 
 Obstacle = Annotated[SphereObstacle | ColumnObstacle | CapsuleObstacle, Field(discriminator="kind")]
@@ -145,6 +166,13 @@ class JointLimitsConfig(StrictModel):
     joints: list[Annotated[int, Field(ge=1)]]
     lower_deg: list[float]
     upper_deg: list[float]
+
+    @field_validator("joints")
+    @classmethod
+    def _unique(cls, value: list[int]) -> list[int]:
+        if len(set(value)) != len(value):
+            raise ValueError(f"each joint may be listed once, got {value}")
+        return value
 
     @model_validator(mode="after")
     def _lengths(self) -> JointLimitsConfig:
@@ -182,15 +210,51 @@ class ArmScenario(StrictModel):
     robot: RobotConfig
     task: TaskConfig
     obstacles: list[Obstacle] = []
-    joint_limits: JointLimitsConfig | None = None
+    # controller is validated before joint_limits, whose check reads the band.
     controller: ControllerConfig = ControllerConfig()
+    joint_limits: JointLimitsConfig | None = None
 
-    @model_validator(mode="after")
-    def _names_and_links(self) -> ArmScenario:
-        n = len(self.robot.dh.a_m) if self.robot.dh is not None else 6
-        names = [o.name for o in self.obstacles]
+    @field_validator("rate_hz")
+    @classmethod
+    def _step_count(cls, value: float, info: ValidationInfo) -> float:
+        duration = info.data.get("duration_s")
+        if duration is not None:
+            steps = round(duration * value)
+            if not 1 <= steps <= MAX_STEPS:
+                raise ValueError(
+                    f"duration_s * rate_hz = {duration * value:.6g} steps; a run needs "
+                    f"between 1 and {MAX_STEPS} steps"
+                )
+        return value
+
+    @field_validator("obstacles")
+    @classmethod
+    def _unique_names(cls, value: list[Obstacle]) -> list[Obstacle]:
+        names = [o.name for o in value]
         if len(set(names)) != len(names):
             raise ValueError(f"obstacle names must be unique, got {names}")
+        return value
+
+    @field_validator("joint_limits")
+    @classmethod
+    def _wider_than_band(
+        cls, value: JointLimitsConfig | None, info: ValidationInfo
+    ) -> JointLimitsConfig | None:
+        controller = info.data.get("controller")
+        if value is None or controller is None:
+            return value
+        band = controller.band
+        for joint, lo, hi in zip(value.joints, value.lower_deg, value.upper_deg):
+            if math.radians(hi - lo) <= 2.0 * band:  # TaskStack's rule: the shrunk set is empty
+                raise ValueError(
+                    f"joint {joint}'s set [{lo}, {hi}] deg must be wider than twice "
+                    f"controller.band = {band} rad ({math.degrees(2.0 * band):.3g} deg)"
+                )
+        return value
+
+    @model_validator(mode="after")
+    def _links(self) -> ArmScenario:
+        n = len(self.robot.dh.a_m) if self.robot.dh is not None else 6
         for o in self.obstacles:
             if not (o.link == -1 or 0 <= o.link <= n):
                 raise ValueError(f"obstacle '{o.name}': link must be -1 or 0..{n}, got {o.link}")
@@ -198,8 +262,6 @@ class ArmScenario(StrictModel):
             for j in self.joint_limits.joints:
                 if j > n:
                     raise ValueError(f"joint_limits.joints: joint {j} > number of joints {n}")
-        if self.duration_s * self.rate_hz > 1e6:
-            raise ValueError("duration_s * rate_hz must not exceed 1e6 steps")
         return self
 
     @property

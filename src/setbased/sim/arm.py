@@ -1,9 +1,12 @@
 """Closed-loop simulation of the arm at the UR5's 125 Hz (Section 4.1, Fig. 4b).
 
-Each sample: the controller computes q_dot at the measured q, q_dot is integrated to
-q_des (q_des += q_dot dt), and the robot's joint controller makes q follow q_des (q = q_des as
-in the paper, or a first-order lag, :mod:`setbased.platforms.arm`). Every array is preallocated;
-sample ``k`` holds the state at ``t_k`` and the controller output computed there.
+Each sample: the controller computes q_dot at q_des, q_dot is integrated to q_des
+(q_des += q_dot dt), and q_des closes the kinematic loop, as in the paper's Fig. 4b; the
+robot's joint controller makes the measured q follow q_des (q = q_des as in the paper, or a
+first-order lag, :mod:`setbased.platforms.arm`). The set-based tasks are therefore enforced on
+q_des; the clearance metrics are computed on q, the arm's real position, so a lag that lets
+the arm cut into a safe set shows there. Every array is preallocated; sample ``k`` holds the
+state at ``t_k`` and the controller output computed there.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from setbased._validation import FloatArray
-from setbased.arm.controller import Backend
+from setbased.arm.controller import ArmController, Backend
 from setbased.arm.kinematics import ArmState
 from setbased.arm.obstacles import ObstacleTask
 from setbased.errors import UnsafeStartError
@@ -26,7 +29,7 @@ from setbased.sim.arm_build import build_controller
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
 from setbased.sim.runner import ProgressFn
 
-__all__ = ["ArmResult", "compute_metrics", "save_series", "simulate"]
+__all__ = ["ArmResult", "check", "compute_metrics", "save_series", "simulate"]
 
 #: Clearance below which a step counts as a safe-set violation [m].
 VIOLATION_M = -1e-3
@@ -40,15 +43,18 @@ class ArmResult:
         scenario: The scenario that was run.
         backend: ``"reference"`` or ``"fast"``.
         time_s: Sample times [s], shape (T,).
-        q: Joint angles [rad], shape (T, n).
-        q_des: Joint references [rad], shape (T, n).
+        q: Measured joint angles [rad], shape (T, n).
+        q_des: Joint references [rad], shape (T, n); the controller runs at q_des.
         q_dot: Saturated joint velocity commanded at each sample [rad/s], shape (T, n).
-        ee_position_m: End-effector position [m], shape (T, 3).
-        ee_axis: End-effector axis nu, shape (T, 3).
-        equality_error: sigma_tilde of the equality task, shape (T, m).
+        ee_position_m: End-effector position at q [m], shape (T, 3).
+        ee_axis: End-effector axis nu at q, shape (T, 3).
+        equality_error: sigma_tilde of the equality task at q_des, shape (T, m).
         set_names: Names of the set-based tasks, length k.
-        set_values: sigma of each set-based task, shape (T, k).
-        set_rates: Their rates J q_dot, shape (T, k).
+        set_values: sigma of each set-based task at q_des (what the controller sees),
+            shape (T, k).
+        measured_set_values: sigma of each set-based task at the measured q, shape (T, k)
+            (equal to ``set_values`` without a tracking lag).
+        set_rates: Their rates J q_dot of the applied (saturated) q_dot, shape (T, k).
         set_lower, set_upper: Bounds, shape (k,).
         is_obstacle: Which set tasks are obstacles (clearance = sigma - R_s), shape (k,).
         frozen: Frozen flags, shape (T, k).
@@ -56,7 +62,7 @@ class ArmResult:
         fallback: True where the all-frozen fallback was used (see
             ``StackStep.fallback``), shape (T,).
         saturation: Joint-speed scale factor, shape (T,).
-        obstacle_points_m: Base-frame position of each obstacle's watched point [m],
+        obstacle_points_m: Base-frame position of each obstacle's watched point at q [m],
             shape (T, k_obstacles, 3).
         frames_m: Origins of frames 0..n (for drawing the arm) [m], shape (T, n+1, 3).
     """
@@ -72,6 +78,7 @@ class ArmResult:
     equality_error: FloatArray
     set_names: tuple[str, ...]
     set_values: FloatArray
+    measured_set_values: FloatArray
     set_rates: FloatArray
     set_lower: FloatArray
     set_upper: FloatArray
@@ -85,9 +92,39 @@ class ArmResult:
 
     @property
     def clearance_m(self) -> FloatArray:
-        """Distance minus R_s for every obstacle task [m], shape (T, k_obstacles)."""
+        """Distance minus R_s at the measured q for every obstacle task [m], shape
+        (T, k_obstacles)."""
+        obstacle = self.is_obstacle
+        out: FloatArray = self.measured_set_values[:, obstacle] - self.set_lower[obstacle]
+        return out
+
+    @property
+    def reference_clearance_m(self) -> FloatArray:
+        """Distance minus R_s at q_des (the kinematic loop) [m], shape (T, k_obstacles)."""
         out: FloatArray = self.set_values[:, self.is_obstacle] - self.set_lower[self.is_obstacle]
         return out
+
+
+def check(scenario: ArmScenario) -> None:
+    """Build the scenario's controller and check its start state, without simulating.
+
+    Raises:
+        ScenarioError: the controller cannot be built from the scenario (e.g. a set narrower
+            than twice the band), naming the field.
+        UnsafeStartError: the start configuration violates a high-priority set-based task
+            (inside an obstacle's safe set, outside a joint limit), as :func:`simulate` does.
+    """
+    _start(scenario, build_controller(scenario, backend="reference"))
+
+
+def _start(scenario: ArmScenario, controller: ArmController) -> FloatArray:
+    """The start configuration, checked against the high-priority set-based tasks."""
+    q = np.array(scenario.robot.start_q_rad, dtype=np.float64)
+    try:
+        controller.check_start(q)
+    except UnsafeStartError as exc:  # name the scenario as well as the task
+        raise UnsafeStartError(f"{scenario.name}: {exc.field}", exc.value, exc.problem) from None
+    return q
 
 
 def simulate(
@@ -106,11 +143,7 @@ def simulate(
     """
     controller = build_controller(scenario, backend=backend or scenario.controller.backend)
     chain = controller.chain
-    q = np.array(scenario.robot.start_q_rad, dtype=np.float64)
-    try:
-        controller.check_start(q)
-    except UnsafeStartError as exc:  # name the scenario as well as the task
-        raise UnsafeStartError(f"{scenario.name}: {exc.field}", exc.value, exc.problem) from None
+    q = _start(scenario, controller)
     steps, dt, n = scenario.steps, scenario.dt_s, chain.n
     tracking = JointTrackingParams(scenario.robot.tracking_time_constant_s)
     sets = controller.set_tasks
@@ -126,6 +159,7 @@ def simulate(
         "ee_axis": np.empty((T, 3)),
         "equality_error": np.empty((T, m)),
         "set_values": np.empty((T, k)),
+        "measured_set_values": np.empty((T, k)),
         "set_rates": np.empty((T, k)),
         "frozen": np.zeros((T, k), dtype=np.bool_),
         "mode": np.empty(T, dtype=np.int64),
@@ -136,7 +170,7 @@ def simulate(
     }
     q_des = q.copy()
     for i in range(T):
-        out = controller.step(q)
+        out = controller.step(q_des)  # the kinematic loop is closed on q_des (Fig. 4b)
         state = ArmState.compute(chain, q)
         rec["q"][i], rec["q_des"][i], rec["q_dot"][i] = q, q_des, out.q_dot
         rec["ee_position_m"][i], rec["ee_axis"][i] = state.ee_position, state.ee_axis
@@ -144,6 +178,8 @@ def simulate(
         rec["set_values"][i], rec["set_rates"][i] = out.set_values, out.set_rates
         rec["frozen"][i], rec["mode"][i], rec["saturation"][i] = out.frozen, out.mode, out.scale
         rec["fallback"][i] = out.fallback
+        for j, task in enumerate(sets):
+            rec["measured_set_values"][i, j] = task.value(state)
         for j, obstacle in enumerate(obstacles):
             rec["obstacle_points_m"][i, j] = state.point_position(obstacle.point)
         rec["frames_m"][i] = state.frames[:, :3, 3]
@@ -175,7 +211,8 @@ def compute_metrics(result: ArmResult) -> dict[str, Any]:
     fov_error = float(np.linalg.norm(err[3:]))
     converged = position_error < sc.task.position_tolerance_m and fov_error < sc.task.fov_tolerance
     lo, hi = result.set_lower, result.set_upper
-    below = np.maximum(lo - result.set_values, result.set_values - hi)  # > 0 outside [lo, hi]
+    values = result.measured_set_values
+    below = np.maximum(lo - values, values - hi)  # > 0 outside [lo, hi]
     return {
         "scenario": sc.name,
         "platform": "arm",
@@ -183,6 +220,9 @@ def compute_metrics(result: ArmResult) -> dict[str, Any]:
         "steps": int(result.time_s.shape[0] - 1),
         "duration_s": float(result.time_s[-1]),
         "min_clearance_m": float(np.min(clearance)) if clearance.size else float("inf"),
+        "min_reference_clearance_m": float(np.min(result.reference_clearance_m))
+        if clearance.size
+        else float("inf"),
         "safe_set_violations": count_below(clearance, VIOLATION_M) if clearance.size else 0,
         "set_task_violations": int(np.count_nonzero(np.any(below > -VIOLATION_M, axis=1)))
         if below.size
@@ -214,6 +254,7 @@ def save_series(result: ArmResult, out_dir: Path) -> list[Path]:
         equality_error=result.equality_error,
         set_names=np.array(result.set_names, dtype=str),
         set_values=result.set_values,
+        measured_set_values=result.measured_set_values,
         set_rates=result.set_rates,
         set_lower=result.set_lower,
         set_upper=result.set_upper,
@@ -222,5 +263,6 @@ def save_series(result: ArmResult, out_dir: Path) -> list[Path]:
         fallback=result.fallback,
         saturation=result.saturation,
         clearance_m=result.clearance_m,
+        reference_clearance_m=result.reference_clearance_m,
     )
     return [path]

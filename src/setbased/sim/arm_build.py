@@ -2,24 +2,25 @@
 
 Degrees are converted to radians here (fields ending in ``_deg``), the only place they occur.
 Stack order: obstacle tasks (in file order), then joint-limit tasks, all high priority, then
-the position + field-of-view equality task, stacked as one level (Section 4.2).
+the position + field-of-view equality task, stacked as one level (Section 4.2). The stack's
+one-step prediction uses the scenario's control period ``1 / rate_hz``.
 """
 
 from __future__ import annotations
 
 import math
 
-from setbased.arm.controller import ArmController, Backend
+from setbased.arm.controller import DEFAULT_SPEED_LIMIT_RPS, ArmController, Backend
 from setbased.arm.dh import DHChain
 from setbased.arm.kinematics import ArmState, LinkPoint
 from setbased.arm.obstacles import CapsuleTask, ColumnTask, JointLimitTask, SphereTask
 from setbased.arm.tasks import FovAxisTask, PositionFovTask, PositionTask, StackedTask
 from setbased.arm.ur5 import UR5_JOINT_SPEED_LIMITS_RPS, ur5
 from setbased.core.tasks import EqualityTask, SetBasedTask
-from setbased.errors import InvalidParameterError
+from setbased.errors import InvalidParameterError, ScenarioError
 from setbased.scenarios.arm import ArmScenario, CapsuleObstacle, ColumnObstacle, SphereObstacle
 
-__all__ = ["build_chain", "build_controller", "build_tasks"]
+__all__ = ["build_chain", "build_controller", "build_tasks", "speed_limits"]
 
 
 def build_chain(scenario: ArmScenario) -> DHChain:
@@ -70,7 +71,15 @@ def build_tasks(
     ]
     limits = scenario.joint_limits
     if limits is not None:
-        for joint, lo, hi in zip(limits.joints, limits.lower_deg, limits.upper_deg):
+        band = scenario.controller.band
+        for i, (joint, lo, hi) in enumerate(zip(limits.joints, limits.lower_deg, limits.upper_deg)):
+            if math.radians(hi - lo) <= 2.0 * band:  # the core's rule, named by scenario field
+                raise ScenarioError(
+                    scenario.name,
+                    f"joint_limits.upper_deg.{i}",
+                    f"joint {joint}'s set [{lo}, {hi}] deg must be wider than twice "
+                    f"controller.band = {band} rad ({math.degrees(2.0 * band):.3g} deg)",
+                )
             levels.append(
                 JointLimitTask(joint - 1, lower_rad=math.radians(lo), upper_rad=math.radians(hi))
             )
@@ -90,19 +99,39 @@ def build_tasks(
     return levels
 
 
+def speed_limits(scenario: ArmScenario, n: int) -> list[float] | None:
+    """Joint speed limits [rad/s] of the scenario: the given ones, else the UR5's for the
+    presets and pi rad/s per joint for a custom chain; None when saturation is turned off."""
+    robot = scenario.robot
+    if not robot.saturate_joint_speed:
+        return None
+    if robot.joint_speed_limit_rps is not None:
+        return list(robot.joint_speed_limit_rps)
+    if robot.preset != "custom":
+        return list(UR5_JOINT_SPEED_LIMITS_RPS)
+    return [DEFAULT_SPEED_LIMIT_RPS] * n
+
+
 def build_controller(scenario: ArmScenario, *, backend: Backend = "reference") -> ArmController:
-    """The scenario's :class:`ArmController` (speed limits default to the UR5's)."""
+    """The scenario's :class:`ArmController`.
+
+    Raises:
+        ScenarioError: a set-based task's set is not wider than twice ``controller.band``
+            (or another option the controller refuses), naming the scenario field.
+    """
     chain = build_chain(scenario)
-    limits = scenario.robot.joint_speed_limit_rps
-    if limits is None and scenario.robot.preset != "custom":
-        limits = list(UR5_JOINT_SPEED_LIMITS_RPS)
     ctl = scenario.controller
-    return ArmController(
-        chain,
-        build_tasks(scenario),
-        damping=ctl.damping,
-        band=ctl.band,
-        mode_order=ctl.mode_order,
-        speed_limits_rps=limits,
-        backend=backend,
-    )
+    levels = build_tasks(scenario)
+    try:
+        return ArmController(
+            chain,
+            levels,
+            damping=ctl.damping,
+            band=ctl.band,
+            dt_s=scenario.dt_s,
+            mode_order=ctl.mode_order,
+            speed_limits_rps=speed_limits(scenario, chain.n),
+            backend=backend,
+        )
+    except InvalidParameterError as exc:
+        raise ScenarioError(scenario.name, "controller", str(exc)) from None
