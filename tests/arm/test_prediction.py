@@ -73,11 +73,6 @@ def test_column_is_not_released_while_heading_in_at_3_456_s(column_run: ArmResul
         assert sigma + rate * dt > lo + band
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core: a free step that ends microns outside the band is admissible, so a task "
-    "frozen early by the prediction is released for one step and frozen again (10 switches)",
-)
 def test_column_switches_into_and_out_of_avoidance_once(column_run: ArmResult) -> None:
     assert compute_metrics(column_run)["mode_switches"] == 2
 

@@ -46,15 +46,15 @@ def test_tracking_lag_is_pure_and_converges() -> None:
 
 def test_long_lag_needs_a_larger_mode_change_band() -> None:
     """The kinematic loop runs on q_des, so q_des keeps the band whatever the lag; the real
-    arm q lags behind. With tau = 0.3 s it cuts into R_s by about 1.5 mm; a 10 mm band (the
+    arm q lags behind. With tau = 0.5 s it cuts into R_s by about 6 mm; a 15 mm band (the
     paper's "mode change limit", Section 2) keeps q out of the safe set."""
     scenario = load_scenario("ur5-column")
-    robot = scenario.robot.model_copy(update={"tracking_time_constant_s": 0.3})
+    robot = scenario.robot.model_copy(update={"tracking_time_constant_s": 0.5})
     lagged = scenario.model_copy(update={"robot": robot, "duration_s": 8.0})
     tight = simulate(lagged, backend="auto")
     assert np.max(np.abs(tight.q - tight.q_des)) > 1e-3
     assert np.min(tight.reference_clearance_m) > 0.0
     assert np.min(tight.clearance_m) < 0.0
-    wide = lagged.controller.model_copy(update={"band": 0.01})
+    wide = lagged.controller.model_copy(update={"band": 0.015})
     safe = simulate(lagged.model_copy(update={"controller": wide}), backend="auto")
     assert np.min(safe.clearance_m) > 0.0

@@ -135,6 +135,24 @@ def test_fast_approach_freezes_before_the_band():
     assert abs(predicted.set_tasks[0].rate) < 1e-9
 
 
+def test_frozen_task_is_held_until_its_free_rate_points_away():
+    # q0 >= 0 with a 0.01 band. Frozen at 0.005, then moved to 0.02 (outside the band) while
+    # the goal still pulls q0 down: a memoryless band test would release it; the stack holds
+    # it (Algorithm 2 leaves mode 2 only when the free rate points into the set).
+    limit = Coordinate("q0", 0, 3, 0.0, math.inf)
+    pull = LinearPosition(I3, np.array([-1.0, 0.0, 0.0]))
+    stack = TaskStack([limit, pull], 3, epsilon=0.01)
+    assert stack.step(np.array([0.005, 0.0, 0.0])).frozen == (True,)
+    held = stack.step(np.array([0.02, 0.0, 0.0]))
+    assert held.frozen == (True,)
+    stack.reset()
+    assert stack.step(np.array([0.02, 0.0, 0.0])).frozen == (False,)
+    # once the goal moves to the free side the held task is released
+    assert stack.step(np.array([0.005, 0.0, 0.0])).frozen == (True,)
+    pull.desired = np.array([1.0, 0.0, 0.0])
+    assert stack.step(np.array([0.005, 0.0, 0.0])).frozen == (False,)
+
+
 def test_band_must_fit_inside_the_set():
     with pytest.raises(InvalidParameterError, match="wider than twice"):
         TaskStack(

@@ -176,6 +176,14 @@ def in_cone_discrete(
 
 
 @_jit
+def on_bound(sigma: float, rate: float, lo: float, hi: float) -> bool:
+    """core.tangent_cone.in_tangent_cone_on_bound: may a frozen task be released?"""
+    if sigma - lo <= hi - sigma:
+        return rate >= 0.0
+    return rate <= 0.0
+
+
+@_jit
 def _rate(set_jac: FloatArray, k: int, q_dot: FloatArray) -> float:
     """Rate J_k q_dot of set task k."""
     s = 0.0
@@ -258,6 +266,7 @@ def arm_step(
     damping: float,
     band: float,
     dt: float,
+    held: Any,
     out_qdot: FloatArray,
     out_values: FloatArray,
     out_rates: FloatArray,
@@ -269,7 +278,9 @@ def arm_step(
 
     eq_params = (goal(3), nu_des(3), fov_epsilon); kinds (k, 2) = (kind, link or joint);
     geom (k, 12) as in :func:`set_task_row`; dt is the one-step prediction period [s] (0 turns
-    it off). modes_tried counts the distinct modes solved. Outputs are written in place.
+    it off); held (k,) flags the tasks frozen at the previous step (candidates, released only
+    by :func:`on_bound`). modes_tried counts the distinct modes solved. Outputs are written in
+    place.
     """
     n = q.shape[0]
     for i in range(n):
@@ -305,8 +316,8 @@ def arm_step(
     is_cand = np.zeros(k_tasks, dtype=np.bool_)
     for k in range(k_tasks):
         out_values[k] = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, set_jac[k])
-        if not (geom[k, 10] + band < out_values[k] < geom[k, 11] - band):  # near_bound
-            is_cand[k] = True
+        if held[k] or not (geom[k, 10] + band < out_values[k] < geom[k, 11] - band):
+            is_cand[k] = True  # held, or near_bound
     cand = np.empty(k_tasks, dtype=np.int64)
     idx = np.empty(max(k_tasks, 1), dtype=np.int64)
     solved = np.empty(16, dtype=np.int64)  # bit masks of the modes solved this step
@@ -348,6 +359,11 @@ def arm_step(
                     k = cand[j]
                     if out_frozen[k]:
                         continue
+                    if held[k] and not on_bound(
+                        out_values[k], _rate(set_jac, k, out_qdot), geom[k, 10], geom[k, 11]
+                    ):
+                        ok = False
+                        break
                     if not in_cone_discrete(
                         out_values[k],
                         _rate(set_jac, k, out_qdot),

@@ -156,6 +156,12 @@ class ArmController:
                     f"the start configuration violates the valid set [{task.lower}, {task.upper}]",
                 )
 
+    def reset(self) -> None:
+        """Forget which set-based tasks were frozen (call before starting a new run)."""
+        self.stack.reset()
+        if self._fast is not None:
+            self._fast.reset()
+
     def step(self, q: ArrayLike) -> ArmStep:
         """One step at joint angles ``q`` [rad], shape (n,)."""
         fast = self._fast

@@ -123,18 +123,27 @@ class FastArmStep:
         self.values = np.zeros(k)
         self.rates = np.zeros(k)
         self.frozen: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
+        self._held: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
         self.error = np.zeros(4)
         self.mode = 1
         self.fallback = False
         self.modes_tried = 0
 
+    def reset(self) -> None:
+        """Forget which tasks were frozen (as :meth:`TaskStack.reset`)."""
+        self.frozen[:] = False
+
     def step_inplace(self, q: FloatArray) -> int:
         """Run one step at ``q`` (float64, shape (n,)); results land in this object's
         ``q_dot``, ``values``, ``rates``, ``frozen``, ``error`` arrays. Returns the mode.
 
+        The tasks frozen by the previous call are held (released only when their free rate
+        points back into the set), exactly as :meth:`TaskStack.step`.
+
         Raises:
             InvalidParameterError: q holds a NaN or an infinite value.
         """
+        self._held[:] = self.frozen
         mode, fallback, tried = self._k.arm_step(
             q,
             self._dh,
@@ -145,6 +154,7 @@ class FastArmStep:
             self._damping,
             self._band,
             self._dt,
+            self._held,
             self.q_dot,
             self.values,
             self.rates,

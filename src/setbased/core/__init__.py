@@ -16,6 +16,7 @@ from setbased.core.tangent_cone import (
     in_tangent_cone_array,
     in_tangent_cone_band,
     in_tangent_cone_discrete,
+    in_tangent_cone_on_bound,
     near_bound,
 )
 from setbased.core.tasks import EqualityTask, SetBasedTask
@@ -34,6 +35,7 @@ __all__ = [
     "in_tangent_cone_array",
     "in_tangent_cone_band",
     "in_tangent_cone_discrete",
+    "in_tangent_cone_on_bound",
     "mode_id",
     "near_bound",
     "nullspace_projector",

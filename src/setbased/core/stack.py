@@ -31,7 +31,11 @@ import numpy as np
 
 from setbased._validation import FloatArray, nonnegative_float
 from setbased.core.priority import PriorityLevel, solve_priority
-from setbased.core.tangent_cone import in_tangent_cone_discrete, near_bound
+from setbased.core.tangent_cone import (
+    in_tangent_cone_discrete,
+    in_tangent_cone_on_bound,
+    near_bound,
+)
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError
 
@@ -187,6 +191,7 @@ class TaskStack(Generic[S]):
             if (self.equality_tasks)
             else len(levels)
         )
+        self._held: tuple[bool, ...] = (False,) * len(self.set_tasks)
         self.high_priority = tuple(
             isinstance(t, SetBasedTask) and i < first_eq
             for i, t in enumerate(levels)
@@ -223,16 +228,28 @@ class TaskStack(Generic[S]):
             set_names=tuple(t.name for t in self.set_tasks),
         )
 
+    def reset(self) -> None:
+        """Forget which set-based tasks were frozen (call before a new run)."""
+        self._held = (False,) * len(self.set_tasks)
+
     def step(self, state: S) -> StackStep:
-        """Evaluate the tasks at ``state`` and return the selected mode's velocity."""
-        return select_mode(
+        """Evaluate the tasks at ``state`` and return the selected mode's velocity.
+
+        The stack remembers which set-based tasks this step froze: a frozen task is released
+        only when its free rate points back into its set (Algorithm 2's exit from mode 2);
+        see :func:`select_mode`. :meth:`reset` forgets it.
+        """
+        out = select_mode(
             self.evaluate(state),
             self.n,
             damping=self.damping,
             epsilon=self.epsilon,
             dt_s=self.dt_s,
             mode_order=self.mode_order,
+            held=self._held,
         )
+        self._held = out.frozen
+        return out
 
 
 def candidate_modes(candidates: Sequence[int]) -> Iterator[tuple[int, ...]]:
@@ -306,6 +323,7 @@ def select_mode(
     epsilon: float,
     dt_s: float = 0.0,
     mode_order: ModeOrder = ModeOrder.PAPER,
+    held: Sequence[bool] | None = None,
 ) -> StackStep:
     """Mode selection over the 2^c modes of the c candidate set-based tasks.
 
@@ -315,6 +333,11 @@ def select_mode(
     outside the candidate set that the selected velocity would carry into the band joins the
     candidates and the search is repeated (at most once per task).
 
+    ``held`` flags the tasks frozen at the previous step: they are candidates, and one is
+    released (left free) only if, besides the test above, its rate points back into the set
+    from the nearer bound (:func:`~setbased.core.tangent_cone.in_tangent_cone_on_bound`, the
+    exit condition of Algorithm 2's mode 2).
+
     Args:
         ev: The evaluated stack.
         n: Degrees of freedom.
@@ -322,24 +345,25 @@ def select_mode(
         epsilon: Tangent-cone band.
         dt_s: Control period for the one-step prediction [s]; 0 disables it.
         mode_order: Selection policy.
+        held: Frozen flags of the previous step (None: no memory).
     """
     j = len(ev.set_values)
     set_jac = [jac[0] for kind, jac in zip(ev.kinds, ev.jacobians) if kind == "set"]
+    was_frozen = tuple(held) if held is not None else (False,) * j
+    if len(was_frozen) != j:
+        raise InvalidParameterError("held", held, f"must have one flag per set task ({j})")
 
     def admissible(k: int, q_dot: FloatArray) -> bool:
-        return in_tangent_cone_discrete(
-            ev.set_values[k],
-            float(set_jac[k] @ q_dot),
-            ev.set_lower[k],
-            ev.set_upper[k],
-            epsilon,
-            dt_s,
-        )
+        sigma, rate = ev.set_values[k], float(set_jac[k] @ q_dot)
+        lo, hi = ev.set_lower[k], ev.set_upper[k]
+        if was_frozen[k] and not in_tangent_cone_on_bound(sigma, rate, lo, hi):
+            return False
+        return in_tangent_cone_discrete(sigma, rate, lo, hi, epsilon, dt_s)
 
     candidates = [
         k
         for k in range(j)
-        if near_bound(ev.set_values[k], ev.set_lower[k], ev.set_upper[k], epsilon)
+        if was_frozen[k] or near_bound(ev.set_values[k], ev.set_lower[k], ev.set_upper[k], epsilon)
     ]
     solved: dict[tuple[bool, ...], FloatArray] = {}
     while True:

@@ -28,6 +28,7 @@ __all__ = [
     "in_tangent_cone_array",
     "in_tangent_cone_band",
     "in_tangent_cone_discrete",
+    "in_tangent_cone_on_bound",
     "near_bound",
 ]
 
@@ -86,6 +87,19 @@ def in_tangent_cone_discrete(
     return in_tangent_cone_band(
         sigma, sigma_dot, sigma_min, sigma_max, epsilon
     ) and in_tangent_cone_band(sigma + sigma_dot * dt_s, sigma_dot, sigma_min, sigma_max, epsilon)
+
+
+def in_tangent_cone_on_bound(
+    sigma: float, sigma_dot: float, sigma_min: float, sigma_max: float
+) -> bool:
+    """Algorithm 1 with sigma placed on its nearer bound: may a frozen task be released?
+
+    True when the rate points into the set from the nearer bound (``sigma_dot >= 0`` near
+    ``sigma_min``, ``<= 0`` near ``sigma_max``).
+    """
+    lower_is_nearer = sigma - sigma_min <= sigma_max - sigma
+    bound = sigma_min if lower_is_nearer else sigma_max
+    return in_tangent_cone(bound, sigma_dot, sigma_min, sigma_max)
 
 
 def near_bound(sigma: float, sigma_min: float, sigma_max: float, epsilon: float) -> bool:
