@@ -1,3 +1,4 @@
+import itertools
 import math
 
 import pytest
@@ -16,6 +17,8 @@ from setbased.mobile import (
     merge_engaged,
     minimize_cost,
 )
+
+from . import kin
 
 P = GuidanceParams(
     lookahead_oa_m=100.0, surge_des_mps=4.0, classifier="omega", single_rule="colregs"
@@ -106,6 +109,44 @@ def test_algorithm4_single_obstacle_equals_algorithm3():
         )
         assert a3 == a4
         mem = a3.memory
+
+
+def test_algorithm4_equals_algorithm3_through_switches_and_the_latch():
+    """Closed loop past two islands (in, out, in, out) with a heading upset mid-avoidance."""
+    islands = [
+        ObstacleState(30.0, 800.0, 0.0, 0.0, 150.0, 300.0),
+        ObstacleState(-30.0, 2200.0, 0.0, 0.0, 150.0, 300.0),
+    ]
+    x, y, psi = 0.0, 0.0, math.pi / 2
+    mem3 = mem4 = GuidanceMemory()
+    modes, latched_steps, upset_done = [], 0, False
+    for _ in range(1800):
+        obs = islands[0] if y < 1500.0 else islands[1]
+        psi_pf = math.pi / 2 + math.atan(x / 150.0)  # LOS (28) for the path x = 0
+        a3 = _alg3(x, y, psi, psi_pf, obs, mem3)
+        a4 = algorithm4(
+            x_m=x,
+            y_m=y,
+            psi_rad=psi,
+            psi_pf_rad=psi_pf,
+            sway_mps=0.0,
+            obstacles=[obs],
+            memory=mem4,
+            params=P,
+        )
+        assert a3 == a4
+        if a3.mode is Mode.OBSTACLE_AVOIDANCE and mem3.last_mode is Mode.OBSTACLE_AVOIDANCE:
+            assert a3.lam == mem3.lam  # latched while avoiding
+            fresh = _alg3(x, y, psi, psi_pf, obs, GuidanceMemory())
+            latched_steps += fresh.lam != a3.lam
+        modes.append(int(a3.mode))
+        mem3, mem4 = a3.memory, a4.memory
+        x, y, psi = kin.step(x, y, psi, a3.psi_des_rad, u=4.0, dt=1.0, t_psi=5.0, r_max=0.1)
+        if not upset_done and a3.mode is Mode.OBSTACLE_AVOIDANCE and y > 800.0:
+            psi, upset_done = psi + 2.0, True  # a fresh choice would now turn the other way
+    switches = [b - a for a, b in itertools.pairwise(modes) if b != a]
+    assert switches == [1, -1, 1, -1]
+    assert latched_steps > 0  # the latch, not a fresh choice, decided those steps
 
 
 def test_algorithm5_single_moving_obstacle_passes_behind():

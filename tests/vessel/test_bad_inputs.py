@@ -55,6 +55,51 @@ ISLAND = {"center_m": [0.0, 1000.0], "safe_radius_m": 100.0, "mode_radius_m": 20
             "cannot keep the safe radius",
         ),
         ({"overlap_handling": "union"}, "overlap_handling", "cost"),
+        ({"duration_s": 1e12}, "duration_s", "between 1 and 2000000"),  # was a MemoryError
+        ({"duration_s": 0.01}, "duration_s", "between 1 and"),  # not even one step
+        ({"current": {"speed_mps": 2.5}}, "current", r"current.speed_mps .* below 0.8"),
+        ({"current": {"speed_mps": 3.5}}, "current", "current.speed_mps"),  # was silent
+        (
+            {
+                "current": {"speed_mps": 1.0},
+                "targets": [
+                    {
+                        "position_m": [0.0, 2000.0],
+                        "speed_mps": 2.0,  # < 95 % of 3 m/s, not of 3 - 1 m/s over ground
+                        "safe_radius_m": 100.0,
+                        "mode_radius_m": 200.0,
+                    }
+                ],
+            },
+            "targets",
+            "worst-case ground speed",
+        ),
+        ({"side_slip_filter_s": 0.5}, "side_slip_filter_s", "greater than or equal to 15"),
+        (
+            {
+                "path": {
+                    "kind": "sine",
+                    "alpha_rad": 1.57,
+                    "amplitude_m": 200.0,
+                    "omega_radpm": 0.01,
+                }
+            },
+            "path",
+            r"amplitude_m \* omega_radpm",
+        ),
+        (
+            {
+                "path": {
+                    "kind": "sine",
+                    "general": True,
+                    "amplitude_y_m": 200.0,
+                    "omega_y_radpm": 0.01,
+                    "a": 1.0,
+                }
+            },
+            "path",
+            r"amplitude_y_m \* omega_y_radpm",
+        ),
         ({"bogus_key": 1}, "bogus_key", "unknown key"),
     ],
 )

@@ -1,5 +1,7 @@
+import itertools
 import math
 
+import numpy as np
 import pytest
 
 from setbased.errors import InvalidParameterError
@@ -78,3 +80,73 @@ def test_pure_and_deterministic():
     b = _run(s0, 4.0, 1.0, 200)
     assert a == b
     assert s0 == (1.0, 2.0, 0.3, 3.0, 0.1, 0.01)
+
+
+def _reference_matrices(p, nu):
+    """M, C_RB(nu), C_A(nu), D(nu) written out from reference/marine.md (x_g = 0)."""
+    u, v, r = nu
+    m = p.mass_kg
+    ma = np.reshape(np.array(p.added_mass), (3, 3))
+    mass = np.diag([m, m, p.inertia_kgm2]) + ma
+    c_rb = np.array([[0.0, 0.0, -m * v], [0.0, 0.0, m * u], [m * v, -m * u, 0.0]])
+    xu, yv, yr = -ma[0, 0], -ma[1, 1], -ma[1, 2]
+    c_a = np.array(
+        [
+            [0.0, 0.0, yv * v + yr * r],
+            [0.0, 0.0, -xu * u],
+            [-(yv * v + yr * r), xu * u, 0.0],
+        ]
+    )
+    dl, dq = np.array(p.linear_damping), np.array(p.quadratic_damping)
+    damping = np.diag(dl + dq * np.abs(nu))
+    return mass, c_rb, c_a, damping
+
+
+def test_coriolis_does_no_work():
+    # nu . (C_RB(nu) + C_A(nu)) nu == 0: without damping and thrust the force is workless
+    free = GunnerusParams(linear_damping=(0.0, 0.0, 0.0), quadratic_damping=(0.0, 0.0, 0.0))
+    rng = np.random.default_rng(3)
+    mass = _reference_matrices(free, np.zeros(3))[0]
+    for _ in range(50):
+        nu = rng.normal(size=3) * (4.0, 1.5, 0.05)
+        d = gunnerus_rhs((0.0, 0.0, 0.0, *nu), (0.0, 0.0, 0.0), free)
+        force = mass @ np.array(d[3:])  # = -C_RB nu - C_A nu
+        assert float(nu @ force) == pytest.approx(0.0, abs=1e-6 * float(np.abs(force).sum()))
+
+
+def test_turning_manoeuvre_matches_the_reference_matrices():
+    """A starboard turn under the autopilot (sway builds up): rhs equals the matrix form."""
+    s = (0.0, 0.0, 0.0, 4.0, 0.0, 0.0)
+    peak_sway = 0.0
+    for k in range(900):
+        tau = gunnerus_control(s, 4.0, s[2] + 1.0, P, G)  # keep turning to starboard
+        nu = np.array(s[3:])
+        mass, c_rb, c_a, damping = _reference_matrices(P, nu)
+        want = np.linalg.solve(mass, -(c_rb + c_a + damping) @ nu + np.array(tau))
+        got = np.array(gunnerus_rhs(s, tau, P)[3:])
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12), k
+        c, sn = math.cos(s[2]), math.sin(s[2])
+        assert gunnerus_rhs(s, tau, P)[:3] == pytest.approx(
+            (c * s[3] - sn * s[4], sn * s[3] + c * s[4], s[5])
+        )
+        s = gunnerus_step(s, tau, 0.1, P)
+        peak_sway = max(peak_sway, abs(s[4]))
+    assert s[5] > math.radians(1.0)  # turning to starboard (r > 0) ...
+    assert s[4] < -0.1  # ... with the hull slipping to port, outwards
+    assert peak_sway > 0.5
+
+
+def test_rk4_is_fourth_order():
+    tau = (50e3, -20e3, -311e3)
+    s0 = (0.0, 0.0, 0.3, 4.0, -0.5, 0.02)  # |v| and r stay away from 0 (no |.| kinks)
+
+    def final(dt):
+        s = s0
+        for _ in range(round(40.0 / dt)):
+            s = gunnerus_step(s, tau, dt, P)
+        return np.array(s)
+
+    ref = final(0.01)
+    errs = [float(np.max(np.abs(final(dt) - ref))) for dt in (0.8, 0.4, 0.2)]
+    orders = [math.log2(a / b) for a, b in itertools.pairwise(errs)]
+    assert all(3.8 < q < 4.4 for q in orders), orders

@@ -1,12 +1,15 @@
 import json
+import math
 
 import numpy as np
+import pytest
 
 from setbased.bench.vessel import run as bench_run
 from setbased.cli.main import main
 from setbased.scenarios import load_scenario, parse_scenario
 from setbased.sim import run_to_directory
-from setbased.sim.vessel import COLUMNS, simulate
+from setbased.sim.vessel import COLUMNS, compute_metrics, simulate
+from setbased.sim.vessel_outputs import REJOIN_BAND_M
 
 from .helpers import scenario
 
@@ -93,11 +96,108 @@ def test_bench_reports_figures():
     assert res["backend"] == "python-scalar"
 
 
-def test_general_encounter_file_with_many_targets_runs():
+def _two_ship_encounter(classifier="omega"):
+    """Head-on ship, then a late crossing from the right (engaged after about 1130 s)."""
     sc = load_scenario("gunnerus-head-on")
-    targets = [
-        *sc.targets,
-        sc.targets[0].model_copy(update={"position_m": [2500.0, 4000.0], "course_deg": 200.0}),
-    ]
-    res = simulate(sc.model_copy(update={"targets": targets, "duration_s": 300.0}))
+    second = sc.targets[0].model_copy(
+        update={"name": "second", "position_m": [-1300.0, 5000.0], "course_deg": 0.0}
+    )
+    return sc.model_copy(
+        update={
+            "targets": [*sc.targets, second],
+            "duration_s": 2000.0,
+            "colregs_classifier": classifier,
+        }
+    )
+
+
+def test_general_encounter_file_with_many_targets_runs():
+    res = simulate(_two_ship_encounter())
     assert res.distance_m.shape[1] == 2
+    m = compute_metrics(res)
+    assert m["safe_set_violations"] == 0
+    assert m["mode_switches"] == 4
+    assert m["rejoined_path"]
+    assert m["reached_path_end"]
+    first, second = m["obstacles"]
+    for o in (first, second):
+        assert o["safe_radius_m"] - 1.0 <= o["min_distance_m"] <= o["safe_radius_m"] + 15.0
+        assert o["avoidance_activations"] == 1
+        assert o["directions"] == [-1]
+    assert first["situations"] == ["head-on"]
+    assert second["situations"] == ["crossing-from-right"]
+    # DCPA/TCPA as the encounter stood when each ship was first engaged (inside R_m)
+    assert first["cpa_reference_time_s"] == pytest.approx(440.0, abs=1.0)  # 2200 m / 5 m/s
+    assert first["dcpa_m"] < 1.0
+    assert first["tcpa_s"] == pytest.approx(800.0 / 5.0, abs=1.0)  # R_m / closing speed
+    assert second["cpa_reference_time_s"] > 1000.0
+    i = round(second["cpa_reference_time_s"] / res.scenario.dt_s)
+    assert res.distance_m[i, 1] <= second["mode_radius_m"] < res.distance_m[i - 1, 1]
+    assert second["dcpa_m"] < second["safe_radius_m"]  # a real conflict when engaged
+    assert 0.0 < second["tcpa_s"] < 400.0
+
+
+def test_cpa_falls_back_to_t0_and_lists_are_empty_without_avoidance():
+    sc = load_scenario("gunnerus-head-on")
+    far = sc.targets[0].model_copy(update={"position_m": [3000.0, 3000.0], "course_deg": 0.0})
+    m = compute_metrics(simulate(sc.model_copy(update={"targets": [far]})))
+    (o,) = m["obstacles"]
+    assert o["cpa_reference_time_s"] == 0.0
+    assert o["situations"] == []
+    assert o["directions"] == []
+    assert o["situation"] is None
+    # own minus target at t = 0: position (-3000, -3000) m, velocity (-1, 4) m/s
+    tcpa = -(-3000.0 * -1.0 + -3000.0 * 4.0) / 17.0
+    assert o["tcpa_s"] == pytest.approx(tcpa, rel=1e-9)
+    assert o["dcpa_m"] == pytest.approx(math.hypot(-3000 - tcpa, -3000 + 4 * tcpa), rel=1e-9)
+
+
+def test_crosstrack_rms_after_rejoin_covers_only_the_final_path_following():
+    res = simulate(_two_ship_encounter())
+    m = compute_metrics(res)
+    mode, y_e = res.column("mode"), res.column("cross_track_m")
+    back = int(np.flatnonzero((mode[1:] == 0) & (mode[:-1] == 1))[-1]) + 1
+    start = back + int(np.flatnonzero(np.abs(y_e[back:]) <= REJOIN_BAND_M)[0])
+    assert m["crosstrack_rms_after_rejoin_m"] == pytest.approx(
+        float(np.sqrt(np.mean(y_e[start:] ** 2)))
+    )
+    assert m["crosstrack_rms_after_rejoin_m"] < REJOIN_BAND_M
+    assert m["crosstrack_rms_m"] > m["crosstrack_rms_after_rejoin_m"]  # includes the returns
+
+
+@pytest.mark.parametrize(
+    ("name", "situation", "lam"),
+    [
+        ("gunnerus-munkholmen", "stationary", -1),
+        ("gunnerus-head-on", "head-on", -1),
+        ("gunnerus-crossing-right", "crossing-from-right", -1),
+        ("gunnerus-overtaking", "overtaking", 1),
+    ],
+)
+def test_bearing_classifier_scenarios(name, situation, lam):
+    sc = load_scenario(name).model_copy(update={"colregs_classifier": "bearing"})
+    m = compute_metrics(simulate(sc))
+    assert m["safe_set_violations"] == 0
+    assert m["rejoined_path"]
+    (o,) = m["obstacles"]
+    assert (o["situations"], o["directions"]) == ([situation], [lam])
+
+
+def test_bearing_classifier_field_is_used_by_the_loop():
+    # a crossing ship seen broad on the starboard bow: Fig. 9b's omega calls it crossing from
+    # the right; by relative bearing it is outside the give-way table (no conflict)
+    sc = _two_ship_encounter().model_copy(
+        update={
+            "targets": [
+                _two_ship_encounter()
+                .targets[1]
+                .model_copy(update={"position_m": [-1000.0, 5000.0]})
+            ]
+        }
+    )
+    by_omega = compute_metrics(simulate(sc))["obstacles"][0]["situations"]
+    by_bearing = compute_metrics(simulate(sc.model_copy(update={"colregs_classifier": "bearing"})))[
+        "obstacles"
+    ][0]["situations"]
+    assert by_omega == ["crossing-from-right"]
+    assert by_bearing == ["no-conflict"]

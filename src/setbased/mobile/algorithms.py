@@ -41,6 +41,14 @@ __all__ = [
 _INF = math.inf
 
 
+def _speed_beta(
+    sway_mps: float, surge_mps: float | None, params: GuidanceParams
+) -> tuple[float, float]:
+    """``U = hypot(u, v)`` and ``beta = atan2(v, u)``; ``u`` defaults to ``u_des``."""
+    u = params.surge_des_mps if surge_mps is None else surge_mps
+    return math.hypot(u, sway_mps), math.atan2(sway_mps, u)
+
+
 def _colregs_choice(
     x_m: float,
     y_m: float,
@@ -115,6 +123,7 @@ def algorithm3(
     obstacle: ObstacleState,
     memory: GuidanceMemory,
     params: GuidanceParams,
+    surge_mps: float | None = None,
 ) -> GuidanceOutput:
     """Algorithm 3: path following or COLREGs avoidance of one obstacle.
 
@@ -122,13 +131,16 @@ def algorithm3(
         x_m, y_m: Position [m].
         psi_rad: Current heading [rad] (for the less-sharp-turn lambda).
         psi_pf_rad: LOS heading of eq. (28) [rad].
-        sway_mps: Sway ``v`` [m/s] (0 for unicycles) for ``beta_des`` and ``U_des``.
+        sway_mps: Sway ``v`` [m/s] (0 for unicycles) for ``beta`` and ``U``.
         obstacle: The obstacle.
         memory: Previous step's memory (``GuidanceMemory()`` at start).
         params: Options.
+        surge_mps: Surge ``u`` [m/s] used with ``sway_mps`` for ``U = hypot(u, v)`` (38),
+            (42) and ``beta = atan2(v, u)`` (30); ``None``: ``params.surge_des_mps``. Give
+            ``u`` and ``v`` in the same frame as the obstacle velocities (over ground for a
+            vessel in a current, ``docs/vessel.md``).
     """
-    u = params.surge_des_mps
-    speed, beta = math.hypot(u, sway_mps), math.atan2(sway_mps, u)
+    speed, beta = _speed_beta(sway_mps, surge_mps, params)
     geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, (obstacle,))
     geo = geos[0]
     if ok:  # lines 5-8
@@ -163,6 +175,7 @@ def algorithm4(
     obstacles: Sequence[ObstacleState],
     memory: GuidanceMemory,
     params: GuidanceParams,
+    surge_mps: float | None = None,
 ) -> GuidanceOutput:
     """Algorithm 4: several, possibly overlapping obstacles (engaged = inside ``R_m``).
 
@@ -174,8 +187,7 @@ def algorithm4(
 
     Args: as :func:`algorithm3`, with ``obstacles`` a sequence (may be empty).
     """
-    u = params.surge_des_mps
-    speed, beta = math.hypot(u, sway_mps), math.atan2(sway_mps, u)
+    speed, beta = _speed_beta(sway_mps, surge_mps, params)
     geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, obstacles)
     sigmas = tuple(g.distance_m for g in geos)
     if ok:  # lines 15-17
@@ -197,6 +209,7 @@ def algorithm4(
             obstacles=obstacles,
             engaged=idx,
             params=params,
+            surge_mps=surge_mps,
         )
         if memory.last_mode is Mode.PATH_FOLLOWING or active != memory.active:  # line 21-22
             lam = lam_new

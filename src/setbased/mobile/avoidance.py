@@ -44,7 +44,8 @@ class ObstacleState(NamedTuple):
 
     Attributes:
         x_m, y_m: Centre [m].
-        vx_mps, vy_mps: Velocity [m/s] (relative to the water for vessels under a current).
+        vx_mps, vy_mps: Velocity [m/s], in the frame of the robot's ``(u, v)`` given to the
+            algorithms (over ground in the vessel loop, also under a current).
         safe_radius_m: ``R_s`` > 0 [m], the valid set is ``sigma_a >= R_s`` (41).
         mode_radius_m: ``R_m`` > ``R_s`` [m], where avoidance may switch on (Algorithm 3).
     """

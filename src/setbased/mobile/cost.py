@@ -24,6 +24,7 @@ def minimize_cost(
     obstacles: Sequence[ObstacleState],
     engaged: Sequence[int],
     params: GuidanceParams,
+    surge_mps: float | None = None,
 ) -> tuple[int, int]:
     """Algorithm 5: choose the active obstacle and lambda among the engaged ones.
 
@@ -37,11 +38,13 @@ def minimize_cost(
         obstacles: All obstacles passed to Algorithm 4.
         engaged: Indices (into ``obstacles``) of the engaged ones, not empty.
         params: Options (``k1``, ``k2``, ``lookahead_oa_m``, ``surge_des_mps``).
+        surge_mps: Surge ``u`` [m/s] for ``U = hypot(u, v)`` and ``beta = atan2(v, u)``;
+            ``None``: ``params.surge_des_mps`` (as in :func:`~setbased.mobile.algorithm4`).
 
     Returns:
         ``(active index into obstacles, lambda)``.
     """
-    u = params.surge_des_mps
+    u = params.surge_des_mps if surge_mps is None else surge_mps
     speed, beta = math.hypot(u, sway_mps), math.atan2(sway_mps, u)
     first = obstacles[engaged[0]]
     if len(engaged) == 1 and (first.vx_mps != 0.0 or first.vy_mps != 0.0):  # lines 2-9

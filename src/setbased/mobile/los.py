@@ -3,8 +3,9 @@
     psi_pf = gamma_p(theta) - atan(y_e / Delta) - atan(v / u_des)
 
 where ``atan(v / u_des) = beta_des`` compensates the sway (side-slip) of an underactuated
-vessel. For unicycles ``v = 0`` and (28) reduces to (58). Under a current, pass the
-water-relative sway ``v_r`` and surge set-point (``docs/vessel.md``).
+vessel. For unicycles ``v = 0`` and (28) reduces to (58). Under a current, pass ``u`` and
+``v`` in one frame; the vessel loop uses the body-frame velocity over ground, so that
+``atan2(v, u)`` is the crab angle between heading and course over ground (``docs/vessel.md``).
 """
 
 from __future__ import annotations

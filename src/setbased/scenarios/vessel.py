@@ -5,8 +5,9 @@ fields ending ``_deg``. A scenario is a general encounter: the own ship's path, 
 speed; any number of islands (stationary circles) and target ships (initial position, course,
 speed), each with a safe radius ``R_s`` and a mode-change radius ``R_m > R_s``; an optional
 constant current. Checks that need several fields (``R_m > R_s``, the start outside every safe
-radius, targets slower than the own ship) are made here so that ``setbased validate`` finds
-them.
+radius, at most :data:`MAX_STEPS` steps, a current slower than 80 % of ``speed_mps``, targets
+slower than 95 % of the own worst-case ground speed ``speed_mps - current.speed_mps``) are made
+here so that ``setbased validate`` finds them.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from setbased.platforms.vessel import KinematicVesselParams
 from setbased.scenarios.base import StrictModel
 
 __all__ = [
+    "MAX_STEPS",
     "CurrentConfig",
     "IslandConfig",
     "KinematicConfig",
@@ -32,6 +34,16 @@ __all__ = [
 ]
 
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+#: Largest number of steps ``duration_s / dt_s`` (the run is preallocated in memory).
+MAX_STEPS = 2_000_000
+#: A current must be slower than this fraction of ``speed_mps``.
+MAX_CURRENT_RATIO = 0.8
+#: Targets must be slower than this fraction of the worst-case own ground speed.
+MAX_TARGET_RATIO = 0.95
+#: Smallest ``side_slip_filter_s`` [s]: with shorter filters the Gunnerus sway/yaw loop
+#: oscillates and the built-in encounters enter R_s (measured: 10 s gives 1-2 m, 5 s 5-19 m).
+MIN_SIDE_SLIP_FILTER_S = 15.0
 
 
 class StraightPathConfig(StrictModel):
@@ -95,6 +107,26 @@ class SinePathConfig(StrictModel):
 
     @model_validator(mode="after")
     def _buildable(self) -> SinePathConfig:
+        if self.general:
+            speed = math.hypot(self.a, self.b)
+            wiggle = abs(self.amplitude_x_m * self.omega_x_radpm) + abs(
+                self.amplitude_y_m * self.omega_y_radpm
+            )
+            if speed > 1e-9 and speed <= wiggle:
+                raise ValueError(
+                    "the sine path reverses: need hypot(a, b) = "
+                    f"{speed:.6g} > |amplitude_x_m * omega_x_radpm| + "
+                    f"|amplitude_y_m * omega_y_radpm| = {wiggle:.6g}"
+                )
+        else:  # eq. (45)-(46) as the general form: A_x = -A sin(alpha), A_y = A cos(alpha)
+            spread = abs(math.sin(self.alpha_rad)) + abs(math.cos(self.alpha_rad))
+            wiggle = abs(self.amplitude_m * self.omega_radpm) * spread
+            if wiggle >= 1.0:
+                raise ValueError(
+                    "the sine path may reverse: need |amplitude_m * omega_radpm| * "
+                    "(|sin alpha_rad| + |cos alpha_rad|) < 1 (got "
+                    f"|{self.amplitude_m} * {self.omega_radpm}| * {spread:.4g} = {wiggle:.6g})"
+                )
         self.build()
         return self
 
@@ -189,22 +221,48 @@ class VesselScenario(StrictModel):
     vessel_model: Literal["gunnerus", "kinematic"] = "gunnerus"
     kinematic: KinematicConfig = KinematicConfig()
     speed_mps: PositiveFloat = 4.0
-    duration_s: PositiveFloat = 1800.0
     dt_s: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1
+    duration_s: PositiveFloat = 1800.0
     lookahead_pf_m: PositiveFloat = 150.0
     lookahead_oa_m: PositiveFloat = 100.0
     colregs_classifier: Literal["omega", "bearing"] = "omega"
     overlap_handling: Literal["cost", "merge"] = "cost"
     side_slip: Literal["ground", "off"] = "ground"
-    side_slip_filter_s: PositiveFloat = 20.0
+    side_slip_filter_s: Annotated[float, Field(ge=MIN_SIDE_SLIP_FILTER_S)] = 20.0
     k1: Annotated[float, Field(ge=0.0)] = 0.03
     k2: Annotated[float, Field(ge=0.0)] = 1.0
     start_m: Vec2 | None = None
     start_heading_deg: float | None = None
     path: PathConfig
+    current: CurrentConfig = CurrentConfig()
     islands: list[IslandConfig] = []
     targets: list[TargetConfig] = []
-    current: CurrentConfig = CurrentConfig()
+
+    @field_validator("duration_s")
+    @classmethod
+    def _step_count(cls, duration: float, info: ValidationInfo) -> float:
+        dt = info.data.get("dt_s")
+        if dt is None:  # dt_s itself was invalid; that error is reported
+            return duration
+        steps = duration / dt
+        if not 1.0 <= steps <= MAX_STEPS:
+            raise ValueError(
+                f"duration_s / dt_s = {duration:g} / {dt:g} = {steps:.6g} steps: must be "
+                f"between 1 and {MAX_STEPS} (the run is recorded in memory)"
+            )
+        return duration
+
+    @field_validator("current")
+    @classmethod
+    def _current_below_speed(cls, current: CurrentConfig, info: ValidationInfo) -> CurrentConfig:
+        speed = info.data.get("speed_mps")
+        if speed is not None and current.speed_mps >= MAX_CURRENT_RATIO * speed:
+            raise ValueError(
+                f"current.speed_mps ({current.speed_mps} m/s) must be below "
+                f"{MAX_CURRENT_RATIO:g} x speed_mps ({speed} m/s): the vessel could not keep "
+                "its course over ground against it"
+            )
+        return current
 
     @field_validator("islands", "targets")
     @classmethod
@@ -222,16 +280,17 @@ class VesselScenario(StrictModel):
                     f"the vessel starts inside the safe radius of {info.field_name}[{i}] "
                     f"({item.name or 'unnamed'}, R_s = {item.safe_radius_m} m)"
                 )
-        speed = info.data.get("speed_mps")
+        speed, current = info.data.get("speed_mps"), info.data.get("current")
+        if speed is None or current is None:  # reported as their own errors
+            return items
+        ground = speed - current.speed_mps  # worst case: heading straight into the current
         for i, item in enumerate(items):
-            if (
-                isinstance(item, TargetConfig)
-                and speed is not None
-                and (item.speed_mps >= 0.95 * speed)
-            ):
+            if isinstance(item, TargetConfig) and item.speed_mps >= MAX_TARGET_RATIO * ground:
                 raise ValueError(
                     f"targets[{i}] ({item.name or 'unnamed'}) moves at {item.speed_mps} m/s, "
-                    f"not below 95 % of the own speed {speed} m/s: the avoidance law (37) "
-                    "cannot keep the safe radius from an obstacle that closes faster"
+                    f"not below 95 % of the own worst-case ground speed {ground:g} m/s "
+                    f"(speed_mps {speed} - current.speed_mps {current.speed_mps}): the "
+                    "avoidance law (37) cannot keep the safe radius from an obstacle that "
+                    "closes faster"
                 )
         return items

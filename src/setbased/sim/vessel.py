@@ -2,10 +2,17 @@
 3-DOF (or kinematic) vessel, with every step recorded in preallocated arrays.
 
 Per step ``k`` (``t = k dt``): obstacles move (targets at constant velocity over ground);
-the path parameter is updated and (28) gives ``psi_pf``; Algorithm 4 with the COLREGs rule for
-a single engaged obstacle (this *is* Algorithm 3) and Algorithm 5 or merging for several
+the path parameter is updated and (28) gives ``psi_pf``; Algorithm 4 with the COLREGs rule
+for a single engaged obstacle (this *is* Algorithm 3) and Algorithm 5 or merging for several
 chooses ``psi_des``; the controller and RK4 advance the vessel by ``dt``. The run stops at
 ``duration_s`` or when the path parameter reaches the path's end. See ``docs/vessel.md``.
+
+Guidance works in the ground frame, like the targets' velocities in ``V_o``: with
+``side_slip = "ground"``, ``beta = atan2(v_g, u_g)`` in (28) and (30) and
+``U = hypot(u_g, v_g)`` in (38), (42) and Algorithm 5, where ``(u_g, v_g)`` is the body-frame
+velocity over ground: the low-pass filtered water-relative ``(u_r, v_r)`` plus the current
+seen at the commanded heading (one fixed-point step: the current's share of ``beta`` depends
+on the heading). With ``side_slip = "off"``: ``u_des`` and ``v = 0``.
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ __all__ = [
     "VesselLoop",
     "VesselResult",
     "compute_metrics",
+    "remap_active",
     "save_series",
     "simulate",
     "start_state",
@@ -142,6 +150,38 @@ def start_state(sc: VesselScenario, path: Path) -> tuple[State, float]:
     return (x0, y0, psi, sc.speed_mps, 0.0, 0.0), theta
 
 
+def _ground_body_velocity(
+    psi: float, u_r: float, v_r: float, cur: tuple[float, float]
+) -> tuple[float, float]:
+    """Body-frame velocity over ground ``(u_g, v_g)`` [m/s]: ``nu_r + R(psi)^T v_c``."""
+    c, s = math.cos(psi), math.sin(psi)
+    return u_r + c * cur[0] + s * cur[1], v_r - s * cur[0] + c * cur[1]
+
+
+def remap_active(active_members: tuple[int, ...] | None, members: Sequence[tuple[int, ...]]) -> int:
+    """Index of the previously active (merged) obstacle in this step's effective list.
+
+    In merge mode the effective obstacle list is rebuilt every step, so an index kept in
+    :class:`~setbased.mobile.GuidanceMemory` may point at another obstacle once groups form
+    or break. The active obstacle is identified by its member tuple instead.
+
+    Args:
+        active_members: Member indices of the obstacle active in the previous step (None:
+            none was active).
+        members: This step's member groups (:attr:`MergedObstacles.members`).
+
+    Returns:
+        Its index in this step's list, or -1 if that group no longer exists (then
+        Algorithm 4 re-latches lambda, line 21).
+    """
+    if active_members is None:
+        return -1
+    try:
+        return list(members).index(active_members)
+    except ValueError:
+        return -1
+
+
 class VesselLoop:
     """The preallocated closed loop of one scenario; :meth:`step` advances it by ``dt``.
 
@@ -187,7 +227,8 @@ class VesselLoop:
         self._p0l, self._vl = p0.tolist(), vel.tolist()
         self._radii = list(zip(self.r_s.tolist(), self.r_m.tolist()))
         self.memory = GuidanceMemory()
-        self.v_filt = 0.0
+        self.u_filt, self.v_filt = self.state[3], self.state[4]  # filtered u_r, v_r
+        self._active_members: tuple[int, ...] | None = None
         self._groups: tuple[tuple[int, ...], ...] = ()
         self._alpha_slip = min(1.0, sc.dt_s / sc.side_slip_filter_s)
         self.k = 0
@@ -205,19 +246,29 @@ class VesselLoop:
         theta = self.theta = path.update_theta(self.theta, x, y)
         gamma, y_e = path.cross_track_xy(theta, x, y)
         u_des = sc.speed_mps
-        # sway over ground (hydrodynamic side slip + current crab) for beta_des in (28)
-        v_raw = (v_r - math.sin(psi) * cur[0] + math.cos(psi) * cur[1]) if self.use_slip else 0.0
-        # first-order filter: feeding raw sway back into psi_des excites a sway/yaw loop
-        v_g = self.v_filt = self.v_filt + self._alpha_slip * (v_raw - self.v_filt)
-        psi_pf = math.remainder(
-            gamma - math.atan(y_e / sc.lookahead_pf_m) - math.atan(v_g / u_des), _TWO_PI
-        )
+        surge: float | None = None
+        v_g = 0.0
+        if self.use_slip:
+            # over-ground body-frame velocity: the water-relative part first-order filtered
+            # (feeding the raw sway back into psi_des excites a sway/yaw loop through the
+            # azimuth thruster), plus the known current seen at the present heading; guidance
+            # is then consistently in the ground frame, like the targets' velocities in V_o
+            a = self._alpha_slip
+            self.u_filt += a * (u_r - self.u_filt)
+            self.v_filt += a * (v_r - self.v_filt)
+            surge, v_g = _ground_body_velocity(psi, self.u_filt, self.v_filt, cur)
+            beta = math.atan2(v_g, surge)
+        else:
+            beta = 0.0
+        psi_pf = math.remainder(gamma - math.atan(y_e / sc.lookahead_pf_m) - beta, _TWO_PI)
         virt = (_NAN, _NAN, _NAN)
         considered: Sequence[ObstacleState] = obstacles
+        memory = self.memory
         if self.merge:
             merged = merge_engaged(x, y, obstacles, sticky=self._groups)
             self._groups = merged.members
             considered = merged.obstacles
+            memory = memory._replace(active=remap_active(self._active_members, merged.members))
         out = algorithm4(
             x_m=x,
             y_m=y,
@@ -225,10 +276,31 @@ class VesselLoop:
             psi_pf_rad=psi_pf,
             sway_mps=v_g,
             obstacles=considered,
-            memory=self.memory,
+            memory=memory,
             params=self.params,
+            surge_mps=surge,
         )
+        if surge is not None and (cur[0] != 0.0 or cur[1] != 0.0):
+            # the current's share of beta depends on the heading: evaluate it at the heading
+            # just commanded (one fixed-point step towards the heading whose course over
+            # ground is the guidance's course)
+            surge, v_g = _ground_body_velocity(out.psi_des_rad, self.u_filt, self.v_filt, cur)
+            beta = math.atan2(v_g, surge)
+            psi_pf = math.remainder(gamma - math.atan(y_e / sc.lookahead_pf_m) - beta, _TWO_PI)
+            out = algorithm4(
+                x_m=x,
+                y_m=y,
+                psi_rad=psi,
+                psi_pf_rad=psi_pf,
+                sway_mps=v_g,
+                obstacles=considered,
+                memory=memory,
+                params=self.params,
+                surge_mps=surge,
+            )
         active = out.active
+        if self.merge:
+            self._active_members = merged.members[active] if active >= 0 else None
         if self.merge and active >= 0:
             members = merged.members[active]
             if len(members) > 1:

@@ -2,9 +2,12 @@
 
 The metrics keys are listed in ``docs/vessel.md``. Encounter figures follow
 ``reference/marine.md``: per obstacle the minimum range and its time, the depth of any
-safe-radius violation, DCPA/TCPA of the encounter as it stood at ``t = 0`` (constant
-velocities, no avoidance: how severe the encounter was), the COLREGs situation latched when
-avoidance of that obstacle started and the direction (lambda) taken.
+safe-radius violation, DCPA/TCPA of the encounter as it stood when the obstacle was first
+engaged (the vessel first inside its ``R_m``; at ``t = 0`` if never): straight-line
+extrapolation of the relative position and the relative velocity over ground at that moment,
+i.e. how severe the encounter was when avoidance could start. Then the COLREGs situation and
+the direction (lambda) of every avoidance activation of that obstacle (``situations``,
+``directions``) and of the first one (``situation``, ``direction``).
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ __all__ = ["compute_metrics", "save_series"]
 VIOLATION_TOLERANCE_M = 1.0
 #: The vessel counts as back on its path when the final |cross-track error| is below this [m].
 REJOIN_TOLERANCE_M = 10.0
+#: ``crosstrack_rms_after_rejoin_m`` starts once |y_e| is within this band [m].
+REJOIN_BAND_M = 5.0
 
 _SITUATIONS = list(Situation)
 
@@ -49,6 +54,21 @@ def _shortest_dwell_s(mode: np.ndarray, dt: float) -> float | None:
     if len(change) < 2:
         return None
     return float(np.min(np.diff(change)) * dt)  # completed dwell periods only
+
+
+def _rms_after_rejoin(mode: np.ndarray, y_e: np.ndarray) -> float | None:
+    """RMS of ``y_e`` [m] from the first step within :data:`REJOIN_BAND_M` of the path after
+    the last return to path following (the start if avoidance never ran) to the end; None if
+    the run ends in avoidance or never comes that close after the last return."""
+    if mode[-1] != 0:
+        return None
+    back = np.flatnonzero((mode[1:] == 0) & (mode[:-1] != 0)) + 1
+    start = int(back[-1]) if len(back) else 0
+    near = np.flatnonzero(np.abs(y_e[start:]) <= REJOIN_BAND_M)
+    if not len(near):
+        return None
+    tail = y_e[start + int(near[0]) :]
+    return float(np.sqrt(np.mean(tail**2)))
 
 
 def compute_metrics(result: VesselResult) -> dict[str, Any]:
@@ -74,28 +94,21 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
         "mode_switches": count_mode_switches(mode),
         "time_in_avoidance_s": time_in_mode(mode == 1, dt),
     }
-    u0, v0 = res.column("u_r_mps")[0], res.column("v_r_mps")[0]
+    u_r, v_r = res.column("u_r_mps"), res.column("v_r_mps")
     cur = np.array(sc.current.velocity_ne_mps)
-    own_v = (
-        np.array(
-            [
-                u0 * math.cos(psi[0]) - v0 * math.sin(psi[0]),
-                u0 * math.sin(psi[0]) + v0 * math.cos(psi[0]),
-            ]
-        )
-        + cur
-    )
     obstacles = []
     for j, name in enumerate(res.names):
         d = res.distance_m[:, j]
         i_min = int(np.argmin(d))
-        p_rel = np.array([x[0], y[0]]) - res.obstacle_xy_m[0, j]
+        inside = np.flatnonzero(d <= res.mode_radius_m[j])
+        i_ref = int(inside[0]) if len(inside) else 0  # first engaged, else t = 0
+        c, s_ = math.cos(psi[i_ref]), math.sin(psi[i_ref])
+        own_v = cur + np.array([u_r[i_ref] * c - v_r[i_ref] * s_, u_r[i_ref] * s_ + v_r[i_ref] * c])
+        p_rel = np.array([x[i_ref], y[i_ref]]) - res.obstacle_xy_m[i_ref, j]
         dcpa, tcpa = _cpa(p_rel, own_v - res.velocity_ne_mps[j])
-        mine = np.flatnonzero((active == j) & (mode == 1))
-        starts = int(
-            np.count_nonzero(np.diff(np.concatenate(([0], (active == j).astype(int)))) == 1)
-        )
-        first = int(mine[0]) if len(mine) else None
+        mine = ((active == j) & (mode == 1)).astype(int)
+        starts_at = np.flatnonzero(np.diff(np.concatenate(([0], mine))) == 1)
+        first = int(starts_at[0]) if len(starts_at) else None
         obstacles.append(
             {
                 "name": name,
@@ -107,7 +120,10 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
                 "violation_depth_m": max(0.0, float(res.safe_radius_m[j] - d[i_min])),
                 "dcpa_m": dcpa,
                 "tcpa_s": tcpa,
-                "avoidance_activations": starts,
+                "cpa_reference_time_s": float(i_ref * dt),
+                "avoidance_activations": len(starts_at),
+                "situations": [_SITUATIONS[sit[i]].value for i in starts_at],
+                "directions": [int(lam[i]) for i in starts_at],
                 "situation": _SITUATIONS[sit[first]].value if first is not None else None,
                 "direction": int(lam[first]) if first is not None else None,
                 "direction_name": (
@@ -121,7 +137,9 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
     virtual = np.flatnonzero(active == -2)
     metrics["virtual_obstacle_steps"] = len(virtual)
     pf = mode == 0
+    # all path-following steps: includes the initial approach and each return to the path
     metrics["crosstrack_rms_m"] = float(np.sqrt(np.mean(y_e[pf] ** 2))) if pf.any() else None
+    metrics["crosstrack_rms_after_rejoin_m"] = _rms_after_rejoin(mode, y_e)
     metrics["max_crosstrack_m"] = float(np.max(np.abs(y_e)))
     metrics["final_crosstrack_m"] = float(abs(y_e[-1]))
     metrics["rejoined_path"] = bool(abs(y_e[-1]) < REJOIN_TOLERANCE_M and mode[-1] == 0)
