@@ -97,3 +97,14 @@ def test_value_error_message_is_short(capsys, tmp_path):
     assert code == 2
     _assert_one_line_error(err, "axis.toml", "obstacles.0", "non-zero length")
     assert len(err) < 200
+
+
+def test_validate_rejects_what_run_rejects(capsys, tmp_path):
+    from setbased.scenarios import resolve_scenario_path
+
+    text = resolve_scenario_path("ur5-column").read_text()
+    bad = tmp_path / "inside.toml"
+    bad.write_text(text.replace("point_m = [0.52, 0.0, 0.15]", "point_m = [0.50, -0.40, 0.30]"))
+    code, _, err = _run(capsys, "validate", str(bad))
+    assert code == 2
+    _assert_one_line_error(err, "inside.toml", "column", "start")
