@@ -25,7 +25,12 @@ from typing import Any
 import numpy as np
 
 from setbased.errors import UnsafeStartError
-from setbased.mobile.algorithms import GuidanceMemory, GuidanceParams, algorithm4
+from setbased.mobile.algorithms import (
+    GuidanceMemory,
+    GuidanceOutput,
+    GuidanceParams,
+    algorithm4,
+)
 from setbased.mobile.avoidance import ObstacleState
 from setbased.mobile.merge import merge_engaged
 from setbased.mobile.paths import Path
@@ -269,17 +274,21 @@ class VesselLoop:
             self._groups = merged.members
             considered = merged.obstacles
             memory = memory._replace(active=remap_active(self._active_members, merged.members))
-        out = algorithm4(
-            x_m=x,
-            y_m=y,
-            psi_rad=psi,
-            psi_pf_rad=psi_pf,
-            sway_mps=v_g,
-            obstacles=considered,
-            memory=memory,
-            params=self.params,
-            surge_mps=surge,
-        )
+
+        def guide(psi_pf_rad: float, sway_mps: float, surge_mps: float | None) -> GuidanceOutput:
+            return algorithm4(
+                x_m=x,
+                y_m=y,
+                psi_rad=psi,
+                psi_pf_rad=psi_pf_rad,
+                sway_mps=sway_mps,
+                obstacles=considered,
+                memory=memory,
+                params=self.params,
+                surge_mps=surge_mps,
+            )
+
+        out = guide(psi_pf, v_g, surge)
         if surge is not None and (cur[0] != 0.0 or cur[1] != 0.0):
             # the current's share of beta depends on the heading: evaluate it at the heading
             # just commanded (one fixed-point step towards the heading whose course over
@@ -287,17 +296,7 @@ class VesselLoop:
             surge, v_g = _ground_body_velocity(out.psi_des_rad, self.u_filt, self.v_filt, cur)
             beta = math.atan2(v_g, surge)
             psi_pf = math.remainder(gamma - math.atan(y_e / sc.lookahead_pf_m) - beta, _TWO_PI)
-            out = algorithm4(
-                x_m=x,
-                y_m=y,
-                psi_rad=psi,
-                psi_pf_rad=psi_pf,
-                sway_mps=v_g,
-                obstacles=considered,
-                memory=memory,
-                params=self.params,
-                surge_mps=surge,
-            )
+            out = guide(psi_pf, v_g, surge)
         active = out.active
         if self.merge:
             self._active_members = merged.members[active] if active >= 0 else None
