@@ -1,19 +1,89 @@
-"""The public names of setbased.multiagent import."""
+"""The curated public names of the multi-agent modules, listed explicitly and imported by name."""
 
 import importlib
 
-import setbased.multiagent as ma
+import pytest
+
+EXPECTED = {
+    "setbased.multiagent": [
+        "PAPER_PARAMS",
+        "PATH_FOLLOWING",
+        "PRESETS",
+        "ControllerParams",
+        "PathArrays",
+        "Preset",
+        "ReferenceController",
+        "RobotariumVerdict",
+        "Setup",
+        "StepOutput",
+        "SwarmController",
+        "build",
+        "check_run_dir",
+        "derive_preset",
+        "export_robotarium",
+        "judge_run",
+        "neighbour_pairs",
+    ],
+    "setbased.platforms.unicycle": [
+        "GRITSBOT",
+        "GTERNAL",
+        "ROBOTS",
+        "RobotParams",
+        "WheelSpeeds",
+        "clip_wheels",
+        "integrate",
+        "si_to_uni",
+        "wheel_speeds",
+    ],
+    "setbased.sim.multiagent": [
+        "MultiAgentResult",
+        "check",
+        "compute_metrics",
+        "robotarium_verdict",
+        "save_series",
+        "simulate",
+        "simulate_setup",
+    ],
+    "setbased.plotting.unicycle": ["write_animation", "write_figures"],
+    "setbased.bench.swarm": [
+        "CROWD_NEIGHBOURS",
+        "DENSE",
+        "GOAL_1000_US",
+        "PEER_ORCA_1000_US",
+        "crowd",
+        "run",
+    ],
+    "setbased.multiagent.export": [
+        "ARENA_MARGIN_M",
+        "CONTROLLER_MODULE",
+        "MIN_START_SEPARATION_M",
+        "START_ERROR_HEADING_RAD",
+        "START_ERROR_XY_M",
+        "TESTBED_MAX_ROBOTS",
+        "VERIFY_SEEDS",
+        "check_exportable",
+        "export_robotarium",
+        "perturbed_start",
+    ],
+}
 
 
-def test_every_public_name_imports():
-    for name in ma.__all__:
-        assert hasattr(ma, name), name
-    for module in (
-        "setbased.platforms.unicycle",
-        "setbased.sim.multiagent",
-        "setbased.plotting.unicycle",
-        "setbased.bench.swarm",
-    ):
-        mod = importlib.import_module(module)
-        for name in mod.__all__:
-            assert hasattr(mod, name), (module, name)
+@pytest.mark.parametrize("module", sorted(EXPECTED))
+def test_public_names_are_exactly_the_expected_ones(module):
+    mod = importlib.import_module(module)
+    assert sorted(mod.__all__) == sorted(EXPECTED[module])
+    for name in EXPECTED[module]:
+        assert getattr(mod, name) is not None, (module, name)
+
+
+def test_names_import_one_by_one():
+    from setbased.multiagent import (  # noqa: F401
+        PRESETS,
+        ReferenceController,
+        SwarmController,
+        build,
+        check_run_dir,
+        export_robotarium,
+        judge_run,
+    )
+    from setbased.sim.multiagent import check, simulate  # noqa: F401

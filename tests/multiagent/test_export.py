@@ -14,10 +14,17 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.export import CONTROLLER_MODULE, export_robotarium
+from setbased.multiagent.export import (
+    CONTROLLER_MODULE,
+    START_ERROR_HEADING_RAD,
+    START_ERROR_XY_M,
+    export_robotarium,
+    perturbed_start,
+)
 from setbased.multiagent.kernel import SwarmController
 from setbased.multiagent.setup import build
 from setbased.scenarios import load_scenario
+from setbased.scenarios.unicycle import ControllerOverrides
 from setbased.sim.multiagent import simulate
 from tests.multiagent.fake_rps import write_fake_rps
 
@@ -107,7 +114,8 @@ def _scenario(**update):
 
 def test_refuses_more_than_20_robots(tmp_path):
     sc = load_scenario("robotarium-antipodal-8")
-    sc = sc.model_copy(update={"generator": sc.generator.model_copy(update={"agents": 21})})
+    gen = sc.generator.model_copy(update={"agents": 21, "radius_m": 0.9})
+    sc = sc.model_copy(update={"generator": gen})
     with pytest.raises(InvalidParameterError, match="at most 20"):
         export_robotarium(sc, tmp_path)
     assert not (tmp_path / "main.py").exists()
@@ -126,8 +134,106 @@ def test_refuses_paths_leaving_the_arena(tmp_path):
 def test_refuses_close_initial_poses_and_paper_radius(tmp_path, capsys):
     sc = load_scenario("robotarium-antipodal-8")
     sc = sc.model_copy(update={"generator": sc.generator.model_copy(update={"radius_m": 0.55})})
-    with pytest.raises(InvalidParameterError, match=r"start closer than 0\.5 m"):
+    with pytest.raises(InvalidParameterError) as err:
         export_robotarium(sc, tmp_path)
+    # generated agents: the generator field, 1-based agents in words, 0-based indices
+    assert err.value.field == "generator"
+    assert "agents 1 and 2 (agents[0], agents[1]) start 0.421 m apart" in str(err.value)
+    assert "closer than 0.5 m" in str(err.value)
+    assert "generator.radius_m" in str(err.value)
     assert main(["export-robotarium", "robotarium-straight-4-paper", "--out", str(tmp_path)]) == 2
-    assert "safe_radius_m" in capsys.readouterr().err
+    assert "preset: only today's robot" in capsys.readouterr().err
+    small = _scenario(controller=ControllerOverrides(safe_radius_m=0.15))
+    with pytest.raises(InvalidParameterError, match=r"controller\.safe_radius_m.*0\.185"):
+        export_robotarium(small, tmp_path)
     assert main(["export-robotarium", "swarm-crossing", "--out", str(tmp_path)]) == 2
+
+
+def _run_main(exported, tmp_path, *args):
+    root = write_fake_rps(tmp_path / "fake")
+    log = tmp_path / "log.json"
+    env = dict(os.environ, PYTHONPATH=f"{root}{os.pathsep}{exported}", FAKE_RPS_LOG=str(log))
+    proc = subprocess.run(
+        [sys.executable, str(exported / "main.py"), *args],
+        cwd=exported,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(log.read_text())
+
+
+def test_plain_main_shows_the_figure_in_real_time(exported, tmp_path):
+    # (--fast passing False / False is checked in test_main_runs_end_to_end_against_a_fake_rps)
+    data = _run_main(exported, tmp_path)
+    assert data["show_figure"] is True
+    assert data["sim_in_real_time"] is True
+
+
+def test_refuses_presets_other_than_todays_robot(tmp_path, capsys):
+    # the paper preset with today's radii: it used to export, judged as a GRITSBot
+    sc = load_scenario("robotarium-straight-4-paper")
+    sc = sc.model_copy(
+        update={
+            "controller": sc.controller.model_copy(
+                update={"safe_radius_m": 0.2, "mode_radius_m": 0.55}
+            )
+        }
+    )
+    with pytest.raises(InvalidParameterError, match=r"only today's robot.*'gternal'") as err:
+        export_robotarium(sc, tmp_path)
+    assert err.value.field == "preset"
+    assert not (tmp_path / "main.py").exists()
+
+
+def test_perturbed_start_is_seeded_and_within_the_tolerance():
+    s = build(load_scenario("robotarium-straight-4"))
+    a, b, c = perturbed_start(s, 3), perturbed_start(s, 3), perturbed_start(s, 4)
+    np.testing.assert_array_equal(a.poses0, b.poses0)
+    assert not np.array_equal(a.poses0, c.poses0)
+    dxy = np.abs(a.poses0[:2] - s.poses0[:2])
+    dth = np.abs(np.remainder(a.poses0[2] - s.poses0[2] + np.pi, 2 * np.pi) - np.pi)
+    assert 0.0 < dxy.max() <= START_ERROR_XY_M
+    assert 0.0 < dth.max() <= START_ERROR_HEADING_RAD
+    np.testing.assert_array_equal(a.theta0, s.theta0)
+
+
+def test_export_verifies_perturbed_starts(tmp_path):
+    # the former antipodal-8 (0.75 m circle, 22.5 deg): accepted from the exact start, but
+    # rejected from some placements within +-2 cm / +-0.1 rad
+    sc = load_scenario("robotarium-antipodal-8")
+    sc = sc.model_copy(
+        update={
+            "duration_s": 75.0,
+            "controller": type(sc.controller)(),
+            "generator": sc.generator.model_copy(update={"radius_m": 0.75, "rotation_deg": 22.5}),
+        }
+    )
+    export_robotarium(sc, tmp_path / "exact", verify_seeds=0)
+    with pytest.raises(InvalidParameterError, match=r"perturbed start seed \d .*rejected"):
+        export_robotarium(sc, tmp_path / "perturbed")
+    assert not (tmp_path / "perturbed" / "main.py").exists()
+
+
+@pytest.mark.parametrize(
+    "name", ["robotarium-straight-4", "robotarium-sine-3", "robotarium-antipodal-8"]
+)
+def test_todays_builtins_export_over_perturbed_starts(name, tmp_path):
+    files = export_robotarium(load_scenario(name), tmp_path)  # raises if any start is rejected
+    assert [f.name for f in files] == ["main.py", CONTROLLER_MODULE]
+
+
+def test_unwritable_output_directory_is_an_error(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    with pytest.raises(InvalidParameterError, match="cannot write"):
+        export_robotarium(load_scenario("robotarium-straight-4"), blocker / "x", verify=False)
+    code = main(["export-robotarium", "robotarium-straight-4", "--out", str(blocker / "x")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+    assert str(blocker / "x") in err
+    assert "Traceback" not in err

@@ -77,3 +77,29 @@ def test_check_run_dir_without_series(tmp_path, capsys):
         check_run_dir(tmp_path)
     assert main(["robotarium-check", str(tmp_path)]) == 2
     assert "run_dir" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "content",
+    [b"not an npz file", b"PK\x03\x04 truncated zip"],
+)
+def test_corrupt_series_is_an_input_error(tmp_path, capsys, content):
+    (tmp_path / "series.npz").write_bytes(content)
+    with pytest.raises(InvalidParameterError, match=r"series\.npz is missing or corrupt"):
+        check_run_dir(tmp_path)
+    assert main(["robotarium-check", str(tmp_path)]) == 2  # not 1 ("rejected")
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert str(tmp_path / "series.npz") in err
+    assert "Traceback" not in err
+
+
+def test_series_with_misshaped_arrays_is_an_input_error(tmp_path, capsys):
+    np.savez(tmp_path / "series.npz", poses=np.zeros((3, 3)), commands=np.zeros(3), robot="gternal")
+    assert main(["robotarium-check", str(tmp_path)]) == 2
+    assert "poses" in capsys.readouterr().err
+
+
+def test_missing_run_directory(tmp_path, capsys):
+    assert main(["robotarium-check", str(tmp_path / "nowhere")]) == 2
+    assert "has no series.npz" in capsys.readouterr().err

@@ -19,6 +19,7 @@ from setbased.multiagent.kernel import (
     neighbour_pairs,
 )
 from setbased.multiagent.presets import PAPER_PARAMS
+from setbased.platforms.unicycle import GTERNAL, integrate, si_to_uni
 from tests.multiagent.helpers import poses_of, straight_controller
 
 P = PAPER_PARAMS  # R_s = 0.08, R_m = 0.22, u = 0.08, Delta = 0.10, k1 = 0.03, k2 = 1.0
@@ -119,17 +120,41 @@ def test_cost_function_worked_example():
     )
 
 
-def test_single_moving_obstacle_goes_behind_it():
-    # agent 1 crosses from south to north right in front of agent 2 (east-bound):
-    # omega = wrap(phi - beta_o) < 0 here, so lambda = -1 (pass behind = south of it)
+def _pass_side(obstacle_start, obstacle_end):
+    """Roll agent 1 (crossing) and agent 2 (east-bound, avoiding) forward; return agent 2's
+    signed lateral offset from agent 1 along agent 1's course when agent 2 crosses agent 1's
+    track (< 0: agent 2 passed behind agent 1)."""
     ctrl = straight_controller(
-        [((0.12, -0.05), (0.12, 1.0)), ((0.0, 0.0), (1.0, 0.0))], planned=True
+        [(obstacle_start, obstacle_end), ((0.0, 0.0), (1.0, 0.0))], planned=True
     )
-    out = ctrl.step(poses_of([(0.12, -0.05, math.pi / 2), (0.0, 0.0, 0.0)]))
-    assert out.active[1] == 0
-    phi = math.atan2(0.05, -0.12)
-    omega = math.remainder(phi - math.pi / 2, 2 * math.pi)
-    assert out.lam[1] == (1.0 if omega > 0 else -1.0)
+    course = math.atan2(obstacle_end[1] - obstacle_start[1], obstacle_end[0] - obstacle_start[0])
+    poses = poses_of([(*obstacle_start, course), (0.0, 0.0, 0.0)])
+    first = None
+    for _ in range(400):
+        out = ctrl.step(poses)
+        if first is None:
+            first = out
+        poses = integrate(poses, si_to_uni(out.dxi, poses, angular_velocity_limit=3.0), GTERNAL)
+        if poses[0, 1] >= poses[0, 0]:  # agent 2 has crossed agent 1's (vertical) track
+            rel = poses[:2, 1] - poses[:2, 0]
+            return first, float(rel[0] * math.cos(course) + rel[1] * math.sin(course))
+    raise AssertionError("agent 2 never crossed agent 1's track")
+
+
+@pytest.mark.parametrize("north", [True, False])
+def test_single_moving_obstacle_goes_behind_it(north):
+    # agent 1 crosses agent 2's path just ahead of it (northward from the south-east, or
+    # southward from the north-east); Algorithm 5 lines 2-9: go behind it. Here
+    # phi = atan2(y - y_o, x - x_o) and omega = wrap(phi - beta_o): northward, phi = 157 deg,
+    # beta_o = 90 deg, omega = +67 deg > 0 so lambda = +1; southward the signs flip.
+    y0 = -0.05 if north else 0.05
+    end = (0.12, 1.0) if north else (0.12, -1.0)
+    first, along = _pass_side((0.12, y0), end)
+    assert first.active[1] == 0
+    assert first.lam[1] == (1.0 if north else -1.0)
+    # the heading it chose turns towards agent 1's tail: south when agent 1 heads north
+    assert (math.sin(first.psi_des[1]) < 0.0) == north
+    assert along < 0.0  # agent 2 crossed agent 1's track behind it, not in front
 
 
 @given(

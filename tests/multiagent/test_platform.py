@@ -46,3 +46,14 @@ def test_derived_angular_limit_keeps_wheels_legal():
     assert max(abs(w.left[0]), abs(w.right[0])) <= GTERNAL.max_wheel_speed_radps
     assert p.params.safe_radius_m > GTERNAL.collision_distance_max_m == 0.185
     assert angular_limit_for(GTERNAL, 0.08) > p.angular_velocity_limit - 1e-3
+
+
+def test_integration_turns_with_the_clipped_omega():
+    # v = 0.2, omega = 2: wheels (0.2 -+ 0.11) / 0.016 = 5.625 and 19.375 -> 12.5 rad/s, so the
+    # robot realises v = 0.008 (5.625 + 12.5) = 0.145 m/s and omega = 0.016 * 6.875 / 0.11 = 1
+    pose = np.zeros((3, 1))
+    new = integrate(pose, np.array([[0.2], [2.0]]), GTERNAL)
+    assert math.isclose(new[2, 0], 1.0 * 0.033, rel_tol=1e-12)
+    assert math.isclose(new[0, 0], 0.145 * 0.033, rel_tol=1e-12)
+    legal = integrate(pose, np.array([[0.05], [1.0]]), GTERNAL)  # no clipping needed
+    assert math.isclose(legal[2, 0], 1.0 * 0.033, rel_tol=1e-12)

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from setbased.mobile.paths import StraightPath
+from setbased.multiagent.export import perturbed_start
 from setbased.multiagent.kernel import SwarmController
 from setbased.multiagent.presets import PRESETS
 from setbased.multiagent.reference import ReferenceController
@@ -40,6 +41,11 @@ def _compare(paths, params, theta0, poses, steps, robot, limit):
 )
 def test_scenarios_agree_step_for_step(name, velocities):
     s = build(load_scenario(name))
+    if s.generator == "antipodal":
+        # on the exact circle mirror-image candidates of the cost function tie, and rounding
+        # (a different summation order) picks the side; start as the Robotarium would place
+        # the robots, slightly off the nominal poses
+        s = perturbed_start(s, 0)
     params = replace(s.params, planned=velocities == "planned")
     avoided = _compare(
         s.paths, params, s.theta0, s.poses0, 500, s.preset.robot, s.angular_velocity_limit
@@ -90,3 +96,29 @@ def test_agent_1_has_right_of_way_in_random_crowds(seed, planned):
         assert out.active[0] == -1
         assert np.all(out.active < np.arange(n))  # only higher-priority agents are avoided
         poses = integrate(poses, si_to_uni(out.dxi, poses), preset.robot)
+
+
+@pytest.mark.parametrize("planned", [True, False])
+def test_agents_avoid_a_lower_priority_agent_parked_on_their_path(planned):
+    # agent 2 reaches its goal on agent 1's path and stops; agent 1 (right of way) must
+    # still go around it, and the vectorised step must agree with the reference throughout
+    preset = PRESETS["gternal"]
+    paths = (StraightPath((-0.6, 0.0), (1.2, 0.0)), StraightPath((0.5, -0.3), (0.5, 0.0)))
+    poses = np.array([[-0.6, 0.5], [0.0, -0.3], [0.0, np.pi / 2]])
+    params = replace(preset.params, planned=planned)
+    fast = SwarmController(path_arrays(paths), params, np.zeros(2))
+    slow = ReferenceController(paths, params, np.zeros(2))
+    closest = np.inf
+    avoided = False
+    for _ in range(800):
+        a, b = fast.step(poses), slow.step(poses)
+        np.testing.assert_allclose(a.dxi, b.dxi, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(a.active, b.active)
+        np.testing.assert_array_equal(a.n_engaged, b.n_engaged)
+        avoided |= bool(a.active[0] == 1 and a.arrived[1])
+        cmd = si_to_uni(a.dxi, poses, angular_velocity_limit=preset.angular_velocity_limit)
+        poses = integrate(poses, cmd, preset.robot)
+        closest = min(closest, float(np.hypot(*(poses[:2, 0] - poses[:2, 1]))))
+    assert avoided
+    assert a.arrived.all()
+    assert closest > 0.185  # never within the Robotarium's collider reach

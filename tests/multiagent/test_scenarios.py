@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -13,7 +14,8 @@ from setbased.errors import InvalidParameterError, ScenarioError, UnsafeStartErr
 from setbased.multiagent.setup import build
 from setbased.plotting.unicycle import write_animation
 from setbased.scenarios import load_scenario, parse_scenario
-from setbased.sim.multiagent import compute_metrics, simulate
+from setbased.sim.multiagent import check, compute_metrics, simulate, simulate_setup
+from setbased.sim.runner import check_scenario
 
 PAPER = [
     "robotarium-straight-4",
@@ -49,9 +51,13 @@ def test_agent_1_never_leaves_path_following(runs, name):
     assert np.all(result.active[:, 1:] < np.arange(1, result.active.shape[1]))  # priority
 
 
-def test_sine_agent_2_avoids_agent_1(runs):
-    avoid = runs["robotarium-sine-3"].active[:, 1] == 0
-    assert int(np.count_nonzero(np.diff(avoid.astype(int)) == 1)) >= 2  # several times
+@pytest.mark.parametrize("name", ["robotarium-sine-3", "robotarium-sine-3-paper"])
+def test_sine_agent_2_avoids_agent_1_several_times(runs, name):
+    # Fig. 19: agent 2 activates collision avoidance against agent 1 several times
+    avoid = runs[name].active[:, 1] == 0
+    episodes = int(np.count_nonzero(np.diff(avoid.astype(int)) == 1)) + int(avoid[0])
+    assert episodes >= 2
+    assert compute_metrics(runs[name])["safe_set_violations"] == 0
 
 
 def test_run_directory_figures_and_check(tmp_path, capsys):
@@ -86,6 +92,14 @@ def test_swarm_crossing_two_streams_and_bench():
     assert b["agents"] == 50
 
 
+def test_swarm_crossing_everyone_arrives_safely():
+    m = compute_metrics(simulate(load_scenario("swarm-crossing")))
+    assert m["agents"] == 100
+    assert m["arrived"] == 100
+    assert m["safe_set_violations"] == 0
+    assert m["robotarium"]["collision_pair_steps"] == 0
+
+
 def _doc(**over):
     base = {
         "platform": "unicycle",
@@ -102,13 +116,126 @@ def test_no_agents_is_an_error():
         parse_scenario(_doc(agents=[]))
 
 
-def test_agents_starting_closer_than_safe_radius():
+def test_agents_starting_closer_than_safe_radius(capsys, tmp_path):
     two = [
         {"path": {"type": "straight", "start_m": [0, 0], "end_m": [1, 0]}},
         {"path": {"type": "straight", "start_m": [0.1, 0], "end_m": [0.1, 1]}},
     ]
-    with pytest.raises(UnsafeStartError, match=r"agents\[1\]\.theta0"):
+    with pytest.raises(UnsafeStartError) as err:
         build(parse_scenario(_doc(agents=two)))
+    assert err.value.field == "agents[1].theta0"
+    assert "agents 1 and 2 (agents[0], agents[1]) start 0.100 m apart" in str(err.value)
+    # check() makes the same test without simulating; `setbased validate` uses it
+    with pytest.raises(UnsafeStartError):
+        check(parse_scenario(_doc(agents=two)))
+    with pytest.raises(UnsafeStartError):
+        check_scenario(parse_scenario(_doc(agents=two)))
+    assert check(load_scenario("robotarium-straight-4")) is None
+    bad = tmp_path / "close.toml"
+    bad.write_text(
+        'platform = "unicycle"\nname = "close"\nduration_s = 5.0\n'
+        '[[agents]]\npath = { type = "straight", start_m = [0, 0], end_m = [1, 0] }\n'
+        '[[agents]]\npath = { type = "straight", start_m = [0.1, 0], end_m = [0.1, 1] }\n'
+    )
+    assert main(["validate", str(bad)]) == 2
+    assert "agents[1].theta0" in capsys.readouterr().err
+
+
+def test_generated_agents_starting_too_close_name_the_generator():
+    sc = load_scenario("robotarium-antipodal-8")
+    sc = sc.model_copy(update={"generator": sc.generator.model_copy(update={"radius_m": 0.2})})
+    with pytest.raises(UnsafeStartError) as err:
+        build(sc)
+    assert err.value.field == "generator"
+    assert "agents 1 and 2 (agents[0], agents[1])" in str(err.value)
+    assert "generator.radius_m" in str(err.value)
+
+
+def _cli_error(tmp_path, capsys, doc: str) -> str:
+    path = tmp_path / "bad.toml"
+    path.write_text(doc)
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert str(path) in err
+    assert "Traceback" not in err
+    return err
+
+
+_ONE = 'platform = "unicycle"\nname = "bad"\nduration_s = 5.0\n'
+
+
+def test_theta0_beyond_the_path_end(tmp_path, capsys):
+    with pytest.raises(InvalidParameterError, match=r"agents\[0\]\.theta0.*theta_end"):
+        build(parse_scenario(_doc(agents=[{**_doc()["agents"][0], "theta0": 1.5}])))
+    err = _cli_error(
+        tmp_path,
+        capsys,
+        _ONE + '[[agents]]\npath = { type = "straight", start_m = [0, 0], end_m = [1, 0] }\n'
+        "theta0 = 1.5\n",
+    )
+    assert "agents[0].theta0" in err
+    # theta0 = theta_end is allowed (the agent starts at its goal)
+    build(parse_scenario(_doc(agents=[{**_doc()["agents"][0], "theta0": 1.0}])))
+
+
+def test_speed_above_the_robots_top_speed(tmp_path, capsys):
+    with pytest.raises(InvalidParameterError, match=r"controller\.speed_mps.*top speed 0\.2"):
+        build(parse_scenario(_doc(controller={"speed_mps": 0.25})))
+    with pytest.raises(InvalidParameterError, match=r"top speed 0\.1 m/s of the gritsbot"):
+        build(parse_scenario(_doc(preset="paper", controller={"speed_mps": 0.12})))
+    err = _cli_error(
+        tmp_path,
+        capsys,
+        _ONE + "[controller]\nspeed_mps = 0.3\n"
+        '[[agents]]\npath = { type = "straight", start_m = [0, 0], end_m = [1, 0] }\n',
+    )
+    assert "controller.speed_mps" in err
+
+
+def test_straight_path_of_zero_length_names_the_agent(tmp_path, capsys):
+    two = [
+        {"path": {"type": "straight", "start_m": [0, 0], "end_m": [1, 0]}},
+        {"path": {"type": "straight", "start_m": [0.5, 0.5], "end_m": [0.5, 0.5]}},
+    ]
+    with pytest.raises(InvalidParameterError, match=r"agents\[1\]\.path\.end: agent 2"):
+        build(parse_scenario(_doc(agents=two)))
+    err = _cli_error(
+        tmp_path,
+        capsys,
+        _ONE + '[[agents]]\npath = { type = "straight", start_m = [0, 0], end_m = [0, 0] }\n',
+    )
+    assert "agents[0].path" in err
+
+
+def _edge_run(start_x: float, end_x: float):
+    # one agent on a straight line at the arena's right edge (x = 1.6), one step
+    sc = parse_scenario(
+        _doc(
+            duration_s=0.033,
+            agents=[{"path": {"type": "straight", "start_m": [start_x, 0], "end_m": [end_x, 0]}}],
+        )
+    )
+    return compute_metrics(simulate(sc))["robotarium"]
+
+
+def test_the_judgement_uses_the_poses_before_integration():
+    # measured 1 mm inside, integrated to 1.6 mm outside: the step is judged inside
+    assert _edge_run(1.599, 2.0)["boundary_steps"] == 0
+    # measured 1 mm outside, integrated back inside: the step is an error
+    assert _edge_run(1.601, 1.0)["boundary_steps"] == 1
+
+
+def test_recorded_commands_are_unclipped_and_raise_actuator_warnings():
+    # a start facing away from the path: si_to_uni asks omega = 2 w = 6 rad/s, which needs a
+    # wheel at (0.08 + 0.33) / 0.016 = 25.6 rad/s > 12.5: the Robotarium counts a warning
+    sc = parse_scenario(_doc(duration_s=0.33, controller={"angular_velocity_limit_radps": 3.0}))
+    setup = build(sc)
+    poses0 = setup.poses0.copy()
+    poses0[2] = np.pi - 0.01
+    result = simulate_setup(dataclasses.replace(setup, poses0=poses0))
+    assert abs(result.commands[0, 1, 0]) > 5.9  # unclipped omega
+    assert compute_metrics(result)["robotarium"]["actuator_warnings"] > 0
 
 
 def test_mode_radius_not_above_safe_radius():

@@ -11,15 +11,22 @@ Writes two flat files into the output directory:
   paths and constants filled in; ``python main.py --fast`` turns off the figure and pacing.
 
 The export is refused (:class:`InvalidParameterError`, with the reason) when the testbed
-would not accept or could not run it: more than 20 robots, paths leaving the arena, initial
-poses the Robotarium's own positioning may not reach, a safe radius below today's collider
-reach, or a simulated run that the project's Robotarium judgement rejects.
+would not accept or could not run it: a preset other than today's robot (``"gternal"``),
+more than 20 robots, paths leaving the arena, initial poses the Robotarium's own positioning
+may not reach, a safe radius below today's collider reach, or a simulated run that the
+project's Robotarium judgement rejects.
+
+Verification simulates the run on today's robot (GTernal) from the exact initial poses and
+from :data:`VERIFY_SEEDS` seeded perturbed starts. Assumption: the Robotarium places each
+robot within :data:`START_ERROR_XY_M` (+-2 cm in x and y) and :data:`START_ERROR_HEADING_RAD`
+(+-0.1 rad) of its requested initial pose (uniform errors); the reference documents only that
+placement is approximate, so this tolerance is ours, about twice the errors seen in practice.
 """
 
 from __future__ import annotations
 
 import pprint
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -29,7 +36,7 @@ import numpy as np
 from setbased.errors import InvalidParameterError
 from setbased.multiagent import kernel
 from setbased.multiagent.kernel import neighbour_pairs
-from setbased.multiagent.setup import Setup, build
+from setbased.multiagent.setup import Setup, agent_pair_words, build, start_field
 from setbased.platforms.unicycle import GTERNAL
 from setbased.scenarios.unicycle import UnicycleScenario
 
@@ -37,9 +44,13 @@ __all__ = [
     "ARENA_MARGIN_M",
     "CONTROLLER_MODULE",
     "MIN_START_SEPARATION_M",
+    "START_ERROR_HEADING_RAD",
+    "START_ERROR_XY_M",
     "TESTBED_MAX_ROBOTS",
+    "VERIFY_SEEDS",
     "check_exportable",
     "export_robotarium",
+    "perturbed_start",
 ]
 
 #: The testbed runs at most 20 robots.
@@ -51,11 +62,27 @@ ARENA_MARGIN_M = 0.1
 #: File name of the exported controller module.
 CONTROLLER_MODULE = "setbased_controller.py"
 _MARKER = "SCENARIO: dict[str, Any] = {}"
+#: Preset of today's Robotarium robot, the only one the testbed runs.
+TODAY_PRESET = "gternal"
+#: Assumed placement error of the Robotarium's positioning, uniform in +-this [m] (x and y).
+START_ERROR_XY_M = 0.02
+#: Assumed heading error of the Robotarium's positioning, uniform in +-this [rad].
+START_ERROR_HEADING_RAD = 0.1
+#: Perturbed starts (seeds 0 .. VERIFY_SEEDS - 1) simulated besides the exact one.
+VERIFY_SEEDS = 5
 
 
 def check_exportable(setup: Setup) -> None:
     """Raise :class:`InvalidParameterError` if ``setup`` cannot run on today's Robotarium."""
     n = setup.n_agents
+    if setup.preset.name != TODAY_PRESET or setup.preset.robot is not GTERNAL:
+        raise InvalidParameterError(
+            "preset",
+            setup.preset.name,
+            f"only today's robot can be exported (preset = {TODAY_PRESET!r}, GTernal): the "
+            f"{setup.preset.robot.name} constants would be judged and shipped for a robot "
+            "the testbed no longer has",
+        )
     if not setup.robotarium:
         raise InvalidParameterError(
             "robotarium", False, "the scenario is an open-plane swarm, not a Robotarium run"
@@ -93,12 +120,55 @@ def check_exportable(setup: Setup) -> None:
     close = np.flatnonzero(d < MIN_START_SEPARATION_M)
     if close.size:
         c = int(close[0])
+        a, b = int(j[c]), int(i[c])
+        field, value, hint = start_field(setup.generator, b, float(setup.theta0[b]))
         raise InvalidParameterError(
-            f"agents[{int(i[c])}].theta0",
-            round(float(d[c]), 3),
-            f"agents {int(j[c]) + 1} and {int(i[c]) + 1} start closer than "
-            f"{MIN_START_SEPARATION_M} m: the Robotarium may never reach these initial poses",
+            field,
+            value,
+            f"{agent_pair_words(a, b)} start {d[c]:.3f} m apart, closer than "
+            f"{MIN_START_SEPARATION_M} m: the Robotarium may never reach these initial poses; "
+            + hint,
         )
+
+
+def perturbed_start(setup: Setup, seed: int) -> Setup:
+    """``setup`` with its initial poses moved as the Robotarium's positioning might.
+
+    x and y each move uniformly within +-:data:`START_ERROR_XY_M`, the heading within
+    +-:data:`START_ERROR_HEADING_RAD` (``numpy.random.default_rng(seed)``); the controller
+    still starts from ``setup.theta0`` and projects onto the paths on its first step.
+    """
+    rng = np.random.default_rng(seed)
+    poses = setup.poses0.copy()
+    n = setup.n_agents
+    poses[:2] += rng.uniform(-START_ERROR_XY_M, START_ERROR_XY_M, (2, n))
+    poses[2] += rng.uniform(-START_ERROR_HEADING_RAD, START_ERROR_HEADING_RAD, n)
+    poses[2] = np.arctan2(np.sin(poses[2]), np.cos(poses[2]))
+    return replace(setup, poses0=poses)
+
+
+def _verify(setup: Setup, seeds: int) -> None:
+    from setbased.sim.multiagent import robotarium_verdict, simulate_setup
+
+    today = replace(setup, preset=replace(setup.preset, robot=GTERNAL))
+    starts: list[tuple[str, Setup]] = [("from the exact initial poses", today)]
+    starts += [
+        (
+            f"from perturbed start seed {seed} (initial poses off by up to "
+            f"+-{START_ERROR_XY_M} m, +-{START_ERROR_HEADING_RAD} rad)",
+            perturbed_start(today, seed),
+        )
+        for seed in range(seeds)
+    ]
+    for label, run in starts:
+        verdict = robotarium_verdict(simulate_setup(run))
+        if not verdict.accepted:
+            raise InvalidParameterError(
+                "scenario",
+                setup.name,
+                f"the simulated run {label} would be rejected by the Robotarium: "
+                + "; ".join(line.strip() for line in verdict.summary_lines()[1:3]),
+            )
 
 
 def _scenario_literal(setup: Setup) -> dict[str, Any]:
@@ -116,21 +186,28 @@ def _scenario_literal(setup: Setup) -> dict[str, Any]:
 
 
 def export_robotarium(
-    scenario: UnicycleScenario, out_dir: Path, *, verify: bool = True
+    scenario: UnicycleScenario,
+    out_dir: Path,
+    *,
+    verify: bool = True,
+    verify_seeds: int = VERIFY_SEEDS,
 ) -> list[Path]:
     """Write ``main.py`` and ``setbased_controller.py`` for ``scenario`` into ``out_dir``.
 
     Args:
         scenario: A unicycle scenario with at most 20 agents.
         out_dir: Output directory (created).
-        verify: Simulate the run first and refuse if the Robotarium judgement rejects it.
+        verify: Simulate the run on today's robot first, from the exact initial poses and
+            from ``verify_seeds`` perturbed starts (:func:`perturbed_start`), and refuse if
+            the Robotarium judgement rejects any of them.
+        verify_seeds: Number of perturbed starts.
 
     Returns:
         The two written files.
 
     Raises:
         InvalidParameterError: the scenario cannot run on the Robotarium (see the module
-            docstring); nothing is written.
+            docstring), nothing is written; or ``out_dir`` cannot be written.
     """
     if getattr(scenario, "platform", None) != "unicycle":
         raise InvalidParameterError(
@@ -141,16 +218,7 @@ def export_robotarium(
     setup = build(scenario)
     check_exportable(setup)
     if verify:
-        from setbased.sim.multiagent import robotarium_verdict, simulate_setup
-
-        verdict = robotarium_verdict(simulate_setup(setup))
-        if not verdict.accepted:
-            raise InvalidParameterError(
-                "scenario",
-                scenario.name,
-                "the simulated run would be rejected by the Robotarium: "
-                + "; ".join(verdict.summary_lines()[1:3]),
-            )
+        _verify(setup, verify_seeds)
     template = (
         resources.files("setbased.multiagent.robotarium_template") / "main_template.py"
     ).read_text()
@@ -164,9 +232,14 @@ def export_robotarium(
         "# code as the library's controller. Flat file, numpy only. Do not edit.\n"
     )
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     main_path = out / "main.py"
     ctrl_path = out / CONTROLLER_MODULE
-    main_path.write_text(main)
-    ctrl_path.write_text(header + source)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        main_path.write_text(main)
+        ctrl_path.write_text(header + source)
+    except OSError as exc:
+        raise InvalidParameterError(
+            "--out", str(out), f"cannot write the export there ({exc.strerror or exc})"
+        ) from None
     return [main_path, ctrl_path]

@@ -13,6 +13,8 @@ A run is accepted when it has no errors; warnings are reported but accepted.
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -156,7 +158,8 @@ def check_run_dir(run_dir: Path) -> RobotariumVerdict:
     """Judge the run saved in ``run_dir/series.npz`` by ``setbased run``.
 
     Raises:
-        InvalidParameterError: no readable unicycle ``series.npz`` in ``run_dir``.
+        InvalidParameterError: no readable unicycle ``series.npz`` in ``run_dir`` (missing,
+            corrupt, or with missing or mis-shaped arrays).
     """
     path = Path(run_dir) / "series.npz"
     if not path.is_file():
@@ -165,16 +168,44 @@ def check_run_dir(run_dir: Path) -> RobotariumVerdict:
             str(run_dir),
             "has no series.npz (run 'setbased run' on a unicycle scenario with --out DIR first)",
         )
-    with np.load(path) as data:
-        missing = [k for k in ("poses", "commands", "robot") if k not in data.files]
-        if missing:
-            raise InvalidParameterError(
-                "run_dir", str(run_dir), f"series.npz is not a unicycle run (missing {missing})"
-            )
-        robot_name = str(data["robot"])
-        if robot_name not in ROBOTS:
-            raise InvalidParameterError("series.robot", robot_name, "unknown robot")
-        poses = np.asarray(data["poses"], dtype=np.float64)
-        commands = np.asarray(data["commands"], dtype=np.float64)
-        check = bool(data["robotarium"]) if "robotarium" in data.files else True
-    return judge_run(poses[: commands.shape[0]], commands, ROBOTS[robot_name], check_boundary=check)
+    try:
+        with path.open("rb") as fh:
+            data = np.load(fh, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise InvalidParameterError(
+                    "run_dir", str(path), "series.npz is a single array, not a saved run"
+                )
+            with data:
+                missing = [k for k in ("poses", "commands", "robot") if k not in data.files]
+                if missing:
+                    raise InvalidParameterError(
+                        "run_dir",
+                        str(path),
+                        f"series.npz is not a unicycle run (missing {missing})",
+                    )
+                robot_name = str(data["robot"])
+                poses = np.asarray(data["poses"], dtype=np.float64)
+                commands = np.asarray(data["commands"], dtype=np.float64)
+                check = bool(data["robotarium"]) if "robotarium" in data.files else True
+    except InvalidParameterError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise InvalidParameterError(
+            "run_dir",
+            str(path),
+            f"series.npz is missing or corrupt, not a saved run ({type(exc).__name__})",
+        ) from None
+    if robot_name not in ROBOTS:
+        raise InvalidParameterError(f"{path}: robot", robot_name, "unknown robot")
+    if poses.ndim != 3 or commands.ndim != 3 or poses.shape[0] < commands.shape[0]:
+        raise InvalidParameterError(
+            f"{path}: poses",
+            (poses.shape, commands.shape),
+            "poses must have shape (T + 1, 3, N) and commands (T, 2, N)",
+        )
+    try:
+        return judge_run(
+            poses[: commands.shape[0]], commands, ROBOTS[robot_name], check_boundary=check
+        )
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"{path}: {exc.field}", exc.value, exc.problem) from None

@@ -10,7 +10,10 @@ Per step, for all agents at once:
 
 1. path parameter by Gauss-Newton projection and the LOS heading psi_pf (eq. (28), (58));
 2. engaged sets: higher-priority agents j < i with sigma_a = |p_i - p_j| <= R_m, from a
-   uniform grid of cell size R_m (:func:`neighbour_pairs`: O(N log N), no N^2 array);
+   uniform grid of cell size R_m (:func:`neighbour_pairs`: O(N log N), no N^2 array), plus
+   every agent that has arrived and stopped: it can no longer give way, so it is a
+   stationary obstacle for all moving agents, whatever their priority (an extension of the
+   paper, whose runs end before agents park in each other's way);
 3. Algorithm 4, line 13: the tangent cone (Algorithm 1 on C = [R_m, inf)) of
    sigma_dot = U_des cos(phi - psi_pf) - V_o (eq. (42)) over every engaged obstacle;
 4. Algorithm 5 for the agents that fail: one moving engaged obstacle -> go behind it (lambda
@@ -255,8 +258,14 @@ class _Pairs(NamedTuple):
     size: I  # number of engaged obstacles of each pair's agent
 
 
-def _engaged(x: F, y: F, params: ControllerParams) -> _Pairs:
+def _engaged(x: F, y: F, params: ControllerParams, arrived: NDArray[np.bool_]) -> _Pairs:
     i, j, sigma = neighbour_pairs(x, y, params.mode_radius_m)
+    parked = arrived[i] & ~arrived[j]  # a lower-priority agent has stopped near a moving one
+    if np.any(parked):
+        i, j = np.concatenate((i, j[parked])), np.concatenate((j, i[parked]))
+        sigma = np.concatenate((sigma, sigma[parked]))
+        sort = np.argsort(i * x.shape[0] + j, kind="stable")
+        i, j, sigma = i[sort], j[sort], sigma[sort]
     phi = np.arctan2(y[i] - y[j], x[i] - x[j])
     new = np.ones(i.shape[0], dtype=bool)
     new[1:] = i[1:] != i[:-1]
@@ -370,7 +379,8 @@ def _planned(
 
     Sweep 1 plans everyone against path-following velocities; each further sweep re-plans
     only the agents that engage an agent whose velocity changed in the previous sweep. Agent
-    i depends only on engaged j < i, so after d + 1 sweeps every agent at depth d of the chain
+    i depends only on engaged j < i (and on stopped agents, whose velocity is zero and never
+    changes), so after d + 1 sweeps every agent at depth d of the chain
     of avoiding agents is final; the sweep that changes nothing proves the result equals the
     sequential (agent 1, 2, ...) one, the unique fixed point.
 
@@ -401,7 +411,8 @@ def _planned(
 class SwarmController:
     """Algorithms 4-5 for N agents with their per-agent memory (last_mode, lambda, theta).
 
-    Agent index is priority: agent 0 has right of way over everyone (the paper's agent 1).
+    Agent index is priority: agent 0 has right of way over everyone (the paper's agent 1),
+    except over agents that have arrived and stopped, which every moving agent avoids.
 
     Args:
         paths: The N paths.
@@ -430,7 +441,7 @@ class SwarmController:
         self.theta = update_theta(self.paths, self.theta, x, y)
         self.arrived |= self.theta >= self.paths.theta_end
         psi_pf, y_e = los_headings(self.paths, self.theta, x, y, p.lookahead_m)
-        pairs = _engaged(x, y, p)
+        pairs = _engaged(x, y, p, self.arrived)
         moving = np.where(self.arrived, 0.0, p.speed_mps)
         sweeps = 1
         if p.planned:

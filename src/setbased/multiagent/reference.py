@@ -3,7 +3,8 @@
 This is the readable specification the vectorised :class:`~setbased.multiagent.kernel.
 SwarmController` is tested against: a Python loop over the agents in priority order, each
 calling the scalar :func:`setbased.mobile.algorithms.algorithm4` with the list of the
-higher-priority agents as its obstacles (Algorithm 4, line 2). With ``planned`` velocities
+higher-priority agents as its obstacles (Algorithm 4, line 2), followed by the lower-priority
+agents that have arrived and stopped (every moving agent avoids those). With ``planned`` velocities
 agent i sees the velocities that agents 0 .. i-1 planned earlier in the same loop, which is
 what the paper's text describes; with measured velocities it sees pose differences.
 It costs O(N^2) per step and is meant for tests and small N.
@@ -45,6 +46,8 @@ class ReferenceController:
         )
         n = len(paths)
         self.theta = [float(t) for t in theta0]
+        # memories hold the active obstacle as an agent index (the scalar algorithm's is an
+        # index into the obstacle list passed, which changes when agents arrive)
         self.memory = [GuidanceMemory() for _ in range(n)]
         self.arrived = [False] * n
         self.last_xy: FloatArray | None = None
@@ -65,8 +68,9 @@ class ReferenceController:
         lam = np.zeros(n)
         engaged = np.zeros(n, dtype=np.int64)
         cross = np.zeros(n)
-        for i in range(n):
-            x, y, heading = (float(v) for v in poses[:, i])
+        guidance = []
+        for i in range(n):  # path parameters first: who has arrived is known before planning
+            x, y = float(poses[0, i]), float(poses[1, i])
             los = los_guidance(
                 self.paths[i],
                 self.theta[i],
@@ -78,6 +82,13 @@ class ReferenceController:
             self.theta[i] = los.theta
             cross[i] = los.cross_track_m
             self.arrived[i] = self.arrived[i] or los.theta >= self.paths[i].theta_end
+            guidance.append(los)
+        for i in range(n):
+            x, y, heading = (float(v) for v in poses[:, i])
+            los = guidance[i]
+            ids = list(range(i)) + [
+                j for j in range(i + 1, n) if self.arrived[j] and not self.arrived[i]
+            ]
             obstacles = [
                 ObstacleState(
                     float(poses[0, j]),
@@ -87,7 +98,7 @@ class ReferenceController:
                     p.safe_radius_m,
                     p.mode_radius_m,
                 )
-                for j in range(i)
+                for j in ids
             ]
             out = algorithm4(
                 x_m=x,
@@ -96,7 +107,7 @@ class ReferenceController:
                 psi_pf_rad=los.psi_pf_rad,
                 sway_mps=0.0,
                 obstacles=obstacles,
-                memory=self.memory[i],
+                memory=_local(self.memory[i], ids),
                 params=self.guidance,
             )
             engaged[i] = sum(out.engaged)
@@ -104,9 +115,9 @@ class ReferenceController:
                 self.memory[i] = GuidanceMemory(Mode.PATH_FOLLOWING, out.lam, -1)
                 psi_des[i], lam[i] = out.psi_des_rad, out.lam
                 continue
-            self.memory[i] = out.memory
+            self.memory[i] = _global(out.memory, ids)
             psi_des[i], lam[i] = out.psi_des_rad, out.lam
-            active[i] = out.active if out.mode is Mode.OBSTACLE_AVOIDANCE else PATH_FOLLOWING
+            active[i] = ids[out.active] if out.mode is Mode.OBSTACLE_AVOIDANCE else PATH_FOLLOWING
             dxi[:, i] = (
                 p.speed_mps * math.cos(out.psi_des_rad),
                 p.speed_mps * math.sin(out.psi_des_rad),
@@ -124,3 +135,13 @@ class ReferenceController:
             arrived=np.array(self.arrived),
             sweeps=1,
         )
+
+
+def _local(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
+    """Memory with the active agent as an index into this step's obstacle list ``ids``."""
+    return memory._replace(active=ids.index(memory.active) if memory.active in ids else -1)
+
+
+def _global(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
+    """Memory with the active obstacle as an agent index."""
+    return memory._replace(active=ids[memory.active] if memory.active >= 0 else -1)

@@ -1,8 +1,13 @@
 """Turn a validated :class:`UnicycleScenario` into arrays: paths, initial poses, constants.
 
 Everything a run needs is checked here, at the boundary, with the project's exceptions:
-N >= 1, R_m > R_s after overrides, no two agents starting closer than R_s, and (for
-Robotarium scenarios) N within the simulator's limit.
+N >= 1, R_m > R_s after overrides, u_des within the robot's top speed, valid paths, each
+theta0 within its path's [theta_start, theta_end], no two agents starting closer than R_s,
+and (for Robotarium scenarios) N within the simulator's limit.
+
+Agents are named 1-based in words, as in the paper ("agent 1" has right of way), and by
+their 0-based index in field names (``agents[0]``); generated agents name the generator
+field that places them (``generator.radius_m`` or ``generator.spacing_m``).
 """
 
 from __future__ import annotations
@@ -19,7 +24,15 @@ from setbased.multiagent.kernel import ControllerParams, PathArrays
 from setbased.multiagent.presets import PRESETS, Preset
 from setbased.scenarios.unicycle import AgentSpec, GeneratorSpec, StraightPathSpec, UnicycleScenario
 
-__all__ = ["ROBOTARIUM_SIM_MAX_ROBOTS", "Setup", "build", "expand_agents", "path_arrays"]
+__all__ = [
+    "ROBOTARIUM_SIM_MAX_ROBOTS",
+    "Setup",
+    "agent_pair_words",
+    "build",
+    "expand_agents",
+    "path_arrays",
+    "start_field",
+]
 
 #: The Robotarium simulator accepts at most 22 robots (the testbed 20, checked on export).
 ROBOTARIUM_SIM_MAX_ROBOTS = 22
@@ -40,6 +53,8 @@ class Setup:
         poses0: Initial poses, shape (3, N).
         steps: Number of control steps.
         robotarium: Whether the Robotarium's arena and robot limit apply.
+        generator: The generator kind (``"antipodal"``, ``"crossing"``) when the agents are
+            generated, else None (listed ``[[agents]]``).
     """
 
     name: str
@@ -52,6 +67,7 @@ class Setup:
     poses0: FloatArray
     steps: int
     robotarium: bool
+    generator: str | None = None
 
     @property
     def n_agents(self) -> int:
@@ -61,9 +77,9 @@ class Setup:
 
 def _make_path(spec: AgentSpec, index: int) -> Path:
     p = spec.path
-    if isinstance(p, StraightPathSpec):
-        return StraightPath(p.start_m, p.end_m)
     try:
+        if isinstance(p, StraightPathSpec):
+            return StraightPath(p.start_m, p.end_m)
         return SinePath(
             amplitude_x_m=p.amplitude_x_m,
             omega_x=p.omega_x,
@@ -76,8 +92,9 @@ def _make_path(spec: AgentSpec, index: int) -> Path:
             theta_end=p.theta_end,
         )
     except InvalidParameterError as exc:
+        field = exc.field if exc.field.startswith("path") else f"path.{exc.field}"
         raise InvalidParameterError(
-            f"agents[{index}].{exc.field}", exc.value, exc.problem
+            f"agents[{index}].{field}", exc.value, f"agent {index + 1}: {exc.problem}"
         ) from None
 
 
@@ -153,6 +170,14 @@ def _params(scenario: UnicycleScenario) -> tuple[Preset, ControllerParams, float
     }
     changes = {key: value for key, value in fields.items() if value is not None}
     params = replace(preset.params, planned=scenario.velocities == "planned", **changes)
+    top = preset.robot.max_linear_speed_mps
+    if params.speed_mps > top:
+        raise InvalidParameterError(
+            "controller.speed_mps",
+            params.speed_mps,
+            f"exceeds the top speed {top:.3g} m/s of the {preset.robot.name} robot "
+            f"(preset = {scenario.preset!r})",
+        )
     if not params.mode_radius_m > params.safe_radius_m:
         raise InvalidParameterError(
             "controller.mode_radius_m",
@@ -183,11 +208,20 @@ def build(scenario: UnicycleScenario) -> Setup:
         )
     paths = tuple(_make_path(a, k) for k, a in enumerate(agents))
     theta0 = np.array([a.theta0 for a in agents], dtype=np.float64)
+    generator = scenario.generator.kind if scenario.generator else None
     poses0 = np.empty((3, len(paths)))
     for k, (path, th) in enumerate(zip(paths, theta0)):
+        if not path.theta_start <= th <= path.theta_end:
+            raise InvalidParameterError(
+                f"agents[{k}].theta0",
+                float(th),
+                f"agent {k + 1} would start off its path (and possibly outside the arena): "
+                f"theta0 must lie in [theta_start, theta_end] = "
+                f"[{path.theta_start:g}, {path.theta_end:.4g}]",
+            )
         poses0[0, k], poses0[1, k] = path.point_xy(float(th))
         poses0[2, k] = path.gamma_p(float(th))
-    _check_start(poses0, params.safe_radius_m)
+    _check_start(poses0, theta0, params.safe_radius_m, generator)
     return Setup(
         name=scenario.name,
         preset=preset,
@@ -199,19 +233,42 @@ def build(scenario: UnicycleScenario) -> Setup:
         poses0=poses0,
         steps=max(1, round(scenario.duration_s / preset.robot.dt_s)),
         robotarium=scenario.robotarium,
+        generator=generator,
     )
 
 
-def _check_start(poses0: FloatArray, safe_radius_m: float) -> None:
+def agent_pair_words(j: int, i: int) -> str:
+    """``"agents 1 and 2 (agents[0], agents[1])"`` for 0-based indices j < i."""
+    return f"agents {j + 1} and {i + 1} (agents[{j}], agents[{i}])"
+
+
+def start_field(generator: str | None, index: int, theta0: float) -> tuple[str, object, str]:
+    """(field, value, hint) naming what sets agent ``index``'s start (0-based).
+
+    Listed agents: ``agents[index].theta0`` and its value; generated agents: ``generator``,
+    its kind and the generator field to change.
+    """
+    if generator == "antipodal":
+        return "generator", generator, "increase generator.radius_m or reduce generator.agents"
+    if generator is not None:
+        return "generator", generator, "increase generator.spacing_m"
+    return f"agents[{index}].theta0", theta0, "move the start (theta0) or the path"
+
+
+def _check_start(
+    poses0: FloatArray, theta0: FloatArray, safe_radius_m: float, generator: str | None
+) -> None:
     from setbased.multiagent.kernel import neighbour_pairs
 
     i, j, dist = neighbour_pairs(poses0[0], poses0[1], safe_radius_m)
     close = np.flatnonzero(dist < safe_radius_m)
     if close.size:
         k = int(close[0])
+        a, b = int(j[k]), int(i[k])
+        field, value, hint = start_field(generator, b, float(theta0[b]))
         raise UnsafeStartError(
-            f"agents[{int(i[k])}].theta0",
-            float(dist[k]),
-            f"agents {int(j[k])} and {int(i[k])} start {dist[k]:.3f} m apart, closer than "
-            f"R_s = {safe_radius_m} m",
+            field,
+            value,
+            f"{agent_pair_words(a, b)} start {dist[k]:.3f} m apart, closer than "
+            f"R_s = {safe_radius_m} m; {hint}",
         )

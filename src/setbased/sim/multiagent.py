@@ -24,7 +24,15 @@ from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios.unicycle import UnicycleScenario
 from setbased.sim.metrics import count_mode_switches
 
-__all__ = ["MultiAgentResult", "compute_metrics", "save_series", "simulate", "simulate_setup"]
+__all__ = [
+    "MultiAgentResult",
+    "check",
+    "compute_metrics",
+    "robotarium_verdict",
+    "save_series",
+    "simulate",
+    "simulate_setup",
+]
 
 #: Below this many agents every pair distance is recorded (for Fig. 17/19-style plots).
 ALL_PAIRS_MAX_AGENTS = 40
@@ -66,6 +74,21 @@ class MultiAgentResult:
     pair_distance_m: FloatArray
     pairs: NDArray[np.int64]
     sweeps: NDArray[np.int32]
+
+
+def check(scenario: UnicycleScenario) -> None:
+    """The checks :func:`simulate` makes before its first step, without simulating.
+
+    Builds the setup (:func:`setbased.multiagent.setup.build`): N >= 1, R_m > R_s, u_des
+    within the robot's top speed, valid paths, theta0 on each path, start separations of at
+    least R_s, the Robotarium's robot limit. Used by ``setbased validate`` through
+    :func:`setbased.sim.runner.check_scenario`.
+
+    Raises:
+        InvalidParameterError: see :func:`~setbased.multiagent.setup.build`.
+        UnsafeStartError: two agents start closer than R_s.
+    """
+    build(scenario)
 
 
 def simulate(
