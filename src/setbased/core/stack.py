@@ -15,8 +15,11 @@ velocity would carry into the band becomes a candidate and the search is repeate
 approaches freeze in time and a frozen task that drifts just past the band is not released
 while it is still heading in.
 
-With one set-based task, ``epsilon = 0`` and no prediction, the search is exactly Algorithm 2:
-mode 1 (free, eq. (3)) if it passes the tangent cone, otherwise mode 2 (frozen, eq. (4)).
+With one set-based task, ``epsilon = 0``, no prediction and no memory (:func:`select_mode`
+without ``held``), the search is exactly Algorithm 2: mode 1 (free, eq. (3)) if it passes the
+tangent cone, otherwise mode 2 (frozen, eq. (4)). :meth:`TaskStack.step` adds the memory: a
+task frozen at the previous step is released only by Algorithm 2's exit condition evaluated on
+the bound, which is where a frozen task sits in continuous time.
 """
 
 from __future__ import annotations

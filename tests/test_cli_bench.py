@@ -1,0 +1,29 @@
+"""`setbased bench TARGET --json` prints one JSON object with the figures (never asserted)."""
+
+import json
+
+import pytest
+
+from setbased.cli.main import main
+
+
+@pytest.mark.parametrize(
+    ("argv", "extra"),
+    [
+        (["bench", "ur5-column", "--steps", "50", "--json"], "backend"),
+        (["bench", "vessel", "--steps", "50", "--json"], "scenario"),
+        (["bench", "swarm", "--agents", "30", "--steps", "3", "--json"], "agents"),
+    ],
+)
+def test_bench_prints_one_json_object(capsys, argv, extra):
+    assert main(argv) == 0
+    out = capsys.readouterr().out.strip()
+    figures = json.loads(out)
+    assert {"median_us", "p99_us", "steps", extra} <= set(figures)
+    assert figures["median_us"] > 0.0
+    assert figures["p99_us"] >= figures["median_us"]
+
+
+def test_bench_rejects_bad_counts(capsys):
+    assert main(["bench", "swarm", "--agents", "0"]) == 2
+    assert "agents" in capsys.readouterr().err
