@@ -45,8 +45,8 @@ def main() -> dict[str, float]:
     """Simulate 10 s at 100 Hz; return the goal error and the closest approach."""
     obstacle = KeepOut(np.array([0.5, 0.02, 0.0]), 0.2)
     goal = Position("position", desired=np.array([1.0, 0.0, 0.0]), gain=1.0)
-    # epsilon must exceed the largest |sigma_dot| * dt (here about 0.7 m/s * 0.01 s).
-    stack = TaskStack([obstacle, goal], n=3, epsilon=0.01)
+    # dt_s turns on the one-step prediction, so the band only absorbs the drift of a frozen task.
+    stack = TaskStack([obstacle, goal], n=3, epsilon=0.001, dt_s=0.01)
     q = np.zeros(3)
     dt = 0.01
     closest = np.inf
