@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from setbased.bench.timing import measure
+from setbased.bench.timing import TimingStats, measure
 
 __all__ = ["peer_available", "run_peer", "ur5_mjcf"]
 
@@ -69,6 +69,15 @@ def ur5_mjcf() -> str:
     return "".join(parts)
 
 
+def _figures(peer: str, stats: TimingStats) -> dict[str, Any]:
+    return {
+        "peer": peer,
+        "peer_median_us": stats.median_us,
+        "peer_p99_us": stats.p99_us,
+        "peer_steps": stats.steps,
+    }
+
+
 def _mink_ur5(steps: int) -> dict[str, Any]:
     import mink
     import mujoco
@@ -97,13 +106,9 @@ def _mink_ur5(steps: int) -> dict[str, Any]:
         velocity = mink.solve_ik(configuration, [task], dt, "daqp", damping=1e-3, limits=limits)
         configuration.integrate_inplace(velocity, dt)
 
-    stats = measure(step, steps=steps, warmup=20)
-    return {
-        "peer": "mink 1.3 (frame task + 1 collision pair, daqp)",
-        "peer_median_us": stats.median_us,
-        "peer_p99_us": stats.p99_us,
-        "peer_steps": stats.steps,
-    }
+    return _figures(
+        "mink 1.3 (frame task + 1 collision pair, daqp)", measure(step, steps=steps, warmup=20)
+    )
 
 
 def _orca_swarm(agents: int, steps: int) -> dict[str, Any]:
@@ -131,13 +136,10 @@ def _orca_swarm(agents: int, steps: int) -> dict[str, Any]:
             sim.set_agent_pref_velocity(i, (dx * scale, dy * scale))
         sim.do_step()
 
-    stats = measure(step, steps=steps, warmup=5)
-    return {
-        "peer": "ORCA (RVO2 C++ via pyrvo; Python sets preferred velocities, then steps)",
-        "peer_median_us": stats.median_us,
-        "peer_p99_us": stats.p99_us,
-        "peer_steps": stats.steps,
-    }
+    return _figures(
+        "ORCA (RVO2 C++ via pyrvo; Python sets preferred velocities, then steps)",
+        measure(step, steps=steps, warmup=5),
+    )
 
 
 def run_peer(target: str, *, steps: int, agents: int | None = None) -> dict[str, Any]:

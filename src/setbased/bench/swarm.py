@@ -61,7 +61,8 @@ def run(
     if timed < 1:
         raise InvalidParameterError("steps", steps, "must be at least 1")
     base = load_scenario("swarm-crossing")
-    assert base.generator is not None  # the built-in file has one
+    if base.generator is None:  # pragma: no cover - the built-in file has one
+        raise RuntimeError("the built-in swarm-crossing scenario lost its [generator]")
     scenario = base.model_copy(
         update={"generator": base.generator.model_copy(update=DENSE | {"agents": n})}
     )
