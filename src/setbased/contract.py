@@ -13,8 +13,9 @@ This module depends on numpy only, so every layer can import it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, TypeVar
+from typing import Generic, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,10 +23,13 @@ from numpy.typing import NDArray
 __all__ = [
     "ArmCommand",
     "ArmObservation",
+    "Assembly",
     "Controller",
     "FleetCommand",
     "FleetObservation",
     "Plant",
+    "ProgressFn",
+    "Recorder",
     "VesselCommand",
     "VesselObservation",
 ]
@@ -37,7 +41,15 @@ ObsT_co = TypeVar("ObsT_co", covariant=True)
 CmdT_co = TypeVar("CmdT_co", covariant=True)
 CmdT_contra = TypeVar("CmdT_contra", contravariant=True)
 RecT_co = TypeVar("RecT_co", covariant=True)
+RecT_contra = TypeVar("RecT_contra", contravariant=True)
 StateT = TypeVar("StateT")
+ObsT = TypeVar("ObsT")
+CmdT = TypeVar("CmdT")
+RecT = TypeVar("RecT")
+StateT_contra = TypeVar("StateT_contra", contravariant=True)
+
+#: Called as ``progress(done_steps, total_steps)`` during a run.
+ProgressFn = Callable[[int, int], None]
 
 
 class Controller(Protocol[ObsT_contra, CmdT_co, RecT_co]):
@@ -62,6 +74,42 @@ class Plant(Protocol[StateT, CmdT_contra, ObsT_co]):
     def observe(self, state: StateT, t_s: float, /) -> ObsT_co:
         """What a controller observes of ``state`` at time ``t_s``."""
         ...
+
+
+class Recorder(Protocol[StateT_contra, ObsT_contra, CmdT_contra, RecT_contra]):
+    """Stores one closed-loop step into preallocated arrays (allocated for ``steps`` rows)."""
+
+    def record(
+        self,
+        k: int,
+        t_s: float,
+        state: StateT_contra,
+        observation: ObsT_contra,
+        command: CmdT_contra,
+        decision: RecT_contra,
+        /,
+    ) -> None:
+        """Store step ``k`` (the state the command was computed from, and the decision)."""
+        ...
+
+
+@dataclass(frozen=True)
+class Assembly(Generic[StateT, ObsT, CmdT, RecT]):
+    """What a platform builds from a validated scenario: everything a closed loop needs.
+
+    Attributes:
+        controller: The controller (the set-based one, or a baseline).
+        plant: The plant.
+        state0: Initial state.
+        dt_s: Control period [s].
+        steps: Number of control periods to run.
+    """
+
+    controller: Controller[ObsT, CmdT, RecT]
+    plant: Plant[StateT, CmdT, ObsT]
+    state0: StateT
+    dt_s: float
+    steps: int
 
 
 # --- arm -----------------------------------------------------------------------------------
