@@ -4,13 +4,13 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.scenarios import builtin_scenarios, load_scenario
-from setbased.scenarios.base import PLATFORM_SCHEMAS
+from setbased.platform import platform_names
 
 BUILTINS = builtin_scenarios()
 
 
 def test_there_are_builtins_for_every_platform():
-    assert {s.platform for s in BUILTINS} == set(PLATFORM_SCHEMAS)
+    assert {s.platform for s in BUILTINS} == set(platform_names())
 
 
 @pytest.mark.parametrize("entry", BUILTINS, ids=[s.name for s in BUILTINS])

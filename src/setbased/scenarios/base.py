@@ -1,15 +1,15 @@
-"""Scenario files: TOML, one schema per platform, validated at the boundary.
+"""Scenario files: the schema base, the built-in files, reading TOML and naming errors.
 
 A scenario file names its platform in the top-level ``platform`` key (``"arm"``, ``"vessel"``
 or ``"unicycle"``); the rest of the file is validated by that platform's pydantic model
 (unknown keys rejected, NaN/inf rejected, units in field names, degrees only where a field's
 name says ``_deg``). Every problem becomes a :class:`~setbased.errors.ScenarioError` naming the
-file, the dotted field and the problem.
+file, the dotted field and the problem. The schemas derive from :class:`StrictModel`;
+:mod:`setbased.scenarios.loading` finds a file's schema through the platform registry.
 """
 
 from __future__ import annotations
 
-import importlib
 import sys
 from dataclasses import dataclass
 from importlib import resources
@@ -27,21 +27,13 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 __all__ = [
-    "PLATFORM_SCHEMAS",
     "BuiltinScenario",
     "StrictModel",
     "builtin_scenarios",
-    "load_scenario",
-    "parse_scenario",
+    "read_toml",
     "resolve_scenario_path",
+    "scenario_error",
 ]
-
-#: platform name -> "module:Class" of its schema (imported lazily).
-PLATFORM_SCHEMAS: dict[str, str] = {
-    "arm": "setbased.scenarios.arm:ArmScenario",
-    "vessel": "setbased.scenarios.vessel:VesselScenario",
-    "unicycle": "setbased.scenarios.unicycle:UnicycleScenario",
-}
 
 
 class StrictModel(BaseModel):
@@ -68,7 +60,7 @@ def builtin_scenarios() -> list[BuiltinScenario]:
     """All built-in scenarios, sorted by name."""
     out: list[BuiltinScenario] = []
     for path in sorted(_builtin_dir().glob("*.toml")):
-        data = _read_toml(path, path.stem)
+        data = read_toml(path, path.stem)
         out.append(
             BuiltinScenario(
                 name=path.stem,
@@ -98,35 +90,7 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
     )
 
 
-def load_scenario(name_or_path: str | Path) -> Any:
-    """Read and validate a scenario by built-in name or path.
-
-    Returns:
-        The platform's scenario model (e.g. ``ArmScenario``).
-
-    Raises:
-        ScenarioError: unreadable file, TOML syntax error, unknown platform, schema violation.
-    """
-    path = resolve_scenario_path(name_or_path)
-    source = str(name_or_path) if path.parent == _builtin_dir() else str(path)
-    return parse_scenario(_read_toml(path, source), source=source)
-
-
-def parse_scenario(data: dict[str, Any], *, source: str = "<scenario>") -> Any:
-    """Validate an already-parsed scenario mapping (see :func:`load_scenario`)."""
-    platform = data.get("platform")
-    if platform not in PLATFORM_SCHEMAS:
-        known = ", ".join(sorted(PLATFORM_SCHEMAS))
-        raise ScenarioError(source, "platform", f"must be one of {known}, got {platform!r}")
-    module_name, class_name = PLATFORM_SCHEMAS[str(platform)].split(":")
-    model: type[BaseModel] = getattr(importlib.import_module(module_name), class_name)
-    try:
-        return model.model_validate(data)
-    except PydanticValidationError as exc:
-        raise _scenario_error(source, exc) from None
-
-
-def _read_toml(path: Path, source: str) -> dict[str, Any]:
+def read_toml(path: Path, source: str) -> dict[str, Any]:
     try:
         with path.open("rb") as handle:
             data: dict[str, Any] = tomllib.load(handle)
@@ -137,7 +101,7 @@ def _read_toml(path: Path, source: str) -> dict[str, Any]:
         raise ScenarioError(source, "", f"cannot read file: {exc.strerror}") from None
 
 
-def _scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
+def scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
     first = exc.errors()[0]
     field = ".".join(str(part) for part in first["loc"])
     message = first["msg"]

@@ -2,7 +2,6 @@
 
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
 from setbased.sim.runner import (
-    PLATFORM_MODULES,
     RunOutput,
     check_scenario,
     run_to_directory,
@@ -10,7 +9,6 @@ from setbased.sim.runner import (
 )
 
 __all__ = [
-    "PLATFORM_MODULES",
     "RunOutput",
     "check_scenario",
     "count_below",

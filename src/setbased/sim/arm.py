@@ -22,12 +22,12 @@ from setbased._validation import FloatArray
 from setbased.arm.controller import ArmController, Backend
 from setbased.arm.kinematics import ArmState
 from setbased.arm.obstacles import ObstacleTask
+from setbased.contract import ProgressFn
 from setbased.errors import UnsafeStartError
 from setbased.platforms.arm import JointTrackingParams, track_joints
 from setbased.scenarios.arm import ArmScenario
 from setbased.sim.arm_build import build_controller
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
-from setbased.sim.runner import ProgressFn
 
 __all__ = ["ArmResult", "check", "compute_metrics", "save_series", "simulate"]
 

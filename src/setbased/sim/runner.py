@@ -1,30 +1,18 @@
-"""Platform dispatch: run any validated scenario and write its outputs to a directory.
+"""Run any validated scenario through its platform (looked up in :mod:`setbased.platform`).
 
-Each platform supplies a simulation module and a plotting module with the same three-plus-one
-functions, so the CLI and this runner never need to know which robot they are driving:
-
-* ``setbased.sim.<platform>.simulate(scenario, *, progress=None) -> result``
-* ``setbased.sim.<platform>.compute_metrics(result) -> dict`` (JSON-ready, common keys first)
-* ``setbased.sim.<platform>.save_series(result, out_dir) -> list[Path]``
-* ``setbased.plotting.<platform>.write_figures(result, out_dir, *, animate) -> list[Path]``
-* optionally ``setbased.sim.<platform>.check(scenario) -> None``: the checks ``simulate``
-  makes before its first step (a start inside an obstacle's safe set, ...), without running.
+The CLI and the campaign runner call these; they never need to know which robot they drive.
+Each function finds ``scenario.platform`` in the registry and hands the scenario to that
+platform's typed functions (which check it against their schema first).
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
-from typing import Any
 
-from setbased.errors import InvalidParameterError
-from setbased.sim.metrics import write_metrics_json
+from setbased.contract import ProgressFn
+from setbased.platform import RunOutput, get_platform
 
 __all__ = [
-    "PLATFORM_MODULES",
     "ProgressFn",
     "RunOutput",
     "check_scenario",
@@ -32,54 +20,29 @@ __all__ = [
     "simulate",
 ]
 
-#: Called as ``progress(done_steps, total_steps)`` during a run.
-ProgressFn = Callable[[int, int], None]
 
-#: platform -> (simulation module, plotting module)
-PLATFORM_MODULES: dict[str, tuple[str, str]] = {
-    "arm": ("setbased.sim.arm", "setbased.plotting.arm"),
-    "vessel": ("setbased.sim.vessel", "setbased.plotting.vessel"),
-    "unicycle": ("setbased.sim.multiagent", "setbased.plotting.unicycle"),
-}
+def _platform_of(scenario: object) -> str | None:
+    name = getattr(scenario, "platform", None)
+    return name if isinstance(name, str) else None
 
 
-@dataclass(frozen=True)
-class RunOutput:
-    """What :func:`run_to_directory` produced."""
-
-    metrics: dict[str, Any]
-    files: tuple[Path, ...]
-    result: Any
-
-
-def _modules(scenario: Any) -> tuple[ModuleType, ModuleType]:
-    platform = getattr(scenario, "platform", None)
-    if platform not in PLATFORM_MODULES:
-        raise InvalidParameterError("scenario.platform", platform, "is not a known platform")
-    sim_name, plot_name = PLATFORM_MODULES[platform]
-    return importlib.import_module(sim_name), importlib.import_module(plot_name)
-
-
-def check_scenario(scenario: Any) -> None:
+def check_scenario(scenario: object) -> None:
     """Run the platform's pre-simulation checks (what ``simulate`` would reject at start).
 
     Raises:
+        InvalidParameterError: ``scenario.platform`` is not a registered platform.
         SetbasedError: the same errors ``simulate`` raises before its first step.
     """
-    sim, _ = _modules(scenario)
-    check = getattr(sim, "check", None)
-    if check is not None:
-        check(scenario)
+    get_platform(_platform_of(scenario)).check_scenario(scenario)
 
 
-def simulate(scenario: Any, *, progress: ProgressFn | None = None) -> Any:
-    """Simulate a validated scenario of any platform; returns the platform's result record."""
-    sim, _ = _modules(scenario)
-    return sim.simulate(scenario, progress=progress)
+def simulate(scenario: object, *, progress: ProgressFn | None = None) -> object:
+    """Simulate a validated scenario of any platform; returns the platform's typed result."""
+    return get_platform(_platform_of(scenario)).simulate_scenario(scenario, progress=progress)
 
 
 def run_to_directory(
-    scenario: Any,
+    scenario: object,
     out_dir: Path,
     *,
     animate: bool = False,
@@ -95,12 +58,6 @@ def run_to_directory(
         figures: Write the PNG figures (turn off for quick metric-only runs).
         progress: Optional progress callback.
     """
-    sim, plot = _modules(scenario)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    result = sim.simulate(scenario, progress=progress)
-    metrics: dict[str, Any] = sim.compute_metrics(result)
-    files = [write_metrics_json(metrics, out_dir / "metrics.json")]
-    files.extend(sim.save_series(result, out_dir))
-    if figures or animate:
-        files.extend(plot.write_figures(result, out_dir, animate=animate))
-    return RunOutput(metrics=metrics, files=tuple(files), result=result)
+    return get_platform(_platform_of(scenario)).run_to_directory(
+        scenario, out_dir, animate=animate, figures=figures, progress=progress
+    )

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from setbased.contract import ProgressFn
 from setbased.errors import UnsafeStartError
 from setbased.mobile.algorithms import (
     GuidanceMemory,
@@ -43,7 +44,6 @@ from setbased.platforms.vessel import (
     kinematic_step,
 )
 from setbased.scenarios.vessel import IslandConfig, VesselScenario
-from setbased.sim.runner import ProgressFn
 from setbased.sim.vessel_outputs import compute_metrics, save_series
 
 __all__ = [
