@@ -3,8 +3,8 @@
 import pytest
 
 from setbased.cli.main import main
-from setbased.scenarios import builtin_scenarios, load_scenario
 from setbased.platform import platform_names
+from setbased.scenarios import builtin_scenarios, load_scenario
 
 BUILTINS = builtin_scenarios()
 

@@ -20,7 +20,6 @@ EXPECTED = {
         "build",
         "check_run_dir",
         "derive_preset",
-        "export_robotarium",
         "judge_run",
         "neighbour_pairs",
     ],
@@ -53,7 +52,7 @@ EXPECTED = {
         "crowd",
         "run",
     ],
-    "setbased.multiagent.export": [
+    "setbased.sim.robotarium": [
         "ARENA_MARGIN_M",
         "CONTROLLER_MODULE",
         "MIN_START_SEPARATION_M",
@@ -83,7 +82,7 @@ def test_names_import_one_by_one():
         SwarmController,
         build,
         check_run_dir,
-        export_robotarium,
         judge_run,
     )
     from setbased.sim.multiagent import check, simulate  # noqa: F401
+    from setbased.sim.robotarium import export_robotarium  # noqa: F401

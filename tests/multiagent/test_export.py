@@ -14,18 +14,18 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.export import (
+from setbased.multiagent.kernel import SwarmController
+from setbased.multiagent.setup import build
+from setbased.scenarios import load_scenario
+from setbased.scenarios.unicycle import ControllerOverrides
+from setbased.sim.multiagent import simulate
+from setbased.sim.robotarium import (
     CONTROLLER_MODULE,
     START_ERROR_HEADING_RAD,
     START_ERROR_XY_M,
     export_robotarium,
     perturbed_start,
 )
-from setbased.multiagent.kernel import SwarmController
-from setbased.multiagent.setup import build
-from setbased.scenarios import load_scenario
-from setbased.scenarios.unicycle import ControllerOverrides
-from setbased.sim.multiagent import simulate
 from tests.multiagent.fake_rps import write_fake_rps
 
 ALLOWED = {

@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from setbased.mobile.paths import StraightPath
-from setbased.multiagent.export import perturbed_start
 from setbased.multiagent.kernel import SwarmController
 from setbased.multiagent.presets import PRESETS
 from setbased.multiagent.reference import ReferenceController
@@ -18,6 +17,7 @@ from setbased.multiagent.setup import build, path_arrays
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios import load_scenario
 from setbased.sim.multiagent import simulate
+from setbased.sim.robotarium import perturbed_start
 
 
 def _compare(paths, params, theta0, poses, steps, robot, limit):

@@ -22,7 +22,8 @@ from setbased.arm.fast import FastArmStep, numba_available
 from setbased.arm.kinematics import ArmState
 from setbased.bench.timing import measure
 from setbased.errors import InvalidParameterError
-from setbased.scenarios import load_scenario
+from setbased.scenarios.arm import ArmScenario
+from setbased.scenarios.base import read_scenario
 from setbased.sim.arm import simulate
 from setbased.sim.arm_build import build_controller
 
@@ -55,7 +56,7 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     n_steps = DEFAULT_STEPS if steps is None else int(steps)
     if n_steps < 1:
         raise InvalidParameterError("steps", steps, "must be at least 1")
-    scenario = load_scenario("ur5-column")
+    scenario = read_scenario("ur5-column", ArmScenario)
     trajectory = simulate(scenario, backend="auto").q  # replayed: both modes included
     configs = np.ascontiguousarray(trajectory[: min(trajectory.shape[0], 1500)])
     count = configs.shape[0]

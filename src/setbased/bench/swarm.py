@@ -25,7 +25,8 @@ from setbased.errors import InvalidParameterError
 from setbased.multiagent.kernel import ControllerParams, PathArrays, SwarmController
 from setbased.multiagent.setup import build
 from setbased.platforms.unicycle import integrate, si_to_uni
-from setbased.scenarios import load_scenario
+from setbased.scenarios.base import read_scenario
+from setbased.scenarios.unicycle import UnicycleScenario
 
 __all__ = ["CROWD_NEIGHBOURS", "DENSE", "GOAL_1000_US", "PEER_ORCA_1000_US", "crowd", "run"]
 
@@ -60,7 +61,7 @@ def run(
         raise InvalidParameterError("agents", agents, "must be at least 1")
     if timed < 1:
         raise InvalidParameterError("steps", steps, "must be at least 1")
-    base = load_scenario("swarm-crossing")
+    base = read_scenario("swarm-crossing", UnicycleScenario)
     if base.generator is None:  # pragma: no cover - the built-in file has one
         raise RuntimeError("the built-in swarm-crossing scenario lost its [generator]")
     scenario = base.model_copy(

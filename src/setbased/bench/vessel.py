@@ -18,7 +18,8 @@ from typing import Any
 
 from setbased.bench.timing import measure
 from setbased.errors import InvalidParameterError
-from setbased.scenarios import load_scenario
+from setbased.scenarios.base import read_scenario
+from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import VesselLoop
 
 __all__ = ["DEFAULT_STEPS", "PEER_US", "TARGET_MEDIAN_US", "run"]
@@ -48,7 +49,9 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     n_steps = DEFAULT_STEPS if steps is None else int(steps)
     if n_steps < 1:
         raise InvalidParameterError("steps", steps, "must be at least 1")
-    loop = VesselLoop(load_scenario("gunnerus-head-on"), max_steps=n_steps + _WARMUP)
+    loop = VesselLoop(
+        read_scenario("gunnerus-head-on", VesselScenario), max_steps=n_steps + _WARMUP
+    )
     step = loop.step
 
     def call(_: int) -> object:

@@ -79,8 +79,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_robotarium(args: argparse.Namespace) -> int:
-    from setbased.multiagent.export import export_robotarium
     from setbased.scenarios import load_scenario
+    from setbased.sim.robotarium import export_robotarium
 
     scenario = load_scenario(args.scenario)
     files = export_robotarium(scenario, Path(args.out))

@@ -5,10 +5,9 @@
 * :class:`ReferenceController`: the per-agent loop over :mod:`setbased.mobile`'s Algorithm 4;
 * :data:`PRESETS`: the paper's constants (GRITSBot) and those derived for today's robots;
 * :func:`judge_run` / :func:`check_run_dir`: the Robotarium's safety judgement;
-* :func:`export_robotarium`: an uploadable ``main.py`` plus the controller module.
+* the Robotarium export (it runs the simulator to verify) is :mod:`setbased.sim.robotarium`.
 """
 
-from setbased.multiagent.export import export_robotarium
 from setbased.multiagent.judge import RobotariumVerdict, check_run_dir, judge_run
 from setbased.multiagent.kernel import (
     PATH_FOLLOWING,
@@ -37,7 +36,6 @@ __all__ = [
     "build",
     "check_run_dir",
     "derive_preset",
-    "export_robotarium",
     "judge_run",
     "neighbour_pairs",
 ]

@@ -14,7 +14,7 @@ import sys
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from pydantic import BaseModel, ConfigDict
 from pydantic import ValidationError as PydanticValidationError
@@ -30,6 +30,7 @@ __all__ = [
     "BuiltinScenario",
     "StrictModel",
     "builtin_scenarios",
+    "read_scenario",
     "read_toml",
     "resolve_scenario_path",
     "scenario_error",
@@ -40,6 +41,9 @@ class StrictModel(BaseModel):
     """Base of every schema model: frozen, unknown keys forbidden, NaN and inf rejected."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+ModelT = TypeVar("ModelT", bound=StrictModel)
 
 
 @dataclass(frozen=True)
@@ -88,6 +92,24 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
     raise UnknownScenarioError(
         str(name_or_path), "", f"unknown scenario (not a file; built-in scenarios: {names})"
     )
+
+
+def read_scenario(name_or_path: str | Path, schema: type[ModelT]) -> ModelT:
+    """Read a scenario (built-in name or path) known to be of ``schema``'s platform.
+
+    The typed twin of :func:`setbased.scenarios.load_scenario` for code that knows its
+    platform (a benchmark, a test, a platform's own module); it needs no registry.
+
+    Raises:
+        ScenarioError: unreadable file, TOML syntax error, schema violation (including a
+            file of another platform).
+    """
+    path = resolve_scenario_path(name_or_path)
+    source = str(name_or_path) if path.parent == _builtin_dir() else str(path)
+    try:
+        return schema.model_validate(read_toml(path, source))
+    except PydanticValidationError as exc:
+        raise scenario_error(source, exc) from None
 
 
 def read_toml(path: Path, source: str) -> dict[str, Any]:

@@ -39,6 +39,7 @@ from setbased.multiagent.kernel import neighbour_pairs
 from setbased.multiagent.setup import Setup, agent_pair_words, build, start_field
 from setbased.platforms.unicycle import GTERNAL
 from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.sim.multiagent import robotarium_verdict, simulate_setup
 
 __all__ = [
     "ARENA_MARGIN_M",
@@ -148,8 +149,6 @@ def perturbed_start(setup: Setup, seed: int) -> Setup:
 
 
 def _verify(setup: Setup, seeds: int) -> None:
-    from setbased.sim.multiagent import robotarium_verdict, simulate_setup
-
     today = replace(setup, preset=replace(setup.preset, robot=GTERNAL))
     starts: list[tuple[str, Setup]] = [("from the exact initial poses", today)]
     starts += [
