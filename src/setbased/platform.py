@@ -30,7 +30,16 @@ from typing import TYPE_CHECKING, Generic, Protocol, TypeVar
 from setbased.errors import InvalidParameterError
 
 if TYPE_CHECKING:
-    from setbased.contract import ArmCommand, ArmObservation, Assembly, ProgressFn
+    from setbased.contract import (
+        ArmCommand,
+        ArmObservation,
+        Assembly,
+        FleetCommand,
+        FleetObservation,
+        ProgressFn,
+        VesselCommand,
+        VesselObservation,
+    )
     from setbased.scenarios.arm import ArmScenario
     from setbased.scenarios.base import StrictModel
     from setbased.scenarios.unicycle import UnicycleScenario
@@ -224,8 +233,11 @@ class RegisteredPlatform(Protocol):
 # they run.
 
 if TYPE_CHECKING:
-    #: The arm's Assembly until its ``build`` is wired (state and record types are its own).
+    # Each platform's Assembly until its ``build`` is wired; at merge the owner's concrete
+    # Assembly type (its own plant state and controller record) replaces ``object``.
     ArmAssembly = Assembly[object, ArmObservation, ArmCommand, object]
+    VesselAssembly = Assembly[object, VesselObservation, VesselCommand, object]
+    FleetAssembly = Assembly[object, FleetObservation, FleetCommand, object]
 
 
 def _arm_figures(result: ArmResult, out_dir: Path, /, *, animate: bool) -> list[Path]:
@@ -275,7 +287,7 @@ def _vessel_check(scenario: VesselScenario) -> None:
 
 
 @cache
-def vessel_platform() -> Platform[VesselScenario, VesselResult, object]:
+def vessel_platform() -> Platform[VesselScenario, VesselResult, VesselAssembly]:
     """The surface vessel (Sections 5-7)."""
     from setbased.scenarios.vessel import VesselScenario
     from setbased.sim import vessel
@@ -305,7 +317,7 @@ def _bench_swarm(*, steps: int | None, agents: int | None) -> dict[str, JsonValu
 
 
 @cache
-def unicycle_platform() -> Platform[UnicycleScenario, MultiAgentResult, object]:
+def unicycle_platform() -> Platform[UnicycleScenario, MultiAgentResult, FleetAssembly]:
     """Fleets of unicycles: the Robotarium and open-plane crowds (Sections 8-9)."""
     from setbased.scenarios.unicycle import UnicycleScenario
     from setbased.sim import multiagent

@@ -1,0 +1,140 @@
+"""``ArmEnv``: the arm's contract as a Gymnasium env (``setbased/Arm-v0``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, TypeVar
+
+import numpy as np
+
+from setbased._validation import FloatArray
+from setbased.arm.controller import DEFAULT_SPEED_LIMIT_RPS
+from setbased.arm.kinematics import ArmState
+from setbased.arm.obstacles import ObstacleTask
+from setbased.contract import ArmCommand, ArmObservation, Assembly
+from setbased.envs.base import ContractEnv, missing_build, revalidate
+from setbased.platform import arm_platform
+from setbased.scenarios.arm import ArmScenario
+from setbased.sim.arm_build import build_chain, build_tasks
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["ArmEnv"]
+
+StateT = TypeVar("StateT")
+RecT = TypeVar("RecT")
+
+#: ``build(scenario) -> Assembly`` of the arm (the registry's, or a test's).
+ArmBuild = Callable[[ArmScenario], Assembly[object, ArmObservation, ArmCommand, object]]
+
+#: Observation bounds [rad]: twice the UR5's +-2 pi joint range.
+Q_BOUND_RAD = 4.0 * np.pi
+
+
+class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
+    """A DH arm from an arm scenario; one step is one control period (``1 / rate_hz``).
+
+    * Observation: the joint angles ``q_rad`` of :class:`~setbased.contract.ArmObservation`,
+      shape (n,), bounds +-4 pi rad.
+    * Action: joint velocities, shape (n,), normalised by the joint speed limits
+      (``robot.joint_speed_limit_rps``, default pi rad/s); ``normalize_actions=False``: in
+      rad/s. Applied as :class:`~setbased.contract.ArmCommand`.
+    * Reward: progress of the end effector towards ``task.goal_m`` (the decrease of its
+      distance [m] over the step) minus ``violation_penalty`` for every obstacle whose
+      clearance (distance minus R_s, the simulator's ``clearance_m``) is negative after it.
+    * Terminated: the end effector within ``task.position_tolerance_m`` of the goal.
+      Truncated: after the scenario's ``steps``.
+    * Reset: every start joint angle moves by U(-start_noise_rad, start_noise_rad); a draw
+      that violates a high-priority task (``UnsafeStartError`` from ``build``) is redrawn.
+    """
+
+    schema = ArmScenario
+
+    def __init__(
+        self,
+        scenario: ArmScenario | str | Path,
+        *,
+        build: Callable[[ArmScenario], Assembly[StateT, ArmObservation, ArmCommand, RecT]]
+        | None = None,
+        render_mode: str | None = None,
+        normalize_actions: bool = True,
+        start_noise_rad: float = 0.05,
+        violation_penalty: float = 1.0,
+    ) -> None:
+        self.start_noise_rad = float(start_noise_rad)
+        self.violation_penalty = float(violation_penalty)
+        super().__init__(
+            scenario, build=build, render_mode=render_mode, normalize_actions=normalize_actions
+        )
+        self._chain = build_chain(self.scenario)
+        self._obstacles = [t for t in build_tasks(self.scenario) if isinstance(t, ObstacleTask)]
+        self._goal = np.array(self.scenario.task.goal_m, dtype=np.float64)
+
+    def _registry_build(
+        self,
+    ) -> ArmBuild:
+        build = arm_platform().build
+        if build is None:
+            raise missing_build("arm")
+        return build
+
+    def perturb(self, scenario: ArmScenario, rng: np.random.Generator) -> ArmScenario:
+        q = np.array(scenario.robot.start_q_rad, dtype=np.float64)
+        q += rng.uniform(-self.start_noise_rad, self.start_noise_rad, q.shape)
+        robot = scenario.robot.model_dump()
+        robot["start_q_rad"] = q.tolist()
+        return revalidate(scenario, {"robot": robot})
+
+    def encode(self, observation: ArmObservation) -> FloatArray:
+        return np.array(observation.q_rad, dtype=np.float64)
+
+    def _observation_bounds(self, observation: ArmObservation) -> tuple[FloatArray, FloatArray]:
+        n = observation.q_rad.shape[0]
+        return np.full(n, -Q_BOUND_RAD), np.full(n, Q_BOUND_RAD)
+
+    def _command_limits(self, observation: ArmObservation) -> FloatArray:
+        limits = self.scenario.robot.joint_speed_limit_rps
+        n = observation.q_rad.shape[0]
+        if limits is None:
+            return np.full(n, DEFAULT_SPEED_LIMIT_RPS)
+        return np.array(limits, dtype=np.float64)
+
+    def _command_from_array(self, values: FloatArray) -> ArmCommand:
+        return ArmCommand(q_dot_radps=values)
+
+    def _array_from_command(self, command: ArmCommand) -> FloatArray:
+        return np.array(command.q_dot_radps, dtype=np.float64)
+
+    def _state(self, observation: ArmObservation) -> ArmState:
+        return ArmState.compute(self._chain, observation.q_rad)
+
+    def position_error_m(self, observation: ArmObservation) -> float:
+        """Distance of the end effector from ``task.goal_m`` [m]."""
+        return float(np.linalg.norm(self._state(observation).ee_position - self._goal))
+
+    def clearances_m(self, observation: ArmObservation) -> FloatArray:
+        """Distance minus R_s of every obstacle task [m], shape (k_obstacles,)."""
+        state = self._state(observation)
+        return np.array([t.value(state) - t.lower for t in self._obstacles], dtype=np.float64)
+
+    def reward(self, before: ArmObservation, after: ArmObservation) -> float:
+        progress = self.position_error_m(before) - self.position_error_m(after)
+        violations = int(np.count_nonzero(self.clearances_m(after) < 0.0))
+        return progress - self.violation_penalty * violations
+
+    def terminated(self, observation: ArmObservation) -> bool:
+        return self.position_error_m(observation) < self.scenario.task.position_tolerance_m
+
+    def draw(self, ax: Axes, observation: ArmObservation) -> None:
+        frames = self._state(observation).frames[:, :3, 3]
+        ax.plot(frames[:, 0], frames[:, 1], "o-", color="0.2", lw=2, ms=3)
+        ax.plot(*self._goal[:2], "x", color="tab:green", ms=8)
+        for task in self._obstacles:
+            ax.plot(*self._state(observation).point_position(task.point)[:2], ".", color="tab:red")
+        ax.set_aspect("equal")
+        ax.set_xlim(-1.0, 1.0)
+        ax.set_ylim(-1.0, 1.0)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
