@@ -154,7 +154,7 @@ class Platform(Generic[ScenarioT, ResultT, AssemblyT]):
         raise InvalidParameterError(
             "scenario.platform",
             getattr(scenario, "platform", type(scenario).__name__),
-            f"is not a {self.name} scenario",
+            f"is not a scenario of platform {self.name!r}",
         )
 
     def validate(self, data: Mapping[str, object], /) -> ScenarioT:
