@@ -14,12 +14,13 @@ The layers, bottom to top (a module may import its own layer, acyclically, and a
    ``platforms.unicycle``; ``platforms`` imports no application);
 3. scenario schemas: ``scenarios.base`` and the per-platform models (they validate paths
    with ``mobile`` and vessel parameters with ``platforms``);
-4. builders: ``multiagent.setup`` (scenario -> fleet setup) and the ``multiagent`` facade;
+4. builders: ``multiagent.setup`` (scenario -> fleet setup), the ``multiagent`` facade and
+   ``baselines`` (controllers made from a scenario, which the simulators resolve lazily);
 5. ``sim`` (the closed loop, the simulators, the typed results, the Robotarium export);
 6. ``plotting`` and the per-platform benchmarks ``bench.*``;
 7. the platform registry ``setbased.platform`` (its loaders import 5-6 lazily);
 8. shells over the registry: ``sim.runner``, ``scenarios.loading``, ``bench.targets``, the
-   ``scenarios``, ``sim`` and ``bench`` facades, ``envs``;
+   ``scenarios``, ``sim`` and ``bench`` facades, ``envs``, ``campaign``;
 9. ``cli``, the ``setbased`` facade, ``__main__``.
 """
 
@@ -64,7 +65,12 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
             "setbased.scenarios.unicycle",
         ),
     ),
-    ("builders", frozenset({"setbased.multiagent", "setbased.multiagent.setup"}), ()),
+    # baselines: other controllers made from a scenario, resolved lazily by the simulators
+    (
+        "builders",
+        frozenset({"setbased.multiagent", "setbased.multiagent.setup"}),
+        ("setbased.baselines",),
+    ),
     ("sim", frozenset(), ("setbased.sim",)),
     ("plotting", frozenset(), ("setbased.plotting", "setbased.bench")),
     ("registry", frozenset({"setbased.platform"}), ()),
@@ -80,7 +86,7 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
                 "setbased.bench.targets",
             }
         ),
-        ("setbased.envs",),
+        ("setbased.envs", "setbased.campaign"),
     ),
     ("cli", frozenset({"setbased", "setbased.__main__"}), ("setbased.cli",)),
 )

@@ -13,7 +13,7 @@ from setbased.arm.controller import DEFAULT_SPEED_LIMIT_RPS
 from setbased.arm.kinematics import ArmState
 from setbased.arm.obstacles import ObstacleTask
 from setbased.contract import ArmCommand, ArmObservation, Assembly
-from setbased.envs.base import ContractEnv, missing_build, revalidate
+from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
 from setbased.platform import arm_platform
 from setbased.scenarios.arm import ArmScenario
 from setbased.sim.arm_build import build_chain, build_tasks
@@ -26,8 +26,6 @@ __all__ = ["ArmEnv"]
 StateT = TypeVar("StateT")
 RecT = TypeVar("RecT")
 
-#: ``build(scenario) -> Assembly`` of the arm (the registry's, or a test's).
-ArmBuild = Callable[[ArmScenario], Assembly[object, ArmObservation, ArmCommand, object]]
 
 #: Observation bounds [rad]: twice the UR5's +-2 pi joint range.
 Q_BOUND_RAD = 4.0 * np.pi
@@ -72,13 +70,11 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         self._obstacles = [t for t in build_tasks(self.scenario) if isinstance(t, ObstacleTask)]
         self._goal = np.array(self.scenario.task.goal_m, dtype=np.float64)
 
-    def _registry_build(
-        self,
-    ) -> ArmBuild:
+    def _registry_opener(self) -> Callable[[ArmScenario], EnvSession[ArmObservation, ArmCommand]]:
         build = arm_platform().build
         if build is None:
             raise missing_build("arm")
-        return build
+        return lambda scenario: open_session(build(scenario))
 
     def perturb(self, scenario: ArmScenario, rng: np.random.Generator) -> ArmScenario:
         q = np.array(scenario.robot.start_q_rad, dtype=np.float64)

@@ -157,8 +157,7 @@ class ContractEnv(gym.Env[FloatArray, FloatArray], ABC, Generic[ScenarioT, ObsT,
         if build is not None:
             self._open = lambda sc: open_session(build(sc))
         else:
-            registry = self._registry_build()
-            self._open = lambda sc: open_session(registry(sc))
+            self._open = self._registry_opener()
         first = self._open(scenario)  # the spaces come from the unperturbed start
         self.episode_scenario: ScenarioT = scenario
         self._session: EnvSession[ObsT, CmdT] = first
@@ -176,8 +175,12 @@ class ContractEnv(gym.Env[FloatArray, FloatArray], ABC, Generic[ScenarioT, ObsT,
     # --- the platform's hooks --------------------------------------------------------------
 
     @abstractmethod
-    def _registry_build(self) -> Callable[[ScenarioT], Assembly[object, ObsT, CmdT, object]]:
-        """The platform registry's ``build`` (raises while the platform has none)."""
+    def _registry_opener(self) -> Callable[[ScenarioT], EnvSession[ObsT, CmdT]]:
+        """``open_session(build(scenario))`` with the platform registry's ``build``.
+
+        Raises:
+            SetbasedError: the platform registers no ``build`` (see :func:`missing_build`).
+        """
 
     @abstractmethod
     def perturb(self, scenario: ScenarioT, rng: np.random.Generator) -> ScenarioT:

@@ -11,7 +11,7 @@ import numpy as np
 
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, FleetCommand, FleetObservation
-from setbased.envs.base import ContractEnv, missing_build, revalidate
+from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
 from setbased.multiagent.kernel import neighbour_pairs
 from setbased.multiagent.setup import build as build_setup
 from setbased.platform import unicycle_platform
@@ -25,8 +25,6 @@ __all__ = ["FleetEnv"]
 StateT = TypeVar("StateT")
 RecT = TypeVar("RecT")
 
-#: ``build(scenario) -> Assembly`` of the fleet (the registry's, or a test's).
-FleetBuild = Callable[[UnicycleScenario], Assembly[object, FleetObservation, FleetCommand, object]]
 
 #: Observation bound on positions [m].
 POSITION_BOUND_M = 1e4
@@ -78,13 +76,13 @@ class FleetEnv(ContractEnv[UnicycleScenario, FleetObservation, FleetCommand]):
         self._setup = build_setup(self.scenario)
         self._ends = np.array([p.end_xy for p in self._setup.paths], dtype=np.float64)
 
-    def _registry_build(
+    def _registry_opener(
         self,
-    ) -> FleetBuild:
+    ) -> Callable[[UnicycleScenario], EnvSession[FleetObservation, FleetCommand]]:
         build = unicycle_platform().build
         if build is None:
             raise missing_build("unicycle")
-        return build
+        return lambda scenario: open_session(build(scenario))
 
     def perturb(self, scenario: UnicycleScenario, rng: np.random.Generator) -> UnicycleScenario:
         if scenario.generator is not None:

@@ -11,7 +11,7 @@ import numpy as np
 
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, VesselCommand, VesselObservation
-from setbased.envs.base import ContractEnv, missing_build, revalidate
+from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
 from setbased.platform import vessel_platform
 from setbased.scenarios.vessel import VesselScenario
 
@@ -23,8 +23,6 @@ __all__ = ["VesselEnv"]
 StateT = TypeVar("StateT")
 RecT = TypeVar("RecT")
 
-#: ``build(scenario) -> Assembly`` of the vessel (the registry's, or a test's).
-VesselBuild = Callable[[VesselScenario], Assembly[object, VesselObservation, VesselCommand, object]]
 
 #: Observation bounds: positions [m], speeds [m/s], yaw rate [rad/s].
 POSITION_BOUND_M = 1e6
@@ -79,13 +77,13 @@ class VesselEnv(ContractEnv[VesselScenario, VesselObservation, VesselCommand]):
         self._path = self.scenario.path.build()
         self._end = np.array(self._path.end_xy, dtype=np.float64)
 
-    def _registry_build(
+    def _registry_opener(
         self,
-    ) -> VesselBuild:
+    ) -> Callable[[VesselScenario], EnvSession[VesselObservation, VesselCommand]]:
         build = vessel_platform().build
         if build is None:
             raise missing_build("vessel")
-        return build
+        return lambda scenario: open_session(build(scenario))
 
     def perturb(self, scenario: VesselScenario, rng: np.random.Generator) -> VesselScenario:
         path = scenario.path.build()
