@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import importlib
 import json
 import subprocess
 import sys
@@ -141,3 +142,12 @@ def _names(path: Path) -> set[str]:
 @pytest.mark.parametrize("module", ["contract.py", "platform.py", "sim/results.py", "sim/loop.py"])
 def test_no_any_in_the_contract(module):
     assert "Any" not in _names(SRC / module)
+
+
+@pytest.mark.parametrize(
+    "module_name", ["setbased.platform", "setbased.envs", "setbased.sim.results"]
+)
+def test_public_names_import_one_by_one(module_name):
+    module = importlib.import_module(module_name)
+    for name in module.__all__:
+        assert getattr(module, name) is not None, f"{module_name}.{name}"

@@ -159,9 +159,8 @@ def test_reset_is_seeded(env_id):
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
     assert not np.array_equal(a, exact)
-    assert np.array_equal(
-        exact, env.encode(build(env.scenario).plant.observe(build(env.scenario).state0, 0.0))
-    )
+    assembly = build(env.scenario)
+    assert np.array_equal(exact, env.encode(assembly.plant.observe(assembly.state0, 0.0)))
 
 
 def test_arm_reward_is_progress_and_telescopes():
