@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import ast
 import importlib
-import pkgutil
 import sys
 from pathlib import Path
 
@@ -92,12 +91,13 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
 )
 
 
-def _all_modules() -> dict[str, Path]:
-    out = {"setbased": SRC / "__init__.py"}
-    for info in pkgutil.walk_packages([str(SRC)], prefix="setbased."):
-        rel = info.name.removeprefix("setbased.").replace(".", "/")
-        path = SRC / rel / "__init__.py" if info.ispkg else SRC / f"{rel}.py"
-        out[info.name] = path
+def _all_modules(root: Path = SRC) -> dict[str, Path]:
+    """Every module of the package, by walking its files (nothing is imported)."""
+    out: dict[str, Path] = {}
+    for path in sorted(root.rglob("*.py")):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = path
     return out
 
 
@@ -243,25 +243,20 @@ def test_no_import_cycles_between_modules():
 
 def test_no_import_cycles_between_packages():
     # multiagent/ and sim/ used to import each other (the Robotarium export ran the simulator).
+    # The registry and the shells above it (runner, loading, bench targets, the facades) sit
+    # in the packages they serve by design; every module below the registry counts.
     def package(module: str) -> str:
-        parts = module.split(".")
-        return ".".join(parts[:2])
+        return ".".join(module.split(".")[:2])
 
+    below = layer_of("setbased.platform")
     graph: dict[str, set[str]] = {}
     for module, targets in GRAPH.items():
+        if layer_of(module) >= below:
+            continue
         graph.setdefault(package(module), set()).update(
             package(t) for t in targets if package(t) != package(module)
         )
-    # the registry and its shells point into sim/, scenarios/ and bench/ by design; the
-    # facades of those packages re-export the shells. Every other package edge is one-way.
-    shells = {
-        "setbased.platform",
-        "setbased.scenarios",
-        "setbased.sim",
-        "setbased.bench",
-    }
-    lower = {p: {t for t in ts if not (p in shells and t in shells)} for p, ts in graph.items()}
-    cycle = _find_cycle(lower)
+    cycle = _find_cycle(graph)
     assert cycle is None, "package cycle: " + " -> ".join(cycle or [])
 
 
