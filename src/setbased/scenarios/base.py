@@ -119,8 +119,13 @@ def parse_scenario(data: dict[str, Any], *, source: str = "<scenario>") -> Any:
         known = ", ".join(sorted(PLATFORM_SCHEMAS))
         raise ScenarioError(source, "platform", f"must be one of {known}, got {platform!r}")
     module_name, class_name = PLATFORM_SCHEMAS[str(platform)].split(":")
+    if platform == "arm" and "model" in data:  # an arm from a model file (MJCF / URDF)
+        module_name, class_name = "setbased.scenarios.arm_model", "ArmModelScenario"
     model: type[BaseModel] = getattr(importlib.import_module(module_name), class_name)
     try:
+        if platform == "arm" and "model" in data:
+            base = Path(source).parent if Path(source).is_file() else _builtin_dir()
+            return model.model_validate(data, context={"base_dir": str(base)})
         return model.model_validate(data)
     except PydanticValidationError as exc:
         raise _scenario_error(source, exc) from None

@@ -57,6 +57,8 @@ def _modules(scenario: Any) -> tuple[ModuleType, ModuleType]:
     if platform not in PLATFORM_MODULES:
         raise InvalidParameterError("scenario.platform", platform, "is not a known platform")
     sim_name, plot_name = PLATFORM_MODULES[platform]
+    if platform == "arm" and hasattr(scenario, "model"):  # an arm from a model file
+        sim_name, plot_name = "setbased.sim.arm_model", "setbased.plotting.arm_model"
     return importlib.import_module(sim_name), importlib.import_module(plot_name)
 
 
