@@ -95,7 +95,7 @@ def test_urdf_velocity_limits_and_joint_selection(tmp_path) -> None:  # type: ig
 def test_bad_model_file_raises_load_error(tmp_path) -> None:  # type: ignore[no-untyped-def]
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><geom type='nosuch'/></worldbody></mujoco>")
-    with pytest.raises(ModelLoadError, match="bad.xml"):
+    with pytest.raises(ModelLoadError, match=r"bad\.xml"):
         MjArm.from_file(bad)
     with pytest.raises(ModelLoadError, match="no such file"):
         MjArm.from_file(tmp_path / "missing.xml")
