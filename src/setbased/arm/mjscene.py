@@ -102,7 +102,14 @@ def _quat_z_to(normal: list[float]) -> list[float]:
 
 def _add_obstacle(mujoco: Any, spec: Any, obstacle: Any) -> None:
     g = mujoco.mjtGeom
-    kw: dict[str, Any] = {"name": obstacle.name, "contype": 1, "conaffinity": 2}
+    kw: dict[str, Any] = {
+        "name": obstacle.name,
+        "contype": 1,
+        "conaffinity": 2,
+        "rgba": [0.3, 0.5, 0.3, 1.0]
+        if isinstance(obstacle, PlaneObstacle)
+        else [0.85, 0.3, 0.25, 0.35],
+    }
     parent = spec.worldbody
     if obstacle.moving:
         if isinstance(obstacle, CapsuleObstacle):
@@ -194,6 +201,7 @@ def build_scene(scenario: ArmModelScenario) -> Scene:
         body_id = probe.body_id(geom.parent.name) if geom.parent.name else 0
         if moving[body_id]:
             geom.contype, geom.conaffinity = 2, 1
+            geom.rgba = [0.55, 0.65, 0.8, 1.0]
     for name in cfg.obstacle_geoms:
         own = spec.geom(name)
         if own is None:
@@ -207,6 +215,8 @@ def build_scene(scenario: ArmModelScenario) -> Scene:
         if body is None:
             raise InvalidParameterError("model.ee_body", cfg.ee_body, "no body of that name")
         body.add_site(name=EE_SITE)
+    spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
+    spec.visual.headlight.diffuse = [0.7, 0.7, 0.7]
     if not cfg.gravity:
         spec.option.gravity = [0.0, 0.0, 0.0]
     for jname in probe.joint_names:

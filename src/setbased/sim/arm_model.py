@@ -139,7 +139,7 @@ class MjArmResult:
         clearance_m: Distance minus safe distance of every pair at q, measured by MuJoCo for
             all pairs [m], shape (T, P).
         controller_distance_m: Each pair's distance as the controller saw it (at q_des;
-            broad-phase bound when not measured) [m], shape (T, P).
+            NaN where the broad phase left the pair unmeasured) [m], shape (T, P).
         frozen: Frozen flag per pair, shape (T, P).
         mode: Stack mode number, shape (T,) (0 for a baseline).
         tracking_error_rad: max_i |q_des_i - q_i| [rad], shape (T,).
@@ -244,7 +244,9 @@ class _Recorder:
         for j, pair in enumerate(scene.pairs):
             r["clearance_m"][k, j] = pair_distance(probe, pair).distance_m - pair.safe_distance_m
         if isinstance(decision, MjArmRecord):
-            r["controller_distance_m"][k] = decision.pair_distance_m
+            r["controller_distance_m"][k] = np.where(
+                decision.measured, decision.pair_distance_m, np.nan
+            )
             r["frozen"][k] = decision.pair_frozen
             r["mode"][k] = decision.mode
             r["saturation"][k] = decision.scale
