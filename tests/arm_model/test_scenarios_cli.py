@@ -61,7 +61,8 @@ def test_a_valid_custom_file_runs(capsys: pytest.CaptureFixture[str], tmp_path: 
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["pairs"] == 7 and metrics["safe_set_violations"] == 0
+    assert metrics["pairs"] == 7
+    assert metrics["safe_set_violations"] == 0
     capsys.readouterr()
 
 
@@ -94,7 +95,8 @@ def test_a_model_that_does_not_compile(capsys: pytest.CaptureFixture[str], tmp_p
     path = _write(tmp_path)
     (tmp_path / "robot.xml").write_text("<mujoco><worldbody><geom type='nosuch'/></mujoco>")
     code, line = _one_line(capsys, "validate", str(path))
-    assert code == 2 and "robot.xml" in line
+    assert code == 2
+    assert "robot.xml" in line
 
 
 def test_schema_rejects_unknown_keys(tmp_path: Path) -> None:
@@ -117,5 +119,6 @@ def test_panda_from_example_robot_data(capsys: pytest.CaptureFixture[str], tmp_p
 
     short = sc.model_copy(update={"duration_s": 0.4})
     result = arm_model.simulate(short)
-    assert result.q.shape[1] == 7 and len(result.pair_names) > 20
+    assert result.q.shape[1] == 7
+    assert len(result.pair_names) > 20
     capsys.readouterr()
