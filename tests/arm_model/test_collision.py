@@ -123,3 +123,25 @@ def test_physics_plant_tracks_and_reports_clearance() -> None:
     assert 0.0 < m["max_tracking_error_rad"] < 0.1  # gravity sag and servo lag, bounded
     assert m["contact_steps"] == 0
     assert m["min_clearance_m"] > -5e-3
+
+
+def test_moving_obstacle_feedforward_keeps_the_pairs_safe() -> None:
+    sc = load_scenario("arm7-moving").model_copy(update={"duration_s": 2.6})
+    with_ff = arm_model.compute_metrics(arm_model.simulate(sc))
+    assert with_ff["pairs_ever_frozen"] >= 1  # the ball does reach the arm's pairs
+    assert with_ff["safe_set_violations"] == 0
+    # the paper's frozen mode (zero rate at the frozen q) cannot give way to a moving ball
+    scene = arm_model.build_scene(sc)
+    plain = arm_model.build_controller(sc, scene)
+    paper = arm_model.MjArmController(
+        scene.arm,
+        site=scene.site,
+        goal_m=sc.task.goal_m,
+        pairs=scene.pairs,
+        dt_s=sc.dt_s,
+        obstacle_motion=scene.motion,
+        obstacle_feedforward=False,
+    )
+    assert plain.stack.n == paper.stack.n
+    without = arm_model.compute_metrics(arm_model.simulate(sc, controller=paper))
+    assert without["safe_set_violations"] > 0

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -37,8 +37,10 @@ from setbased.arm.collision import (
     pair_jacobian,
 )
 from setbased.arm.mjmodel import MjArm, MjArmState
+from setbased.arm.mjmotion import ObstacleMotion
 from setbased.arm.mjtasks import MjJointLimitTask, SiteAxisTask, SitePositionTask, StackedMjTask
 from setbased.contract import ArmCommand, ArmObservation
+from setbased.core.priority import damped_pinv
 from setbased.core.stack import TaskStack
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError, UnsafeStartError
@@ -92,18 +94,20 @@ class MjArmRecord:
 class _PairSlot(SetBasedTask[MjArmState]):
     """A stack slot holding one near pair's clearance d - d_safe (bound 0) and Jacobian."""
 
-    def __init__(self, index: int) -> None:
+    def __init__(self, index: int, *, width: int) -> None:
         super().__init__(f"pair-slot-{index}", lower=0.0, upper=math.inf)
         self.pair: int = -1
         self.clearance_m = _EMPTY_CLEARANCE_M
-        self.gradient: FloatArray = np.zeros(0)
+        self.width = width
+        self.gradient: FloatArray = np.zeros(width)
+        self.obstacle_rate_mps = 0.0
 
     def value(self, state: MjArmState) -> float:
         return self.clearance_m
 
     def jacobian(self, state: MjArmState) -> FloatArray:
         if self.pair < 0:
-            return np.zeros(state.n)
+            return np.zeros(self.width)
         return self.gradient
 
 
@@ -127,8 +131,14 @@ class MjArmController:
         pruning: ``"broad-phase"`` or ``"none"`` (see the module docstring).
         activation_m: Margin above the safe distance within which a pair is measured [m].
         slots: Stack slots for near pairs (broad-phase pruning).
-        obstacle_motion: ``t_s -> mocap positions [m], shape (nmocap, 3)`` of moving
-            obstacles (the controller is told where they are), or None.
+        obstacle_motion: The moving obstacles' constant-velocity motion (the controller is
+            told where they are), or None.
+        obstacle_feedforward: With moving obstacles and broad-phase pruning (extension): a
+            pair's value is its clearance one period ahead, d - d_safe + (n . v) dt, so the
+            tangent cone sees the obstacle coming, and after the stack's solution the frozen
+            set-based tasks are corrected (least squares) to total rate zero,
+            J q_dot = -n . v, so a frozen pair gives way to its obstacle. False keeps the
+            paper's frozen mode (J q_dot = 0 at the frozen pair).
 
     Raises:
         InvalidParameterError: bad options, unknown site.
@@ -151,7 +161,8 @@ class MjArmController:
         pruning: Pruning = "broad-phase",
         activation_m: float = 0.08,
         slots: int = 12,
-        obstacle_motion: Callable[[float], FloatArray] | None = None,
+        obstacle_motion: ObstacleMotion | None = None,
+        obstacle_feedforward: bool = True,
     ) -> None:
         self.arm = arm
         self.pairs = tuple(pairs)
@@ -179,6 +190,11 @@ class MjArmController:
                             name=f"joint-limit-{arm.joint_names[k]}",
                         )
                     )
+        self._feedforward = bool(
+            obstacle_feedforward and obstacle_motion is not None and pruning == "broad-phase"
+        )
+        width = arm.n
+        self.damping = float(damping)
         self._slots: list[_PairSlot] = []
         self._pair_tasks: list[CollisionPairTask] = []
         self._broad: BroadPhase | None = None
@@ -190,15 +206,16 @@ class MjArmController:
             if slots < 1:
                 raise InvalidParameterError("slots", slots, "must be at least 1")
             self._broad = BroadPhase(arm, list(self.pairs), activation_m=activation_m)
-            self._slots = [_PairSlot(k) for k in range(int(slots))]
+            self._slots = [_PairSlot(k, width=width) for k in range(int(slots))]
             collision = list(self._slots)
+        joint_levels: list[SetBasedTask[MjArmState]] = list(self.joint_tasks)
         levels: list[EqualityTask[MjArmState] | SetBasedTask[MjArmState]] = [
             *collision,
-            *self.joint_tasks,
+            *joint_levels,
             equality,
         ]
         self.stack: TaskStack[MjArmState] = TaskStack(
-            levels, arm.n, damping=damping, epsilon=band, dt_s=self.dt_s
+            levels, width, damping=damping, epsilon=band, dt_s=self.dt_s
         )
         limits = arm.speed_limits_rps if speed_limits_rps is None else speed_limits_rps
         self.speed_limits_rps = finite_array_inf("speed_limits_rps", limits, arm.n)
@@ -275,9 +292,37 @@ class MjArmController:
             witness = pair_distance(self.arm, pair)
             slot.clearance_m = witness.distance_m - pair.safe_distance_m
             slot.gradient = pair_jacobian(self.arm, pair, witness)
+            slot.obstacle_rate_mps = 0.0
+            if self._feedforward and self.obstacle_motion is not None:
+                mocap = int(self.arm.model.body_mocapid[self.arm.model.geom_bodyid[pair.geom2]])
+                if mocap >= 0:  # d sigma / dt = n . v of the obstacle
+                    velocity = self.obstacle_motion.velocity_mps[mocap]
+                    slot.obstacle_rate_mps = float(witness.normal @ velocity)
+                    slot.clearance_m += slot.obstacle_rate_mps * self.dt_s
             bounds[slot.pair] = witness.distance_m
             measured[slot.pair] = True
         return bounds, measured, overflow
+
+    def _give_way(self, q_dot: FloatArray, frozen: tuple[bool, ...]) -> FloatArray:
+        """Correct q_dot so that every frozen set task's total rate is zero (extension)."""
+        rows: list[FloatArray] = []
+        targets: list[float] = []
+        for k, slot in enumerate(self._slots):
+            if slot.pair >= 0 and frozen[k]:
+                rows.append(slot.gradient)
+                targets.append(-slot.obstacle_rate_mps)
+        if not any(targets):
+            return q_dot
+        for j, task in enumerate(self.joint_tasks):
+            if frozen[len(self._slots) + j]:
+                row = np.zeros(self.arm.n)
+                row[task.joint] = 1.0
+                rows.append(row)
+                targets.append(0.0)
+        jac = np.array(rows)
+        residual = np.array(targets) - jac @ q_dot
+        out: FloatArray = q_dot + damped_pinv(jac, self.damping) @ residual
+        return out
 
     def step(self, observation: ArmObservation, /) -> tuple[ArmCommand, MjArmRecord]:
         """One control period at the observed joints (contract :class:`Controller`)."""
@@ -286,9 +331,12 @@ class MjArmController:
         if self._broad is not None:
             distances, measured, overflow = self._assign_slots(state)
         out = self.stack.step(state)
-        ratio = np.abs(out.q_dot) / self.speed_limits_rps
+        joints = out.q_dot
+        if self._feedforward:
+            joints = self._give_way(joints, out.frozen)
+        ratio = np.abs(joints) / self.speed_limits_rps
         scale = 1.0 if not np.any(ratio > 1.0) else float(1.0 / np.max(ratio))
-        q_dot = out.q_dot * scale
+        q_dot = joints * scale
         npairs = len(self.pairs)
         frozen_pairs = np.zeros(npairs, dtype=np.bool_)
         rates = np.zeros(npairs)
@@ -297,7 +345,8 @@ class MjArmController:
             for k, slot in enumerate(self._slots):
                 if slot.pair >= 0:
                     frozen_pairs[slot.pair] = out.frozen[k]
-                    rates[slot.pair] = statuses[k].rate * scale
+                    rate = float(slot.gradient @ q_dot) + slot.obstacle_rate_mps
+                    rates[slot.pair] = rate
         else:
             distances = np.array([s.value for s in statuses[:npairs]])
             rates = np.array([s.rate * scale for s in statuses[:npairs]])

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from setbased._validation import FloatArray
 from setbased.arm.collision import GeomPair
 from setbased.arm.mjmodel import MjArm, ModelLoadError, load_spec, urdf_velocity_limits
+from setbased.arm.mjmotion import ObstacleMotion
 from setbased.arm.mjrobots import (
     ARM7_SPEED_LIMITS_RPS,
     generated_mjcf,
@@ -42,24 +42,6 @@ __all__ = ["EE_SITE", "ObstacleMotion", "Scene", "build_scene"]
 EE_SITE = "setbased_ee"
 
 _PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
-
-
-@dataclass(frozen=True)
-class ObstacleMotion:
-    """Constant-velocity motion of the mocap obstacles: p(t) = p0 + v t.
-
-    Attributes:
-        start_m: Positions at t = 0 [m], shape (nmocap, 3).
-        velocity_mps: Velocities [m/s], shape (nmocap, 3).
-    """
-
-    start_m: FloatArray
-    velocity_mps: FloatArray
-
-    def __call__(self, t_s: float) -> FloatArray:
-        """Positions at ``t_s`` [m], shape (nmocap, 3)."""
-        out: FloatArray = self.start_m + self.velocity_mps * t_s
-        return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -31,9 +31,11 @@ from setbased.sim.metrics import count_mode_switches
 
 __all__ = [
     "VIOLATION_M",
+    "MjArmController",
     "MjArmResult",
     "build",
     "build_controller",
+    "build_scene",
     "check",
     "compute_metrics",
     "save_series",
