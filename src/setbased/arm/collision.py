@@ -186,6 +186,12 @@ class BroadPhase:
         aabb = np.array(m.geom_aabb[self.g2], dtype=np.float64)
         self.box_center: FloatArray = aabb[:, :3]
         self.box_half: FloatArray = aabb[:, 3:]
+        body2 = m.geom_bodyid[self.g2]
+        # geom 2 fixed in the world (not on a moving or mocap body) has a constant frame
+        static = ~arm.moving_bodies()[body2] & (m.body_mocapid[body2] < 0)
+        self._dynamic2: NDArray[np.int64] = np.flatnonzero(~static)
+        self._x2: FloatArray | None = None
+        self._r2: FloatArray = np.zeros((len(pairs), 3, 3))
 
     def lower_bounds_m(self) -> FloatArray:
         """Lower bound of each pair's distance at the arm's current kinematics [m], (P,)."""
@@ -193,8 +199,14 @@ class BroadPhase:
         x1 = d.geom_xpos[self.g1]
         z1 = d.geom_xmat[self.g1][:, [2, 5, 8]]
         centres = x1[:, None, :] + self.offsets[:, :, None] * z1[:, None, :]  # (P, 3, 3)
-        x2 = d.geom_xpos[self.g2]
-        r2 = d.geom_xmat[self.g2].reshape(-1, 3, 3)
+        if self._x2 is None:
+            self._x2 = np.array(d.geom_xpos[self.g2])
+            self._r2 = np.array(d.geom_xmat[self.g2]).reshape(-1, 3, 3)
+        elif self._dynamic2.size:
+            dyn = self._dynamic2
+            self._x2[dyn] = d.geom_xpos[self.g2[dyn]]
+            self._r2[dyn] = d.geom_xmat[self.g2[dyn]].reshape(-1, 3, 3)
+        x2, r2 = self._x2, self._r2
         local = np.einsum("pji,pkj->pki", r2, centres - x2[:, None, :])  # R^T (c - x2)
         rel = local - self.box_center[:, None, :]
         outside = np.maximum(np.abs(rel) - self.box_half[:, None, :], 0.0)

@@ -130,7 +130,8 @@ class MjArmController:
             uses the model's (:attr:`MjArm.speed_limits_rps`).
         pruning: ``"broad-phase"`` or ``"none"`` (see the module docstring).
         activation_m: Margin above the safe distance within which a pair is measured [m].
-        slots: Stack slots for near pairs (broad-phase pruning).
+        slots: Stack slots for near pairs and joint-limit sides (broad-phase pruning).
+        activation_rad: Margin within which a joint-limit side takes a slot [rad].
         obstacle_motion: The moving obstacles' constant-velocity motion (the controller is
             told where they are), or None.
         obstacle_feedforward: With moving obstacles and broad-phase pruning (extension): a
@@ -159,8 +160,9 @@ class MjArmController:
         dt_s: float = 0.008,
         speed_limits_rps: ArrayLike | None = None,
         pruning: Pruning = "broad-phase",
-        activation_m: float = 0.08,
+        activation_m: float = 0.05,
         slots: int = 12,
+        activation_rad: float = 0.1,
         obstacle_motion: ObstacleMotion | None = None,
         obstacle_feedforward: bool = True,
     ) -> None:
@@ -208,7 +210,10 @@ class MjArmController:
             self._broad = BroadPhase(arm, list(self.pairs), activation_m=activation_m)
             self._slots = [_PairSlot(k, width=width) for k in range(int(slots))]
             collision = list(self._slots)
-        joint_levels: list[SetBasedTask[MjArmState]] = list(self.joint_tasks)
+        # pruned: the joint limits' sides join the pairs in the slot pool
+        joint_levels: list[SetBasedTask[MjArmState]] = (
+            [] if self._broad is not None else list(self.joint_tasks)
+        )
         levels: list[EqualityTask[MjArmState] | SetBasedTask[MjArmState]] = [
             *collision,
             *joint_levels,
@@ -219,8 +224,13 @@ class MjArmController:
         )
         limits = arm.speed_limits_rps if speed_limits_rps is None else speed_limits_rps
         self.speed_limits_rps = finite_array_inf("speed_limits_rps", limits, arm.n)
-        self._slot_of = np.full(len(self.pairs), -1, dtype=np.int64)
-        self._last_frozen = np.zeros(len(self.pairs), dtype=np.bool_)
+        self.activation_rad = positive_float("activation_rad", activation_rad)
+        items = len(self.pairs) + 2 * len(self.joint_tasks)
+        self._slot_of = np.full(items, -1, dtype=np.int64)
+        self._last_frozen = np.zeros(items, dtype=np.bool_)
+        self._limit_joint = np.array([t.joint for t in self.joint_tasks], dtype=np.int64)
+        self._limit_lower = np.array([t.lower for t in self.joint_tasks])
+        self._limit_upper = np.array([t.upper for t in self.joint_tasks])
 
     def set_goal(self, goal_m: ArrayLike) -> None:
         """Move the site's goal [m], shape (3,)."""
@@ -260,22 +270,31 @@ class MjArmController:
                 )
 
     def _assign_slots(self, state: MjArmState) -> tuple[FloatArray, NDArray[np.bool_], int]:
+        """Give the near (or frozen) pairs and joint-limit sides a slot and fill the slots.
+
+        Items 0..P-1 are the pairs, then each joint-limit task's lower and upper side.
+        """
         broad = self._broad
         if broad is None:  # pragma: no cover - only called with pruning
             raise RuntimeError("no broad phase")
         bounds = broad.lower_bounds_m()
-        near = broad.near(bounds)
-        gap = bounds - broad.safe_m
-        frozen = np.flatnonzero(self._last_frozen)
-        others = [
-            int(p) for p in np.argsort(gap, kind="stable") if near[p] and not self._last_frozen[p]
-        ]
+        npairs = len(self.pairs)
+        q = state.q[self._limit_joint]
+        sides = np.empty(2 * len(self.joint_tasks))
+        sides[0::2] = q - self._limit_lower
+        sides[1::2] = self._limit_upper - q
+        gap = np.concatenate([bounds - broad.safe_m, sides])
+        near = np.concatenate([gap[:npairs] < broad.activation_m, sides < self.activation_rad])
+        last = self._last_frozen
+        frozen = np.flatnonzero(last)
+        others = [int(p) for p in np.flatnonzero(near & ~last)]
+        others.sort(key=lambda p: gap[p])
         room = max(0, len(self._slots) - len(frozen))
         wanted = set(int(p) for p in frozen) | set(others[:room])
         overflow = max(0, len(others) - room) + max(0, len(frozen) - len(self._slots))
         if overflow:
-            log.warning("%d near pairs found no slot (slots=%d)", overflow, len(self._slots))
-        for slot in self._slots:  # release the slots of pairs no longer wanted
+            log.debug("%d near items found no slot (slots=%d)", overflow, len(self._slots))
+        for slot in self._slots:  # release the slots of items no longer wanted
             if slot.pair >= 0 and slot.pair not in wanted:
                 self._slot_of[slot.pair] = -1
                 slot.pair, slot.clearance_m = -1, _EMPTY_CLEARANCE_M
@@ -284,23 +303,30 @@ class MjArmController:
         for slot, p in zip(free, waiting):
             slot.pair = p
             self._slot_of[p] = self._slots.index(slot)
-        measured = np.zeros(len(self.pairs), dtype=np.bool_)
+        measured = np.zeros(npairs, dtype=np.bool_)
         for slot in self._slots:
-            if slot.pair < 0:
+            item = slot.pair
+            slot.obstacle_rate_mps = 0.0
+            if item < 0:
                 continue
-            pair = self.pairs[slot.pair]
+            if item >= npairs:  # a joint-limit side: clearance to the bound, gradient +-e_i
+                side = item - npairs
+                gradient = np.zeros(self.arm.n)
+                gradient[self._limit_joint[side // 2]] = 1.0 if side % 2 == 0 else -1.0
+                slot.clearance_m, slot.gradient = float(sides[side]), gradient
+                continue
+            pair = self.pairs[item]
             witness = pair_distance(self.arm, pair)
             slot.clearance_m = witness.distance_m - pair.safe_distance_m
             slot.gradient = pair_jacobian(self.arm, pair, witness)
-            slot.obstacle_rate_mps = 0.0
             if self._feedforward and self.obstacle_motion is not None:
                 mocap = int(self.arm.model.body_mocapid[self.arm.model.geom_bodyid[pair.geom2]])
                 if mocap >= 0:  # d sigma / dt = n . v of the obstacle
                     velocity = self.obstacle_motion.velocity_mps[mocap]
                     slot.obstacle_rate_mps = float(witness.normal @ velocity)
                     slot.clearance_m += slot.obstacle_rate_mps * self.dt_s
-            bounds[slot.pair] = witness.distance_m
-            measured[slot.pair] = True
+            bounds[item] = witness.distance_m
+            measured[item] = True
         return bounds, measured, overflow
 
     def _give_way(self, q_dot: FloatArray, frozen: tuple[bool, ...]) -> FloatArray:
@@ -313,12 +339,6 @@ class MjArmController:
                 targets.append(-slot.obstacle_rate_mps)
         if not any(targets):
             return q_dot
-        for j, task in enumerate(self.joint_tasks):
-            if frozen[len(self._slots) + j]:
-                row = np.zeros(self.arm.n)
-                row[task.joint] = 1.0
-                rows.append(row)
-                targets.append(0.0)
         jac = np.array(rows)
         residual = np.array(targets) - jac @ q_dot
         out: FloatArray = q_dot + damped_pinv(jac, self.damping) @ residual
@@ -342,19 +362,22 @@ class MjArmController:
         rates = np.zeros(npairs)
         statuses = out.set_tasks
         if self._broad is not None:
+            items = np.zeros(self._last_frozen.shape[0], dtype=np.bool_)
             for k, slot in enumerate(self._slots):
                 if slot.pair >= 0:
-                    frozen_pairs[slot.pair] = out.frozen[k]
-                    rate = float(slot.gradient @ q_dot) + slot.obstacle_rate_mps
-                    rates[slot.pair] = rate
+                    items[slot.pair] = out.frozen[k]
+                    if slot.pair < npairs:
+                        rate = float(slot.gradient @ q_dot) + slot.obstacle_rate_mps
+                        rates[slot.pair] = rate
+            self._last_frozen = items
+            frozen_pairs = items[:npairs].copy()
+            joint_frozen = items[npairs::2] | items[npairs + 1 :: 2]
         else:
             distances = np.array([s.value for s in statuses[:npairs]])
             rates = np.array([s.rate * scale for s in statuses[:npairs]])
             frozen_pairs = np.array(out.frozen[:npairs], dtype=np.bool_)
             measured = np.ones(npairs, dtype=np.bool_)
-        nslots = len(self._slots) if self._broad is not None else npairs
-        joint_frozen = np.array(out.frozen[nslots:], dtype=np.bool_)
-        self._last_frozen = frozen_pairs
+            joint_frozen = np.array(out.frozen[npairs:], dtype=np.bool_)
         error = np.concatenate(out.equality_errors) if out.equality_errors else np.zeros(0)
         record = MjArmRecord(
             t_s=observation.t_s,

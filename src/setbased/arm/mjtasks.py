@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from setbased._validation import FloatArray, finite_array, unit_vector
 from setbased.arm.collision import GeomPair
+from setbased.arm.kinematics import cross_rows
 from setbased.arm.mjmodel import MjArm, MjArmState
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError
@@ -86,7 +87,7 @@ class SiteAxisTask(EqualityTask[MjArmState]):
         """omega x nu per column, shape (3, n)."""
         nu = state.site_pose(self.site).rotation[:, 2]
         jr = state.site_jacobian(self.site)[1]
-        out: FloatArray = np.cross(jr.T, nu).T
+        out: FloatArray = cross_rows(jr.T, nu).T
         return out
 
 

@@ -20,6 +20,7 @@ BENCH_TARGETS: dict[str, str] = {
     "ur5-column": "setbased.bench.arm",
     "vessel": "setbased.bench.vessel",
     "swarm": "setbased.bench.swarm",
+    "arm-model": "setbased.bench.arm_model",
 }
 
 

@@ -201,7 +201,8 @@ class ControlConfig(StrictModel):
     damping: NonNegative = 1e-2
     band: PositiveFloat = 2e-3
     pruning: Literal["broad-phase", "none"] = "broad-phase"
-    activation_m: PositiveFloat = 0.08
+    activation_m: PositiveFloat = 0.05
+    activation_rad: PositiveFloat = 0.1
     slots: Annotated[int, Field(ge=1, le=64)] = 12
     joint_limit_margin_rad: NonNegative | None = 0.05
 

@@ -62,6 +62,7 @@ def build_controller(scenario: ArmModelScenario, scene: Scene) -> MjArmControlle
         dt_s=scenario.dt_s,
         pruning=ctl.pruning,
         activation_m=ctl.activation_m,
+        activation_rad=ctl.activation_rad,
         slots=ctl.slots,
         obstacle_motion=scene.motion,
     )
