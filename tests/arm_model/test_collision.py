@@ -145,3 +145,12 @@ def test_moving_obstacle_feedforward_keeps_the_pairs_safe() -> None:
     assert plain.stack.n == paper.stack.n
     without = arm_model.compute_metrics(arm_model.simulate(sc, controller=paper))
     assert without["safe_set_violations"] > 0
+
+
+def test_mink_baseline_runs_on_the_same_scene() -> None:
+    pytest.importorskip("mink")
+    sc = load_scenario("arm7-shelf").model_copy(update={"controller": "mink", "duration_s": 0.4})
+    result = arm_model.simulate(sc)
+    assert result.controller == "mink"
+    assert result.position_error_m[-1] < result.position_error_m[0]  # it moves to the goal
+    assert not np.any(result.frozen)  # mink has no modes

@@ -13,10 +13,14 @@ Build your own stack in a few lines::
     q_dot = controller.step(q).q_dot
 """
 
+from setbased.arm.collision import BroadPhase, CollisionPairTask, GeomPair
 from setbased.arm.controller import ArmController, ArmStep, Backend
 from setbased.arm.dh import DHChain, dh_transform
 from setbased.arm.fast import FastArmStep, numba_available
 from setbased.arm.kinematics import ArmState, LinkPoint, end_effector
+from setbased.arm.mjcontrol import MjArmController, MjArmRecord
+from setbased.arm.mjmodel import MjArm, MjArmState, ModelLoadError
+from setbased.arm.mjtasks import SiteAxisTask, SitePositionTask, self_pairs, whole_body_pairs
 from setbased.arm.obstacles import CapsuleTask, ColumnTask, JointLimitTask, ObstacleTask, SphereTask
 from setbased.arm.saturation import Saturated, saturate_joint_speed
 from setbased.arm.tasks import FovAxisTask, FovTask, PositionFovTask, PositionTask, StackedTask
@@ -35,23 +39,35 @@ __all__ = [
     "ArmState",
     "ArmStep",
     "Backend",
+    "BroadPhase",
     "CapsuleTask",
+    "CollisionPairTask",
     "ColumnTask",
     "DHChain",
     "FastArmStep",
     "FovAxisTask",
     "FovTask",
+    "GeomPair",
     "JointLimitTask",
     "LinkPoint",
+    "MjArm",
+    "MjArmController",
+    "MjArmRecord",
+    "MjArmState",
+    "ModelLoadError",
     "ObstacleTask",
     "PositionFovTask",
     "PositionTask",
     "Saturated",
+    "SiteAxisTask",
+    "SitePositionTask",
     "SphereTask",
     "StackedTask",
     "dh_transform",
     "end_effector",
     "numba_available",
     "saturate_joint_speed",
+    "self_pairs",
     "ur5",
+    "whole_body_pairs",
 ]
