@@ -154,3 +154,15 @@ def test_mink_baseline_runs_on_the_same_scene() -> None:
     assert result.controller == "mink"
     assert result.position_error_m[-1] < result.position_error_m[0]  # it moves to the goal
     assert not np.any(result.frozen)  # mink has no modes
+
+
+def test_broad_phase_kernel_equals_numpy(scene_arm) -> None:  # type: ignore[no-untyped-def]
+    arm, pairs = scene_arm
+    fast = BroadPhase(arm, pairs, activation_m=0.05)
+    ref = BroadPhase(arm, pairs, activation_m=0.05, backend="numpy")
+    if fast.backend != "numba":
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(9)
+    for _ in range(30):
+        arm.state(rng.uniform(arm.lower_rad, arm.upper_rad))
+        np.testing.assert_allclose(fast.lower_bounds_m(), ref.lower_bounds_m(), atol=1e-12)

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from setbased._validation import FloatArray, nonnegative_float
+from setbased.arm.collision_kernel import kernel
 from setbased.arm.mjmodel import MjArm, MjArmState
 from setbased.core.tasks import SetBasedTask
 from setbased.errors import InvalidParameterError
@@ -161,10 +162,22 @@ class BroadPhase:
         arm: The arm (its model gives the sizes and types).
         pairs: The pairs.
         activation_m: Margin [m] above the safe distance within which a pair is measured.
+        backend: ``"auto"`` (the numba kernel of :mod:`setbased.arm.collision_kernel` when
+            numba is installed) or ``"numpy"`` (the reference it is tested against).
     """
 
-    def __init__(self, arm: MjArm, pairs: list[GeomPair], *, activation_m: float) -> None:
+    def __init__(
+        self,
+        arm: MjArm,
+        pairs: list[GeomPair],
+        *,
+        activation_m: float,
+        backend: Literal["auto", "numpy"] = "auto",
+    ) -> None:
         self.arm = arm
+        self._kernel = kernel() if backend == "auto" else None
+        self.backend = "numba" if self._kernel is not None else "numpy"
+        self._out = np.zeros(len(pairs))
         self.activation_m = nonnegative_float("activation_m", activation_m)
         if not pairs:
             raise InvalidParameterError("pairs", pairs, "must hold at least one pair")
@@ -197,8 +210,6 @@ class BroadPhase:
         """Lower bound of each pair's distance at the arm's current kinematics [m], (P,)."""
         d = self.arm.data
         x1 = d.geom_xpos[self.g1]
-        z1 = d.geom_xmat[self.g1][:, [2, 5, 8]]
-        centres = x1[:, None, :] + self.offsets[:, :, None] * z1[:, None, :]  # (P, 3, 3)
         if self._x2 is None:
             self._x2 = np.array(d.geom_xpos[self.g2])
             self._r2 = np.array(d.geom_xmat[self.g2]).reshape(-1, 3, 3)
@@ -207,6 +218,23 @@ class BroadPhase:
             self._x2[dyn] = d.geom_xpos[self.g2[dyn]]
             self._r2[dyn] = d.geom_xmat[self.g2[dyn]].reshape(-1, 3, 3)
         x2, r2 = self._x2, self._r2
+        if self._kernel is not None:
+            self._kernel(
+                x1,
+                d.geom_xmat[self.g1],
+                self.offsets,
+                self.r1,
+                x2,
+                r2,
+                self.box_center,
+                self.box_half,
+                self.plane2,
+                self._out,
+            )
+            fast: FloatArray = self._out.copy()
+            return fast
+        z1 = d.geom_xmat[self.g1][:, [2, 5, 8]]
+        centres = x1[:, None, :] + self.offsets[:, :, None] * z1[:, None, :]  # (P, 3, 3)
         local = np.einsum("pji,pkj->pki", r2, centres - x2[:, None, :])  # R^T (c - x2)
         rel = local - self.box_center[:, None, :]
         outside = np.maximum(np.abs(rel) - self.box_half[:, None, :], 0.0)

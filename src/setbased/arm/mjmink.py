@@ -30,6 +30,9 @@ class MinkArmController:
         goal_m: Site goal [m], shape (3,).
         dt_s: Control period [s].
         axis: Desired site z axis, or None (position only).
+        gain_per_s: The task's closed-loop gain [1/s]; mink's frame-task ``gain`` (the
+            fraction of the error removed per step) is ``gain_per_s * dt_s``, so both
+            controllers approach the goal at the same nominal rate.
         detection_m: mink's ``collision_detection_distance`` [m].
         damping: mink's Levenberg-Marquardt damping.
     """
@@ -41,7 +44,8 @@ class MinkArmController:
         goal_m: FloatArray,
         dt_s: float,
         axis: FloatArray | None = None,
-        detection_m: float = 0.1,
+        gain_per_s: float = 1.0,
+        detection_m: float = 0.05,
         damping: float = 1e-3,
     ) -> None:
         try:
@@ -59,7 +63,11 @@ class MinkArmController:
         self.configuration = mink.Configuration(self.model)
         orientation_cost = 0.0 if axis is None else 0.5
         self.task = mink.FrameTask(
-            scene.site, "site", position_cost=1.0, orientation_cost=orientation_cost
+            scene.site,
+            "site",
+            position_cost=1.0,
+            orientation_cost=orientation_cost,
+            gain=min(1.0, float(gain_per_s) * self.dt_s),
         )
         rotation = np.eye(3)
         if axis is not None:
@@ -98,7 +106,14 @@ class MinkArmController:
     def from_scene(cls, scene: Scene, scenario: ArmModelScenario) -> MinkArmController:
         """The baseline for a scenario (its goal, axis and control period)."""
         axis = None if scenario.task.axis is None else np.array(scenario.task.axis)
-        return cls(scene, goal_m=np.array(scenario.task.goal_m), dt_s=scenario.dt_s, axis=axis)
+        return cls(
+            scene,
+            goal_m=np.array(scenario.task.goal_m),
+            dt_s=scenario.dt_s,
+            axis=axis,
+            gain_per_s=scenario.task.gain_per_s,
+            detection_m=scenario.control.activation_m,
+        )
 
     def reset(self) -> None:
         """mink keeps no memory between steps."""

@@ -65,7 +65,7 @@ def placement_scenario(
                 {"kind": "sphere", "name": "ball", "center_m": center.tolist(), "radius_m": radius},
             ],
         },
-        "task": {"goal_m": _GOAL_M, "gain_per_s": 1.0, "position_tolerance_m": 0.01},
+        "task": {"goal_m": _GOAL_M, "gain_per_s": 4.0, "position_tolerance_m": 0.01},
     }
     return ArmModelScenario.model_validate(data)
 
