@@ -113,8 +113,8 @@ def test_builtin_scenarios_validate(capsys: pytest.CaptureFixture[str], name: st
 
 def test_panda_from_example_robot_data(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     pytest.importorskip("cmeel")  # the panda extra (example-robot-data) brings cmeel
-    assert main(["validate", "panda-shelf"]) == 0
-    sc = load_scenario("panda-shelf")
+    assert main(["validate", "panda-crate"]) == 0
+    sc = load_scenario("panda-crate")
     from setbased.sim import arm_model
 
     short = sc.model_copy(update={"duration_s": 0.4})
