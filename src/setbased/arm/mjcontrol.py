@@ -161,7 +161,7 @@ class MjArmController:
         speed_limits_rps: ArrayLike | None = None,
         pruning: Pruning = "broad-phase",
         activation_m: float = 0.05,
-        slots: int = 12,
+        slots: int = 8,
         activation_rad: float = 0.1,
         obstacle_motion: ObstacleMotion | None = None,
         obstacle_feedforward: bool = True,

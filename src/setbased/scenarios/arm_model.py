@@ -203,7 +203,7 @@ class ControlConfig(StrictModel):
     pruning: Literal["broad-phase", "none"] = "broad-phase"
     activation_m: PositiveFloat = 0.05
     activation_rad: PositiveFloat = 0.1
-    slots: Annotated[int, Field(ge=1, le=64)] = 12
+    slots: Annotated[int, Field(ge=1, le=64)] = 8
     joint_limit_margin_rad: NonNegative | None = 0.05
 
 
