@@ -93,15 +93,18 @@ def _placements(count: int) -> dict[str, Any]:
     rng = np.random.default_rng(2024)
     ours = _TimedController(None)
     peer = _TimedController(None)
+    scaled = _TimedController(None)
     figures: dict[str, list[float]] = {
         "ours_min": [],
         "mink_min": [],
         "ours_err": [],
         "mink_err": [],
+        "scaled_min": [],
+        "scaled_err": [],
         "physics_min": [],
         "physics_track": [],
     }
-    violations = {"ours": 0, "mink": 0, "physics": 0}
+    violations = {"ours": 0, "mink": 0, "scaled": 0, "physics": 0}
     done = 0
     while done < count:
         sc = placement_scenario(rng)
@@ -124,6 +127,14 @@ def _placements(count: int) -> dict[str, Any]:
         figures["mink_min"].append(m["min_clearance_m"])
         figures["mink_err"].append(m["final_position_error_m"])
         violations["mink"] += int(m["safe_set_violations"] > 0)
+        # mink's collision bound is gain (d - d_min) / dt on the displacement dq: with its
+        # gain scaled by dt the bound is gain (d - d_min), the velocity damper's intent
+        scaled.inner = MinkArmController.from_scene(scene, sc)
+        scaled.inner.limits[-1].gain = 0.85 * sc.dt_s
+        m = arm_model.compute_metrics(arm_model.simulate(sc, controller=scaled))
+        figures["scaled_min"].append(m["min_clearance_m"])
+        figures["scaled_err"].append(m["final_position_error_m"])
+        violations["scaled"] += int(m["safe_set_violations"] > 0)
         physics = sc.model_copy(update={"model": sc.model.model_copy(update={"plant": "physics"})})
         m = arm_model.compute_metrics(arm_model.simulate(physics))
         figures["physics_min"].append(m["min_clearance_m"])
@@ -144,6 +155,11 @@ def _placements(count: int) -> dict[str, Any]:
         "mink_runs_with_violation": violations["mink"],
         "ours_runs_converged": int(np.sum(np.array(figures["ours_err"]) < tol)),
         "mink_runs_converged": int(np.sum(np.array(figures["mink_err"]) < tol)),
+        "mink_dt_gain_step_median_us": float(np.median(scaled.samples_us)),
+        "mink_dt_gain_min_clearance_m": float(np.min(figures["scaled_min"])),
+        "mink_dt_gain_median_min_clearance_m": float(np.median(figures["scaled_min"])),
+        "mink_dt_gain_runs_with_violation": violations["scaled"],
+        "mink_dt_gain_runs_converged": int(np.sum(np.array(figures["scaled_err"]) < tol)),
         "physics_min_clearance_m": float(np.min(figures["physics_min"])),
         "physics_median_min_clearance_m": float(np.median(figures["physics_min"])),
         "physics_runs_with_violation": violations["physics"],
