@@ -4,7 +4,8 @@
 site (position; orientation too when the scenario gives an axis, at cost 0.5), the model's
 configuration limits, velocity limits, and one ``CollisionAvoidanceLimit`` over the same geom
 pairs the set-based controller uses (robot geoms vs obstacle geoms, and the self pairs), with
-the same safe distance. Needs ``pip install "setbased[peers]"``.
+the same safe distances (one limit per distinct safe distance).
+Needs ``pip install "setbased[peers]"``.
 """
 
 from __future__ import annotations
@@ -81,8 +82,6 @@ class MinkArmController:
                 mink.SO3.from_matrix(rotation), np.asarray(goal_m, dtype=np.float64)
             )
         )
-        pairs: list[tuple[list[int], list[int]]] = [([p.geom1], [p.geom2]) for p in scene.pairs]
-        safe = min((p.safe_distance_m for p in scene.pairs), default=0.0)
         self.limits: list[Any] = [mink.ConfigurationLimit(self.model)]
         speeds = {
             name: float(v)
@@ -91,11 +90,13 @@ class MinkArmController:
         }
         if speeds:
             self.limits.append(mink.VelocityLimit(self.model, speeds))
-        if pairs:
+        # mink takes one minimum distance per limit: one limit per distinct safe distance
+        for safe in sorted({p.safe_distance_m for p in scene.pairs}):
+            group = [([p.geom1], [p.geom2]) for p in scene.pairs if p.safe_distance_m == safe]
             self.limits.append(
                 mink.CollisionAvoidanceLimit(
                     self.model,
-                    geom_pairs=pairs,
+                    geom_pairs=group,
                     minimum_distance_from_collisions=safe,
                     collision_detection_distance=safe + detection_m,
                 )

@@ -130,7 +130,8 @@ def _placements(count: int) -> dict[str, Any]:
         # mink's collision bound is gain (d - d_min) / dt on the displacement dq: with its
         # gain scaled by dt the bound is gain (d - d_min), the velocity damper's intent
         scaled.inner = MinkArmController.from_scene(scene, sc)
-        scaled.inner.limits[-1].gain = 0.85 * sc.dt_s
+        for limit in scaled.inner.limits[2:]:  # the collision limits
+            limit.gain = 0.85 * sc.dt_s
         m = arm_model.compute_metrics(arm_model.simulate(sc, controller=scaled))
         figures["scaled_min"].append(m["min_clearance_m"])
         figures["scaled_err"].append(m["final_position_error_m"])
