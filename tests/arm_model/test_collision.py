@@ -166,3 +166,31 @@ def test_broad_phase_kernel_equals_numpy(scene_arm) -> None:  # type: ignore[no-
     for _ in range(30):
         arm.state(rng.uniform(arm.lower_rad, arm.upper_rad))
         np.testing.assert_allclose(fast.lower_bounds_m(), ref.lower_bounds_m(), atol=1e-12)
+
+
+def test_self_pairs_freeze_and_hold_when_the_goal_is_inside_the_arm() -> None:
+    sc = load_scenario("arm7-moving")
+    model = sc.model.model_copy(update={"obstacles": [sc.model.obstacles[0]]})  # table only
+    task = sc.task.model_copy(update={"goal_m": [0.05, 0.15, 0.3]})  # at the shoulder
+    result = arm_model.simulate(sc.model_copy(update={"model": model, "task": task}))
+    self_pairs_mask = np.array([k == "self" for k in result.pair_kinds])
+    assert np.count_nonzero(np.any(result.frozen[:, self_pairs_mask], axis=0)) >= 2
+    assert np.min(result.clearance_m[:, self_pairs_mask]) >= -1e-3
+
+
+def test_physics_plant_is_pure_deterministic_and_drives_velocity_servos() -> None:
+    sc = load_scenario("arm7-shelf")
+    for actuation in ("position", "velocity"):
+        model = sc.model.model_copy(update={"plant": "physics", "actuation": actuation})
+        short = sc.model_copy(update={"model": model, "duration_s": 0.5})
+        assembly = arm_model.build(short)
+        state = assembly.state0
+        qpos = state.qpos.copy()
+        command, _ = assembly.controller.step(assembly.plant.observe(state, 0.0))
+        after = assembly.plant.step(state, command, assembly.dt_s)
+        np.testing.assert_array_equal(state.qpos, qpos)  # the input state is untouched
+        assert after.t_s == pytest.approx(assembly.dt_s)
+        a = arm_model.simulate(short)
+        b = arm_model.simulate(short)
+        np.testing.assert_array_equal(a.q, b.q)  # same scenario, same numbers
+        assert 0.0 < float(np.max(a.tracking_error_rad)) < 0.1, actuation
