@@ -112,7 +112,13 @@ def test_builtin_scenarios_validate(capsys: pytest.CaptureFixture[str], name: st
 
 
 def test_panda_from_example_robot_data(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    pytest.importorskip("cmeel")  # the panda extra (example-robot-data) brings cmeel
+    from setbased.arm.mjrobots import panda_urdf_path
+    from setbased.errors import SetbasedError
+
+    try:
+        panda_urdf_path()
+    except SetbasedError:
+        pytest.skip("the panda extra (example-robot-data) is not installed")
     assert main(["validate", "panda-crate"]) == 0
     sc = load_scenario("panda-crate")
     from setbased.sim import arm_model

@@ -146,6 +146,7 @@ def _placements(count: int) -> dict[str, Any]:
         "placements": count,
         "ours_step_median_us": float(np.median(ours.samples_us)),
         "ours_step_p99_us": float(np.percentile(ours.samples_us, 99)),
+        "ours_steps": len(ours.samples_us),
         "mink_step_median_us": float(np.median(peer.samples_us)),
         "mink_step_p99_us": float(np.percentile(peer.samples_us, 99)),
         "ours_min_clearance_m": float(np.min(figures["ours_min"])),
@@ -231,6 +232,10 @@ def _pair_scaling(steps: int) -> dict[str, Any]:
 def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any]:
     """Run the three parts.
 
+    Returns:
+        JSON-ready figures; ``median_us`` / ``p99_us`` / ``steps`` are our controller step
+        over the placements (over the 10-pair replay without mink).
+
     Args:
         steps: Number of placements (default :data:`DEFAULT_PLACEMENTS`); the pair-scaling
             part times ``20 * steps`` steps.
@@ -243,8 +248,14 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         raise InvalidParameterError("steps", steps, "must be at least 1")
     out: dict[str, Any] = {"target": "arm-model", "robot": "arm7 (generated MJCF, 7 DOF)"}
     out.update(_pair_scaling(20 * count))
+    out["median_us"] = out["pairs_10_step_median_us"]  # replaced by the placements' figure
+    out["p99_us"] = out["pairs_10_step_p99_us"]
+    out["steps"] = 20 * count
     if importlib.util.find_spec("mink") is not None:
         out.update(_placements(count))
+        out["median_us"] = out["ours_step_median_us"]
+        out["p99_us"] = out["ours_step_p99_us"]
+        out["steps"] = out["ours_steps"]
         out["peer"] = "mink 1.3 solve_ik + CollisionAvoidanceLimit (daqp), same pairs"
     else:
         out["peer"] = None
