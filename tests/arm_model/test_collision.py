@@ -106,6 +106,7 @@ def test_shelf_run_keeps_every_pair_safe_and_is_deterministic() -> None:
     assert m["safe_set_violations"] == 0
     assert m["min_clearance_m"] > -1e-3
     assert m["pairs_ever_frozen"] >= 1
+    assert m["slot_overflow_steps"] == 0
     assert m["converged"]
     np.testing.assert_array_equal(a.q, b.q)
     frame = a.to_dataframe()

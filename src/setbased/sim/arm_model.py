@@ -148,6 +148,7 @@ class MjArmResult:
         tracking_error_rad: max_i |q_des_i - q_i| [rad], shape (T,).
         contacts: Robot-obstacle contacts in the physics engine, shape (T,).
         saturation: Joint-speed scale factor, shape (T,).
+        overflow: Near pairs or joint-limit sides that found no stack slot, shape (T,).
         body_positions_m: World positions of every body at q [m], shape (T, nbody, 3).
         mocap_positions_m: Positions of the moving obstacles [m], shape (T, nmocap, 3).
     """
@@ -170,6 +171,7 @@ class MjArmResult:
     tracking_error_rad: FloatArray
     contacts: NDArray[np.int64]
     saturation: FloatArray
+    overflow: NDArray[np.int64]
     body_positions_m: FloatArray
     mocap_positions_m: FloatArray
 
@@ -222,6 +224,7 @@ class _Recorder:
             "tracking_error_rad": np.zeros(steps),
             "contacts": np.zeros(steps, dtype=np.int64),
             "saturation": np.ones(steps),
+            "overflow": np.zeros(steps, dtype=np.int64),
             "body_positions_m": np.zeros((steps, nb, 3)),
             "mocap_positions_m": np.zeros((steps, nm, 3)),
         }
@@ -253,6 +256,7 @@ class _Recorder:
             r["frozen"][k] = decision.pair_frozen
             r["mode"][k] = decision.mode
             r["saturation"][k] = decision.scale
+            r["overflow"][k] = decision.overflow
         r["tracking_error_rad"][k] = float(np.max(np.abs(state.q_des_rad - q)))
         r["contacts"][k] = state.contacts
         r["body_positions_m"][k] = probe.data.xpos
@@ -337,6 +341,7 @@ def compute_metrics(result: MjArmResult) -> dict[str, Any]:
         "mode_switches": count_mode_switches(result.mode),
         "pairs_ever_frozen": int(np.count_nonzero(ever_frozen)),
         "max_saturation_scale": float(np.min(result.saturation)),
+        "slot_overflow_steps": int(np.count_nonzero(result.overflow)),
         "final_position_error_m": final_error,
         "converged": bool(final_error < sc.task.position_tolerance_m),
     }
