@@ -37,6 +37,19 @@ EXPECTED = {
     "numba_available",
     "saturate_joint_speed",
     "ur5",
+    # arms from model files (MJCF / URDF), whole-body collision pairs
+    "BroadPhase",
+    "CollisionPairTask",
+    "GeomPair",
+    "MjArm",
+    "MjArmController",
+    "MjArmRecord",
+    "MjArmState",
+    "ModelLoadError",
+    "SiteAxisTask",
+    "SitePositionTask",
+    "self_pairs",
+    "whole_body_pairs",
 }
 
 
