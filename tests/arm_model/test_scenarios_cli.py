@@ -128,3 +128,31 @@ def test_panda_from_example_robot_data(capsys: pytest.CaptureFixture[str], tmp_p
     assert result.q.shape[1] == 7
     assert len(result.pair_names) > 20
     capsys.readouterr()
+
+
+def test_model_geoms_and_mesh_files_are_obstacles(tmp_path: Path) -> None:
+    xml = arm7_mjcf().replace(
+        "</worldbody>",
+        '<geom name="post" type="cylinder" size="0.03 0.3" pos="-0.5 0.4 0.3"/></worldbody>',
+        1,
+    )
+    (tmp_path / "robot.xml").write_text(xml)
+    (tmp_path / "rock.obj").write_text(
+        "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    )
+    path = tmp_path / "scenario.toml"
+    text = _BASE.format(file="robot.xml", site="ee", q=_Q, center="0.6, 0.5, 0.6", extra="")
+    text = text.replace("[[model.obstacles]]", 'obstacle_geoms = ["post"]\n[[model.obstacles]]', 1)
+    text = text.replace(
+        "[task]",
+        '[[model.obstacles]]\nkind = "mesh"\nname = "rock"\nfile = "rock.obj"\n'
+        "center_m = [-0.4, -0.4, 0.5]\n[task]",
+    )
+    path.write_text(text)
+    sc = load_scenario(path)
+    from setbased.sim import arm_model
+
+    scene = arm_model.build_scene(sc)
+    names = {p.name.split("|")[1] for p in scene.pairs}
+    assert names == {"ball", "rock", "post"}
+    arm_model.check(sc)
