@@ -60,6 +60,7 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
         (
             "setbased.scenarios.base",
             "setbased.scenarios.arm",
+            "setbased.scenarios.arm_model",
             "setbased.scenarios.vessel",
             "setbased.scenarios.unicycle",
         ),
@@ -67,7 +68,12 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
     # baselines: other controllers made from a scenario, resolved lazily by the simulators
     (
         "builders",
-        frozenset({"setbased.multiagent", "setbased.multiagent.setup"}),
+        frozenset(
+            {
+                "setbased.multiagent",
+                "setbased.multiagent.setup",
+            }
+        ),
         ("setbased.baselines",),
     ),
     ("sim", frozenset(), ("setbased.sim",)),

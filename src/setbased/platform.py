@@ -41,10 +41,12 @@ if TYPE_CHECKING:
         VesselObservation,
     )
     from setbased.scenarios.arm import ArmScenario
+    from setbased.scenarios.arm_model import ArmModelScenario
     from setbased.scenarios.base import StrictModel
     from setbased.scenarios.unicycle import UnicycleScenario
     from setbased.scenarios.vessel import VesselScenario
     from setbased.sim.arm import ArmResult
+    from setbased.sim.arm_model import MjArmResult
     from setbased.sim.multiagent import MultiAgentResult
     from setbased.sim.results import JsonValue, Metrics
     from setbased.sim.vessel import VesselResult
@@ -58,9 +60,11 @@ __all__ = [
     "RunOutput",
     "SimulateFn",
     "WriteFiguresFn",
+    "arm_model_platform",
     "arm_platform",
     "get_platform",
     "platform_names",
+    "platform_of",
     "unicycle_platform",
     "vessel_platform",
 ]
@@ -266,7 +270,38 @@ def arm_platform() -> Platform[ArmScenario, ArmResult, ArmAssembly]:
         compute_metrics=arm.compute_metrics,
         save_series=arm.save_series,
         write_figures=_arm_figures,
-        benchmarks={"ur5-column": _bench_ur5_column},
+        benchmarks={"ur5-column": _bench_ur5_column, "arm-model": _bench_arm_model},
+    )
+
+
+def _arm_model_figures(result: MjArmResult, out_dir: Path, /, *, animate: bool) -> list[Path]:
+    from setbased.plotting.arm_model import write_figures
+
+    return write_figures(result, out_dir, animate=animate)
+
+
+def _bench_arm_model(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
+    from setbased.bench.arm_model import run
+
+    figures: dict[str, JsonValue] = run(steps=steps, agents=agents)
+    return figures
+
+
+@cache
+def arm_model_platform() -> Platform[ArmModelScenario, MjArmResult, object]:
+    """An arm from a model file (MJCF / URDF through MuJoCo): the ``arm`` platform's second
+    schema, chosen by a ``[model]`` table in the scenario file (see :func:`platform_of`)."""
+    from setbased.scenarios.arm_model import ArmModelScenario
+    from setbased.sim import arm_model
+
+    return Platform(
+        name="arm",
+        schema=ArmModelScenario,
+        simulate=arm_model.simulate,
+        check=arm_model.check,
+        compute_metrics=arm_model.compute_metrics,
+        save_series=arm_model.save_series,
+        write_figures=_arm_model_figures,
     )
 
 
@@ -345,6 +380,19 @@ PLATFORMS: Mapping[str, Callable[[], RegisteredPlatform]] = {
 def platform_names() -> tuple[str, ...]:
     """The registered platform names, sorted."""
     return tuple(sorted(PLATFORMS))
+
+
+def platform_of(scenario: object) -> RegisteredPlatform:
+    """The platform that runs a validated ``scenario`` (an arm with a ``model`` table runs on
+    the model-file arm, :func:`arm_model_platform`).
+
+    Raises:
+        InvalidParameterError: ``scenario.platform`` is not a known platform.
+    """
+    name = getattr(scenario, "platform", None)
+    if name == "arm" and hasattr(scenario, "model"):
+        return arm_model_platform()
+    return get_platform(name if isinstance(name, str) else None)
 
 
 def get_platform(name: object) -> RegisteredPlatform:

@@ -41,6 +41,11 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> An
         known = ", ".join(platform_names())
         raise ScenarioError(source, "platform", f"must be one of {known}, got {name!r}")
     try:
+        if name == "arm" and "model" in data:  # an arm from a model file (MJCF / URDF)
+            from setbased.scenarios.arm_model import parse_arm_model
+
+            base = Path(source).parent if Path(source).is_file() else _builtin_dir()
+            return parse_arm_model(dict(data), base_dir=base)
         return loader().validate(data)
     except PydanticValidationError as exc:
         raise scenario_error(source, exc) from None

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from setbased.contract import ProgressFn
-from setbased.platform import RunOutput, get_platform
+from setbased.platform import RunOutput, platform_of
 
 __all__ = [
     "ProgressFn",
@@ -21,11 +21,6 @@ __all__ = [
 ]
 
 
-def _platform_of(scenario: object) -> str | None:
-    name = getattr(scenario, "platform", None)
-    return name if isinstance(name, str) else None
-
-
 def check_scenario(scenario: object) -> None:
     """Run the platform's pre-simulation checks (what ``simulate`` would reject at start).
 
@@ -33,12 +28,12 @@ def check_scenario(scenario: object) -> None:
         InvalidParameterError: ``scenario.platform`` is not a registered platform.
         SetbasedError: the same errors ``simulate`` raises before its first step.
     """
-    get_platform(_platform_of(scenario)).check_scenario(scenario)
+    platform_of(scenario).check_scenario(scenario)
 
 
 def simulate(scenario: object, *, progress: ProgressFn | None = None) -> object:
     """Simulate a validated scenario of any platform; returns the platform's typed result."""
-    return get_platform(_platform_of(scenario)).simulate_scenario(scenario, progress=progress)
+    return platform_of(scenario).simulate_scenario(scenario, progress=progress)
 
 
 def run_to_directory(
@@ -58,6 +53,6 @@ def run_to_directory(
         figures: Write the PNG figures (turn off for quick metric-only runs).
         progress: Optional progress callback.
     """
-    return get_platform(_platform_of(scenario)).run_to_directory(
+    return platform_of(scenario).run_to_directory(
         scenario, out_dir, animate=animate, figures=figures, progress=progress
     )
