@@ -29,7 +29,8 @@ class InvalidParameterError(SetbasedError, ValueError):
         self.field = field
         self.value = value
         self.problem = problem
-        super().__init__(f"{field}: {problem} (got {_short_repr(value)})")
+        text = f"{_one_line(field, 80)}: {problem} (got {_short_repr(value)})"
+        super().__init__(_one_line(text, MAX_MESSAGE_CHARS))
 
 
 class UnsafeStartError(InvalidParameterError):
@@ -54,14 +55,27 @@ class ScenarioError(SetbasedError):
         self.source = source
         self.field = field
         self.problem = problem
-        where = f"{source}: field '{field}'" if field else source
-        super().__init__(f"{where}: {problem}")
+        where = f"{_one_line(source, 160)}: field '{_one_line(field, 80)}'" if field else source
+        super().__init__(_one_line(f"{_one_line(where, 260)}: {problem}", MAX_MESSAGE_CHARS))
 
 
 class UnknownScenarioError(ScenarioError):
     """A scenario name is neither a built-in scenario nor an existing file."""
 
 
+#: Longest error message [characters]: the CLI prints it as one line on a terminal.
+MAX_MESSAGE_CHARS = 400
+
+
+def _one_line(text: str, limit: int) -> str:
+    """``text`` on one line (control characters escaped), cut to ``limit`` characters."""
+    flat = "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
+    return flat if len(flat) <= limit else flat[: limit - 3] + "..."
+
+
 def _short_repr(value: object, limit: int = 80) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+    try:
+        text = repr(value)
+    except Exception:  # a broken __repr__ (or a 10**5000-digit int) must not hide the error
+        text = f"<{type(value).__name__}>"
+    return _one_line(text, limit)

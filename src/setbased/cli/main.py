@@ -14,7 +14,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from setbased.errors import ScenarioError, SetbasedError
+from pydantic import ValidationError as PydanticValidationError
+
+from setbased.errors import (
+    MAX_MESSAGE_CHARS,
+    InvalidParameterError,
+    ScenarioError,
+    SetbasedError,
+    _one_line,
+)
 
 __all__ = ["main"]
 
@@ -81,8 +89,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_export_robotarium(args: argparse.Namespace) -> int:
     from setbased.multiagent.export import export_robotarium
     from setbased.scenarios import load_scenario
+    from setbased.sim.outputs import check_output_dir
 
     scenario = load_scenario(args.scenario)
+    check_output_dir(Path(args.out))
     files = export_robotarium(scenario, Path(args.out))
     for path in files:
         print(f"wrote {path}")
@@ -164,15 +174,50 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code: int = args.func(args)
     except ScenarioError as exc:
-        print(f"setbased: error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(str(exc))
+    except InvalidParameterError as exc:
+        if exc.field == "out_dir":  # the --out argument, not the scenario
+            return _fail(f"--out {_one_line(str(exc.value), 160)}: {exc.problem}")
+        return _fail(_with_source(args, str(exc)))
     except SetbasedError as exc:
-        # Raised after the file parsed (e.g. a start inside an obstacle): name the file too.
-        source = getattr(args, "scenario", None)
-        prefix = f"{source}: " if source and not str(exc).startswith(str(source)) else ""
-        print(f"setbased: error: {prefix}{exc}", file=sys.stderr)
-        return 2
+        return _fail(_with_source(args, str(exc)))
+    except PydanticValidationError as exc:  # a record built from the input broke its schema
+        first = exc.errors()[0] if exc.errors() else {"loc": (), "msg": str(exc)}
+        field = ".".join(str(part) for part in first["loc"])
+        return _fail(_with_source(args, f"{field}: {first['msg']}"))
+    except MemoryError:
+        return _fail(_with_source(args, "not enough memory for this run"))
+    except OSError as exc:  # disk full, permission denied, ... while writing outputs
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(f"{where}{exc.strerror or exc}")
+    except KeyboardInterrupt:
+        print("setbased: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: one line, and the traceback only with -v
+        log.debug("internal error", exc_info=True)
+        print(
+            _one_line(
+                f"setbased: internal error: {type(exc).__name__}: {exc} (a bug in setbased; "
+                "run with -v for the traceback)",
+                MAX_MESSAGE_CHARS,
+            ),
+            file=sys.stderr,
+        )
+        return 1
     return code
+
+
+def _with_source(args: argparse.Namespace, message: str) -> str:
+    """Prefix ``message`` with the scenario argument (errors raised after the file parsed)."""
+    source = getattr(args, "scenario", None)
+    if source and not message.startswith(str(source)):
+        return f"{_one_line(str(source), 160)}: {message}"
+    return message
+
+
+def _fail(message: str) -> int:
+    print(_one_line(f"setbased: error: {message}", MAX_MESSAGE_CHARS), file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

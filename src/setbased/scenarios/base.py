@@ -19,7 +19,14 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict
 from pydantic import ValidationError as PydanticValidationError
 
-from setbased.errors import ScenarioError, UnknownScenarioError
+from setbased.errors import ScenarioError, UnknownScenarioError, _short_repr
+from setbased.scenarios.budget import check_budget
+from setbased.scenarios.limits import (
+    MAX_DEPTH,
+    MAX_FILE_BYTES,
+    check_magnitudes,
+    check_structure,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -85,7 +92,15 @@ def builtin_scenarios() -> list[BuiltinScenario]:
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
     """Map a built-in scenario name or a file path to a file path."""
     candidate = Path(name_or_path)
-    if candidate.is_file():
+    try:
+        exists = candidate.is_file()
+    except (OSError, ValueError) as exc:  # a NUL byte, a name too long for the OS
+        raise UnknownScenarioError(
+            _short_repr(str(name_or_path), 120),
+            "",
+            f"not a readable path ({getattr(exc, 'strerror', None) or exc})",
+        ) from None
+    if exists:
         return candidate
     if candidate.suffix == ".toml":
         raise UnknownScenarioError(str(name_or_path), "", "no such scenario file")
@@ -115,26 +130,50 @@ def load_scenario(name_or_path: str | Path) -> Any:
 def parse_scenario(data: dict[str, Any], *, source: str = "<scenario>") -> Any:
     """Validate an already-parsed scenario mapping (see :func:`load_scenario`)."""
     platform = data.get("platform")
-    if platform not in PLATFORM_SCHEMAS:
+    if not isinstance(platform, str) or platform not in PLATFORM_SCHEMAS:
         known = ", ".join(sorted(PLATFORM_SCHEMAS))
-        raise ScenarioError(source, "platform", f"must be one of {known}, got {platform!r}")
-    module_name, class_name = PLATFORM_SCHEMAS[str(platform)].split(":")
+        raise ScenarioError(
+            source, "platform", f"must be one of {known}, got {_short_repr(platform, 60)}"
+        )
+    check_structure(data, source=source)
+    module_name, class_name = PLATFORM_SCHEMAS[platform].split(":")
     model: type[BaseModel] = getattr(importlib.import_module(module_name), class_name)
     try:
-        return model.model_validate(data)
+        scenario = model.model_validate(data)
     except PydanticValidationError as exc:
         raise _scenario_error(source, exc) from None
+    except (ArithmeticError, RecursionError, MemoryError) as exc:  # a validator overflowed
+        check_magnitudes(data, source=source)  # names the huge value if there is one
+        raise ScenarioError(source, "", f"cannot be validated ({type(exc).__name__})") from None
+    check_magnitudes(data, source=source)
+    check_budget(scenario, source=source)
+    return scenario
 
 
 def _read_toml(path: Path, source: str) -> dict[str, Any]:
     try:
         with path.open("rb") as handle:
-            data: dict[str, Any] = tomllib.load(handle)
-            return data
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(source, "", f"TOML syntax error: {exc}") from None
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ScenarioError(source, "", f"cannot read file: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(source, "", f"larger than {MAX_FILE_BYTES} bytes: not a scenario")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ScenarioError(
+            source, "", f"not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line})"
+        ) from None
+    try:
+        data: dict[str, Any] = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, "", f"TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(source, "", f"arrays nested deeper than {MAX_DEPTH}") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ScenarioError(source, "", f"unreadable value: {exc}") from None
+    return data
 
 
 def _scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
@@ -146,8 +185,7 @@ def _scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
     elif first["type"] == "value_error":
         message = message.removeprefix("Value error, ")
     elif "input" in first and first["type"] != "missing":
-        shown = repr(first["input"])
-        message = f"{message} (got {shown if len(shown) <= 60 else shown[:57] + '...'})"
+        message = f"{message} (got {_short_repr(first['input'], 60)})"
     more = len(exc.errors()) - 1
     if more:
         message += f" (and {more} more problem{'s' if more > 1 else ''})"

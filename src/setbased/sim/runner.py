@@ -22,6 +22,7 @@ from typing import Any
 
 from setbased.errors import InvalidParameterError
 from setbased.sim.metrics import write_metrics_json
+from setbased.sim.outputs import staged_directory
 
 __all__ = [
     "PLATFORM_MODULES",
@@ -90,17 +91,18 @@ def run_to_directory(
 
     Args:
         scenario: A validated scenario model.
-        out_dir: Output directory (created if missing).
+        out_dir: Output directory (created if missing; written only if the run succeeds).
         animate: Also write a GIF animation.
         figures: Write the PNG figures (turn off for quick metric-only runs).
         progress: Optional progress callback.
     """
     sim, plot = _modules(scenario)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    result = sim.simulate(scenario, progress=progress)
-    metrics: dict[str, Any] = sim.compute_metrics(result)
-    files = [write_metrics_json(metrics, out_dir / "metrics.json")]
-    files.extend(sim.save_series(result, out_dir))
-    if figures or animate:
-        files.extend(plot.write_figures(result, out_dir, animate=animate))
+    with staged_directory(out_dir) as stage:  # nothing appears in out_dir unless all succeeds
+        result = sim.simulate(scenario, progress=progress)
+        metrics: dict[str, Any] = sim.compute_metrics(result)
+        files = [write_metrics_json(metrics, stage / "metrics.json")]
+        files.extend(sim.save_series(result, stage))
+        if figures or animate:
+            files.extend(plot.write_figures(result, stage, animate=animate))
+    files = [out_dir / f.relative_to(stage) for f in files]
     return RunOutput(metrics=metrics, files=tuple(files), result=result)
