@@ -208,8 +208,11 @@ def neighbour_pairs(x: F, y: F, radius: float) -> tuple[I, I, F]:
     if n < 2:
         return _EMPTY, _EMPTY, np.zeros(0)
     inv = 1.0 / (radius * (1.0 + 1e-9))  # cells a hair larger than radius: no pair is missed
-    cx = ((x - x.min()) * inv).astype(np.int64) + 1
-    cy = ((y - y.min()) * inv).astype(np.int64) + 1
+    # Half-spans never overflow; cells grow (still >= radius) so that keys fit in int64.
+    half = max(float(0.5 * x.max() - 0.5 * x.min()), float(0.5 * y.max() - 0.5 * y.min()))
+    inv = min(inv, 2.0**27 / half) if half > 0.0 else inv
+    cx = ((0.5 * x - 0.5 * x.min()) * (2.0 * inv)).astype(np.int64) + 1
+    cy = ((0.5 * y - 0.5 * y.min()) * (2.0 * inv)).astype(np.int64) + 1
     rows = int(cy.max()) + 2
     cells = (int(cx.max()) + 2) * rows
     key = cx * rows + cy
