@@ -224,6 +224,7 @@ def compute_metrics(result: ArmResult) -> dict[str, Any]:
         if clearance.size
         else float("inf"),
         "safe_set_violations": count_below(clearance, VIOLATION_M) if clearance.size else 0,
+        "safe_set_violation_tolerance_m": -VIOLATION_M,
         "set_task_violations": int(np.count_nonzero(np.any(below > -VIOLATION_M, axis=1)))
         if below.size
         else 0,
@@ -233,7 +234,7 @@ def compute_metrics(result: ArmResult) -> dict[str, Any]:
         else 0.0,
         "time_any_frozen_s": time_in_mode(result.mode != 1, dt),
         "fallback_steps": int(np.count_nonzero(result.fallback)),
-        "max_saturation_scale": float(np.min(result.saturation)),
+        "min_saturation_scale": float(np.min(result.saturation)),
         "final_position_error_m": position_error,
         "final_fov_error": fov_error,
         "converged": bool(converged),

@@ -1,4 +1,8 @@
-"""Metric helpers shared by every platform; all are computed from recorded series."""
+"""Metric helpers shared by every platform; all are computed from recorded series.
+
+The common keys every platform's ``metrics.json`` starts with have one meaning each,
+documented in one table in ``docs/metrics.md`` (:data:`COMMON_METRICS` lists them).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 __all__ = [
+    "COMMON_METRICS",
     "count_below",
     "count_mode_switches",
     "time_in_mode",
@@ -18,9 +23,24 @@ __all__ = [
     "write_metrics_json",
 ]
 
+#: Keys of every platform's metrics, in order (meanings, units, tolerances: docs/metrics.md).
+COMMON_METRICS = (
+    "scenario",
+    "platform",
+    "steps",
+    "duration_s",
+    "min_clearance_m",
+    "safe_set_violations",
+    "safe_set_violation_tolerance_m",
+    "mode_switches",
+    "time_in_avoidance_s",
+)
+
 
 def count_mode_switches(mode: ArrayLike) -> int:
     """Number of steps at which the recorded mode differs from the previous step's.
+
+    The mode is which set-based tasks are frozen or active (``docs/metrics.md``).
 
     Args:
         mode: Mode per step, shape (T,) (or (T, N) for N agents: switches are summed).

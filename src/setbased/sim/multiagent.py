@@ -203,6 +203,7 @@ def compute_metrics(result: MultiAgentResult) -> dict[str, Any]:
         "safe_set_violations": int(
             np.count_nonzero(result.min_pair_distance_m < s.params.safe_radius_m)
         ),
+        "safe_set_violation_tolerance_m": 0.0,
         "mode_switches": count_mode_switches(result.active),
         "time_in_avoidance_s": float(np.count_nonzero(avoiding) * dt),
         "agents": s.n_agents,

@@ -91,7 +91,9 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
         "safe_set_violations": count_below(clearance, -VIOLATION_TOLERANCE_M)
         if clearance.size
         else 0,
-        "mode_switches": count_mode_switches(mode),
+        "safe_set_violation_tolerance_m": VIOLATION_TOLERANCE_M,
+        # Changes of the active avoidance task (path following = -1), as on every platform.
+        "mode_switches": count_mode_switches(np.where(mode == 1, active, -1)),
         "time_in_avoidance_s": time_in_mode(mode == 1, dt),
     }
     u_r, v_r = res.column("u_r_mps"), res.column("v_r_mps")
