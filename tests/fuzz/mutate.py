@@ -20,7 +20,6 @@ import json
 import math
 import re
 import sys
-import tomllib
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -28,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 
 from setbased.cli.main import main
 from setbased.scenarios import builtin_scenarios
@@ -318,7 +318,7 @@ def contract_violation(outcome: Outcome) -> str | None:
     lines = [line for line in outcome.err.splitlines() if line.strip()]
     if len(lines) != 1:
         return f"{len(lines)} lines on stderr: {outcome.err[:300]!r}"
-    if "Traceback" in outcome.err or not lines[0].startswith("setbased: "):
+    if "Traceback" in outcome.err or not re.match(r"setbased( [a-z-]+)?: error: ", lines[0]):
         return f"not a one-line error: {lines[0][:300]!r}"
     if len(lines[0]) > MAX_LINE:
         return f"error line of {len(lines[0])} characters"

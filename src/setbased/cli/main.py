@@ -7,12 +7,14 @@ run"), 2 invalid input (one readable line on stderr, no traceback).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from pydantic import ValidationError as PydanticValidationError
 
@@ -74,8 +76,30 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Most timed steps of ``setbased bench``: medians need a few hundred (the default is 200);
+#: 100 000 steps of the slowest per-step target (about 1 ms) already take minutes.
+MAX_BENCH_STEPS = 100_000
+#: Most agents of ``setbased bench swarm``: ten times the default crowd of 1000; its
+#: warm-up alone takes about 15 s at 10 000 agents.
+MAX_BENCH_AGENTS = 10_000
+#: Most agent-steps of one swarm benchmark (about 10 us each: under four minutes).
+MAX_BENCH_AGENT_STEPS = 20_000_000
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from setbased.bench import run_bench
+
+    for flag, value, most in (
+        ("--steps", args.steps, MAX_BENCH_STEPS),
+        ("--agents", args.agents, MAX_BENCH_AGENTS),
+    ):
+        if value is not None and not 1 <= value <= most:
+            return _fail(f"{flag} {value}: must be between 1 and {most}")
+    agent_steps = (args.agents or 1000) * (args.steps or 200)
+    if args.target == "swarm" and agent_steps > MAX_BENCH_AGENT_STEPS:
+        return _fail(
+            f"--agents x --steps = {agent_steps}: at most {MAX_BENCH_AGENT_STEPS} agent-steps"
+        )
 
     result = run_bench(args.target, steps=args.steps, agents=args.agents, peer=args.peer)
     if args.json:
@@ -89,13 +113,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_export_robotarium(args: argparse.Namespace) -> int:
     from setbased.multiagent.export import export_robotarium
     from setbased.scenarios import load_scenario
-    from setbased.sim.outputs import check_output_dir
+    from setbased.sim.outputs import staged_directory
 
     scenario = load_scenario(args.scenario)
-    check_output_dir(Path(args.out))
-    files = export_robotarium(scenario, Path(args.out))
+    out = Path(args.out)
+    with staged_directory(out) as stage:  # checks --out first; files appear only on success
+        files = export_robotarium(scenario, stage)
     for path in files:
-        print(f"wrote {path}")
+        print(f"wrote {out / path.relative_to(stage)}")
     return 0
 
 
@@ -120,15 +145,23 @@ def _version() -> str:
     return __version__
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line too (exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        hint = f"see '{self.prog} --help'"
+        self.exit(2, _one_line(f"{self.prog}: error: {message} ({hint})", MAX_MESSAGE_CHARS) + "\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="setbased",
         description="Set-based collision avoidance: UR5 arm, surface vessel, unicycle swarms.",
     )
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     parser.add_argument("--version", action="version", version=f"setbased {_version()}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("list", help="list the built-in scenarios")
     p.set_defaults(func=_cmd_list)
@@ -187,6 +220,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(_with_source(args, f"{field}: {first['msg']}"))
     except MemoryError:
         return _fail(_with_source(args, "not enough memory for this run"))
+    except BrokenPipeError:  # `setbased list | head -1`: the reader left; nothing to report
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except OSError as exc:  # disk full, permission denied, ... while writing outputs
         where = f"{exc.filename}: " if exc.filename else ""
         return _fail(f"{where}{exc.strerror or exc}")
