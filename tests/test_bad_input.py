@@ -1,4 +1,4 @@
-"""Issue 7 item 5: every class of bad input ends with exit 2 and one short line naming it.
+"""Every class of bad input ends with exit 2 and one short line naming it.
 
 Each test writes one mutation of a built-in scenario (or passes one odd argument), runs the
 CLI in-process and checks the contract (:func:`tests.fuzz.mutate.contract_violation`), the

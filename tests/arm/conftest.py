@@ -11,7 +11,7 @@ from setbased.arm import ArmState, DHChain, ur5
 from setbased.scenarios import load_scenario
 from setbased.sim.arm import ArmResult, simulate
 
-#: The issue's start configuration: end effector at (0.50, -0.40, 0.30) m along +x.
+#: The start configuration of ur5-column: end effector at (0.50, -0.40, 0.30) m along +x.
 Q0 = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
 
 

@@ -1,4 +1,4 @@
-"""Issue 3 item 5: bad input gives a clear message naming the field, never a traceback."""
+"""Bad input gives a clear message naming the field, never a traceback."""
 
 import pytest
 

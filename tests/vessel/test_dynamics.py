@@ -83,7 +83,7 @@ def test_pure_and_deterministic():
 
 
 def _reference_matrices(p, nu):
-    """M, C_RB(nu), C_A(nu), D(nu) written out from reference/marine.md (x_g = 0)."""
+    """M, C_RB(nu), C_A(nu), D(nu) written out from the NTNU COLAV simulator's model (x_g = 0)."""
     u, v, r = nu
     m = p.mass_kg
     ma = np.reshape(np.array(p.added_mass), (3, 3))

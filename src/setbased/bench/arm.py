@@ -31,7 +31,7 @@ __all__ = ["DEFAULT_STEPS", "run"]
 #: Default number of timed steps of the fast path (the reference path times a tenth).
 DEFAULT_STEPS = 20_000
 
-#: Targets from issue 2 (10x faster than mink 1.3's ~245 us per step).
+#: Target: 10x faster than mink 1.3's ~245 us per step.
 TARGET_MEDIAN_US = 25.0
 TARGET_P99_US = 100.0
 

@@ -25,7 +25,7 @@ __all__ = ["DEFAULT_STEPS", "PEER_US", "TARGET_MEDIAN_US", "run"]
 
 #: Default timed steps (the head-on encounter lasts 15 000 steps; 12 000 covers all phases).
 DEFAULT_STEPS = 12_000
-#: Goal of issue 3: five times faster than the peer, with recording.
+#: Target: five times faster than the peer, with recording.
 TARGET_MEDIAN_US = 45.0
 #: PythonVehicleSimulator, Otter model, no logging [us per step].
 PEER_US = 220.0

@@ -12,7 +12,7 @@ Two classifiers, selected by name (the scenario field ``colregs_classifier``):
     granularity as the 112.5 deg stern sector of Rule 13, and wide enough that a ship a few
     degrees off the reciprocal course is still "head-on").
 
-``"bearing"`` (Woerner 2016, Minne 2017; ``reference/marine.md``)
+``"bearing"`` (Woerner 2016, Minne 2017)
     Also uses the relative bearing ``beta`` of the obstacle seen from the own ship, which
     separates "head-on" from "own ship ahead of a ship going the same way" (overtaken).
 

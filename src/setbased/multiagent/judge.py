@@ -1,7 +1,7 @@
 """The Robotarium's safety judgement of a run, recomputed from recorded poses and commands.
 
 As the Robotarium simulator does on every ``step()`` after initialisation, on the poses
-before integration (``docs/robotarium.md``):
+before integration (the rules of ``rps`` version 2.1):
 
 1. boundary: each robot centre outside the arena counts one error;
 2. collision: each pair whose collider centres (``collision_offset_m`` ahead of the axle

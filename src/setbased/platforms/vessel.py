@@ -4,7 +4,7 @@ Two models share one state layout, a 6-tuple ``(x_m, y_m, psi_rad, u_r_mps, v_r_
 (north, east, heading clockwise from north, surge and sway *relative to the water*, yaw rate):
 
 * :class:`GunnerusParams`: the 3-DOF manoeuvring model of R/V Gunnerus with the figures of
-  ``reference/marine.md`` (NTNU MCSim / SFI-AutoShip COLAV simulator)::
+  the NTNU SFI-AutoShip COLAV simulator (from NTNU's MCSim models, MIT licence)::
 
       eta_dot = R(psi) nu_r + v_c                                   (v_c: NED current)
       M nu_r_dot = -C_RB(nu_r) nu_r - C_A(nu_r) nu_r - D(nu_r) nu_r + tau

@@ -1,7 +1,7 @@
 """Metrics and series files of a vessel run (``metrics.json``, ``series.npz``).
 
-The metrics keys are listed in ``docs/vessel.md``. Encounter figures follow
-``reference/marine.md``: per obstacle the minimum range and its time, the depth of any
+The metrics keys are listed in ``docs/vessel.md``. Encounter figures as COLAV simulators
+report them: per obstacle the minimum range and its time, the depth of any
 safe-radius violation, DCPA/TCPA of the encounter as it stood when the obstacle was first
 engaged (the vessel first inside its ``R_m``; at ``t = 0`` if never): straight-line
 extrapolation of the relative position and the relative velocity over ground at that moment,
