@@ -7,7 +7,7 @@ priority resolver) and three thin applications on top of it: :mod:`setbased.arm`
 """
 
 import importlib
-from types import ModuleType
+from types import ModuleType as _ModuleType
 
 from setbased.core import (
     EqualityTask,
@@ -38,7 +38,7 @@ _SUBPACKAGES = frozenset(
 )
 
 
-def __getattr__(name: str) -> ModuleType:
+def __getattr__(name: str) -> _ModuleType:
     """Import the application subpackages on first use (``setbased.arm.ur5()`` works)."""
     if name in _SUBPACKAGES:
         return importlib.import_module(f"setbased.{name}")

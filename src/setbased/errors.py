@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 __all__ = [
+    "MAX_MESSAGE_CHARS",
     "InfeasibleError",
     "InvalidParameterError",
     "ScenarioError",

@@ -6,8 +6,8 @@ streams are interacting, then each controller step (:meth:`SwarmController.step`
 projection, LOS, grid neighbour search, Algorithms 4-5 with the priority sweeps) is timed on
 its own; the integration between steps is not timed. The peer is ORCA (C++ RVO2 via
 pyrvo): about 5 ms per step for 1000 agents as a Python user drives it, 1.4 ms for its C++
-core alone (reported figures, not measured here). `setbased bench swarm --peer` times ORCA in the same run
-when pyrvo is installed (an optional extra, see :mod:`setbased.bench.peers`).
+core alone (reported figures, not measured here). `setbased bench swarm --peer` times ORCA in
+the same run when pyrvo is installed (an optional extra, see :mod:`setbased.bench.peers`).
 """
 
 from __future__ import annotations

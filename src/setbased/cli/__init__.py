@@ -1,1 +1,3 @@
 """Command-line interface (argument parsing, logging, progress bars)."""
+
+__all__: list[str] = []

@@ -26,7 +26,7 @@ from setbased.errors import (
     _one_line,
 )
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
 
 log = logging.getLogger("setbased")
 

@@ -48,7 +48,10 @@ __all__ = [
     "SetTaskStatus",
     "StackStep",
     "TaskStack",
+    "candidate_modes",
     "mode_id",
+    "select_mode",
+    "solve_mode",
 ]
 
 S = TypeVar("S")
