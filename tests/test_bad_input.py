@@ -300,3 +300,14 @@ def test_odd_arguments(argv: list[str]) -> None:
     outcome = run_cli(argv)
     assert outcome.code == 2, outcome
     assert contract_violation(outcome) is None, contract_violation(outcome)
+
+
+def test_unicode_names_plot_without_warnings(tmp_path: Path) -> None:
+    """CJK and emoji the font lacks are drawn as boxes; no warning reaches stderr."""
+    text = _replace("ur5-column", 'name = "column"', 'name = "🚢 名前"')
+    text = text.replace("duration_s = 30.0", "duration_s = 4.0")
+    out = tmp_path / "out"
+    outcome = run_cli(["run", str(_write(tmp_path, text)), "--out", str(out)])
+    assert outcome.code == 0, outcome
+    assert not outcome.err
+    assert any(p.suffix == ".png" for p in out.iterdir())

@@ -325,23 +325,26 @@ def contract_violation(outcome: Outcome) -> str | None:
     return None
 
 
-def check_mutant(mutant: Mutant, directory: Path, command: str = "validate") -> Outcome:
+def check_mutant(
+    mutant: Mutant, directory: Path, command: str = "validate", *, figures: bool = False
+) -> Outcome:
     """Write ``mutant`` into ``directory`` and run ``setbased <command>`` on it."""
     path = directory / f"{mutant.base}-{mutant.kind}.toml"
     path.write_bytes(mutant.data)
     argv = [command, str(path)]
     if command == "run":
-        argv += ["--out", str(directory / "out" / path.stem), "--no-figures"]
+        argv += ["--out", str(directory / "out" / path.stem)]
+        argv += [] if figures else ["--no-figures"]
     return run_cli(argv)
 
 
-def _campaign(seed: int, count: int, directory: Path, run_valid: bool) -> int:
+def _campaign(seed: int, count: int, directory: Path, run_valid: bool, figures: bool) -> int:
     failures = 0
     codes: Counter[tuple[str, int]] = Counter()
     for mutant in mutants(seed, count):
         outcome = check_mutant(mutant, directory)
         if outcome.code == 0 and run_valid:
-            outcome = check_mutant(mutant, directory, "run")
+            outcome = check_mutant(mutant, directory, "run", figures=figures)
         codes[(mutant.kind, outcome.code)] += 1
         problem = contract_violation(outcome)
         if problem:
@@ -359,6 +362,7 @@ if __name__ == "__main__":  # pragma: no cover - the large campaign, run by hand
     parser.add_argument("--count", type=int, default=600)
     parser.add_argument("--dir", type=Path, default=Path("/tmp/setbased-fuzz"))
     parser.add_argument("--run", action="store_true", help="also run the mutants that validate")
+    parser.add_argument("--figures", action="store_true", help="with --run: write the figures")
     ns = parser.parse_args()
     ns.dir.mkdir(parents=True, exist_ok=True)
-    sys.exit(1 if _campaign(ns.seed, ns.count, ns.dir, ns.run) else 0)
+    sys.exit(1 if _campaign(ns.seed, ns.count, ns.dir, ns.run, ns.figures) else 0)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -27,10 +29,22 @@ def new_figure(
     return fig, axes
 
 
+@contextlib.contextmanager
+def _missing_glyphs_drawn_as_boxes() -> Iterator[None]:
+    """A name in a script the font lacks (CJK, emoji) is drawn as a box, not warned about:
+    the library is silent (warnings would break the CLI's one-line contract)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r"Glyph \d+ .*missing from", category=UserWarning)
+        yield
+
+
 def save_figure(fig: Any, path: Path, *, dpi: int = 120) -> Path:
-    """Save ``fig`` as PNG and close it."""
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
+    """Save ``fig`` as PNG and close it (also when saving fails)."""
+    try:
+        with _missing_glyphs_drawn_as_boxes():
+            fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -45,6 +59,9 @@ def write_gif(
 ) -> Path:
     """Animate ``fig`` by calling ``update(frame)`` and write a GIF with Pillow (no ffmpeg)."""
     anim = FuncAnimation(fig, update, frames=n_frames, blit=False, repeat=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)
-    plt.close(fig)
+    try:
+        with _missing_glyphs_drawn_as_boxes():
+            anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)
+    finally:
+        plt.close(fig)
     return path
