@@ -168,7 +168,7 @@ def test_every_unit_has_a_physical_bound(tmp_path: Path, field: str, value: str)
 
 def test_bounds_come_with_reasons() -> None:
     for limit in (*UNIT_LIMITS, *LENGTH_LIMIT_M.values()):
-        assert limit.max_abs < 1e7 or limit is LENGTH_LIMIT_M["vessel"]
+        assert limit.max_abs <= 2e7  # physics, nowhere near float range
         assert len(limit.reason) > 20
     assert limit_for("center_m", "arm").max_abs == 10.0
     assert limit_for("max_yaw_rate_deg_s", "vessel").suffix == "_deg_s"

@@ -86,7 +86,8 @@ UNIT_LIMITS: tuple[Limit, ...] = (
     Limit("_deg", 720.0, "two turns: joints span +-360 deg; larger angles are a units mistake"),
     Limit("_rad", 4.0 * math.pi, "two turns, as for degrees"),
     Limit("_hz", 10_000.0, "the fastest joint servo loops run at 1-8 kHz"),
-    Limit("_s", 86_400.0, "one day: durations, periods and time constants of one run"),
+    # 20 000 km (the vessel length bound) at 2 m/s takes 116 days: no run lasts longer.
+    Limit("_s", 1.0e7, "116 days: the longest voyage a scenario can describe"),
 )
 #: Fields without a unit suffix that are lengths [m] (the vessel sine path's ``length``).
 _LENGTH_NAMES = frozenset({"length"})
