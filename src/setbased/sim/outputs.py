@@ -86,7 +86,7 @@ def staged_directory(out_dir: Path, *, field: str = "out_dir") -> Iterator[Path]
 
 
 def _commit(stage: Path, out_dir: Path) -> None:
-    if out_dir.is_dir() and not any(out_dir.iterdir()):
+    if out_dir.is_dir() and not out_dir.is_symlink() and not any(out_dir.iterdir()):
         out_dir.rmdir()
     if not out_dir.exists():
         stage.chmod(0o777 & ~_umask())  # mkdtemp made it 0o700
