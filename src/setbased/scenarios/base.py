@@ -9,6 +9,7 @@ file, the dotted field and the problem.
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import sys
 from dataclasses import dataclass
@@ -107,9 +108,13 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
     builtin = _builtin_dir() / f"{candidate.name}.toml"
     if candidate.name == str(name_or_path) and builtin.is_file():
         return builtin
-    names = ", ".join(s.name for s in builtin_scenarios())
+    names = [s.name for s in builtin_scenarios()]
+    close = difflib.get_close_matches(candidate.name, names, n=3)
+    hint = f"did you mean {', '.join(close)}? " if close else ""
     raise UnknownScenarioError(
-        str(name_or_path), "", f"unknown scenario (not a file; built-in scenarios: {names})"
+        _short_repr(str(name_or_path), 120).strip("'"),
+        "",
+        f"unknown scenario (not a file nor a built-in name; {hint}'setbased list' shows all)",
     )
 
 
