@@ -8,10 +8,10 @@ to allocate or running for minutes. The estimate is::
     memory = steps x recorded floats per step x 8 bytes
     time   = steps x (per-step cost + per-agent cost x N + per-pair cost x engaged pairs)
 
-with per-step costs measured on one core of the development machine (2025 x86 laptop
-class, reference backends; ``setbased bench`` measures the real figures). The estimate is
-deliberately rough (within a factor of ~2): it only has to separate a run of seconds from
-one of hours.
+with per-step costs measured with ``setbased run`` on the development machine (reference
+backends, one process; ``setbased bench`` measures the real figures of a machine). The
+estimate is rough (within a factor of 2 of the measured time on the built-ins): it only has to
+separate a run of seconds from one of many minutes.
 """
 
 from __future__ import annotations
