@@ -205,7 +205,7 @@ def test_every_builtin_is_within_budget() -> None:
 
 
 def test_budget_error_from_the_library_names_the_field() -> None:
-    import tomllib
+    from tests.fuzz.mutate import tomllib
 
     data = tomllib.loads(_text("swarm-crossing"))
     data["generator"]["agents"] = 100_000

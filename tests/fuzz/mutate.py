@@ -27,7 +27,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+import traceback
 
 from setbased.cli.main import main
 from setbased.scenarios import builtin_scenarios
@@ -306,6 +311,9 @@ def run_cli(argv: list[str]) -> Outcome:
             code = main(argv)
         except SystemExit as exc:  # argparse usage errors
             code = int(exc.code or 0)
+        except Exception:  # an exception that escaped main(): the console script's traceback
+            err.write(traceback.format_exc())
+            code = 1
     return Outcome(code, out.getvalue(), err.getvalue())
 
 
