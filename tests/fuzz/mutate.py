@@ -20,6 +20,7 @@ import json
 import math
 import re
 import sys
+import traceback
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -32,7 +33,6 @@ try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
-import traceback
 
 from setbased.cli.main import main
 from setbased.scenarios import builtin_scenarios
