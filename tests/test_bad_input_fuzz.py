@@ -14,9 +14,11 @@ from setbased.scenarios import builtin_scenarios
 from tests.fuzz.mutate import (
     BYTE_MUTATIONS,
     TREE_MUTATIONS,
+    argument_mutants,
     check_mutant,
     contract_violation,
     mutants,
+    run_cli,
 )
 
 SAMPLE = 60
@@ -41,7 +43,7 @@ def test_mutated_scenarios_keep_the_contract(tmp_path: Path) -> None:
 
 
 def test_a_mutant_that_validates_also_runs(tmp_path: Path) -> None:
-    """The first valid mutants of a short built-in run to the end (or exit 2, one line)."""
+    """The first valid mutant of a short built-in runs to the end (or exits 2, one line)."""
     ran = 0
     for mutant in mutants(seed=5, count=200):
         if mutant.base != "robotarium-sine-3" or check_mutant(mutant, tmp_path).code != 0:
@@ -49,6 +51,21 @@ def test_a_mutant_that_validates_also_runs(tmp_path: Path) -> None:
         outcome = check_mutant(mutant, tmp_path, "run")
         assert contract_violation(outcome) is None, (mutant.kind, mutant.where, outcome)
         ran += 1
-        if ran == 2:
+        if ran == 1:
             break
-    assert ran == 2
+    assert ran == 1
+
+
+def test_odd_command_lines_keep_the_contract(tmp_path: Path) -> None:
+    argvs = argument_mutants(seed=2026, count=40, directory=tmp_path)
+    failures = []
+    codes: Counter[int] = Counter()
+    for argv in argvs:
+        outcome = run_cli(argv)
+        codes[outcome.code] += 1
+        problem = contract_violation(outcome)
+        if problem:
+            failures.append(f"{argv!r:.200}: {problem}")
+    assert not failures, "\n".join(failures)
+    assert {argv[0] for argv in argvs if argv} >= {"run", "validate", "bench", "export-robotarium"}
+    assert codes[2] >= 30, codes

@@ -346,6 +346,45 @@ def check_mutant(
     return run_cli(argv)
 
 
+def argument_mutants(seed: int, count: int, directory: Path) -> list[list[str]]:
+    """``count`` seeded odd command lines: odd paths, odd ``--out``, odd numbers, odd flags.
+
+    Every one is either invalid or cheap (the valid runs use the short robotarium-sine-3).
+    """
+    rng = np.random.default_rng(seed)
+    taken = directory / "a-file"
+    taken.write_text("not a directory")
+    outs = [
+        str(taken),
+        str(taken / "under" / "it"),
+        "/sys/setbased-fuzz",
+        "x" * 300,
+        "a\x00b",
+        str(directory / "fresh" / "deep"),
+        "",
+    ]
+    scenarios = ["robotarium-sine-3", "no-such", "x" * 5000, "a\x00b", "", ".", str(taken)]
+    numbers = ["0", "-1", "1", "x", "1e3", "99999999999", "", "2.5", "\u00e9"]
+    argvs: list[list[str]] = []
+    for _ in range(count):
+        kind = int(rng.integers(6))
+        if kind == 0:
+            argvs.append(["run", _pick(rng, scenarios), "--out", _pick(rng, outs), "--no-figures"])
+        elif kind == 1:
+            argvs.append(["validate", _pick(rng, scenarios)])
+        elif kind == 2:
+            target = _pick(rng, ["ur5-column", "vessel", "swarm", "teapot", ""])
+            flag = _pick(rng, ["--steps", "--agents"])
+            argvs.append(["bench", target, flag, _pick(rng, numbers), "--steps", "0"])
+        elif kind == 3:
+            argvs.append(["export-robotarium", _pick(rng, scenarios), "--out", _pick(rng, outs)])
+        elif kind == 4:
+            argvs.append(["robotarium-check", _pick(rng, [*outs, *scenarios])])
+        else:
+            argvs.append(_pick(rng, [["--bogus"], ["run"], [], ["list", "extra"], ["-vvvv"]]))
+    return argvs
+
+
 def _campaign(seed: int, count: int, directory: Path, run_valid: bool, figures: bool) -> int:
     failures = 0
     codes: Counter[tuple[str, int]] = Counter()
@@ -358,9 +397,16 @@ def _campaign(seed: int, count: int, directory: Path, run_valid: bool, figures: 
         if problem:
             failures += 1
             print(f"FAIL {mutant.base} {mutant.kind} at {mutant.where}: {problem}")
+    for argv in argument_mutants(seed, count // 4, directory):
+        outcome = run_cli(argv)
+        codes[("arguments", outcome.code)] += 1
+        problem = contract_violation(outcome)
+        if problem:
+            failures += 1
+            print(f"FAIL arguments {argv!r:.200}: {problem}")
     for (kind, code), n in sorted(codes.items()):
         print(f"{kind:>15} exit {code}: {n}")
-    print(f"{count} mutants, {failures} contract violations")
+    print(f"{count} mutants and {count // 4} command lines, {failures} contract violations")
     return failures
 
 

@@ -35,6 +35,8 @@ def check_output_dir(out_dir: Path, *, field: str = "out_dir") -> Path:
             existing directory is not writable.
     """
     path = Path(out_dir)
+    if "\x00" in str(path):  # pathlib answers "does not exist" for such a path
+        raise InvalidParameterError(field, str(path), "contains a NUL byte")
     try:
         is_file = path.exists() and not path.is_dir()
         ancestor = path
@@ -71,7 +73,7 @@ def staged_directory(out_dir: Path, *, field: str = "out_dir") -> Iterator[Path]
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name[:40]}.partial-", dir=out_dir.parent))
-    except OSError as exc:
+    except (OSError, ValueError) as exc:
         _remove_empty(created)
         raise InvalidParameterError(
             field, str(out_dir), f"cannot be written ({_reason(exc)})"
