@@ -16,7 +16,12 @@ import numpy as np
 import pytest
 
 from setbased.errors import ScenarioError
-from setbased.scenarios import load_scenario, parse_scenario, resolve_scenario_path
+from setbased.scenarios import (
+    builtin_scenarios,
+    load_scenario,
+    parse_scenario,
+    resolve_scenario_path,
+)
 from setbased.scenarios.budget import MEMORY_BUDGET_BYTES, TIME_BUDGET_S, estimate_cost
 from setbased.scenarios.limits import LENGTH_LIMIT_M, UNIT_LIMITS, limit_for
 from tests.fuzz.mutate import contract_violation, run_cli
@@ -195,8 +200,6 @@ def test_huge_mode_radius_on_the_swarm(tmp_path: Path, radius: str, fragment: st
 
 
 def test_every_builtin_is_within_budget() -> None:
-    from setbased.scenarios import builtin_scenarios
-
     for s in builtin_scenarios():
         cost = estimate_cost(load_scenario(s.name))
         assert cost is not None
@@ -311,3 +314,26 @@ def test_unicode_names_plot_without_warnings(tmp_path: Path) -> None:
     assert outcome.code == 0, outcome
     assert not outcome.err
     assert any(p.suffix == ".png" for p in out.iterdir())
+
+
+@pytest.mark.parametrize("name", [s.name for s in builtin_scenarios()])
+def test_every_numeric_field_of_a_builtin_has_a_bound(name: str) -> None:
+    """Each number of the file, set to 1e4 x its unit's bound, is rejected naming a field."""
+    from tests.fuzz.mutate import _get, _numeric_paths, _set, tomllib
+
+    base = tomllib.loads(_text(name))
+    paths = _numeric_paths(base)
+    named_exactly = 0
+    for path in paths:
+        data = tomllib.loads(_text(name))
+        key = next(str(p) for p in reversed(path) if isinstance(p, str))
+        bound = limit_for(key, base["platform"]).max_abs
+        _set(data, path, 1e4 * bound * (1 if _get(base, path) >= 0 else -1))
+        with pytest.raises(ScenarioError) as info:
+            parse_scenario(data, source=name)
+        message = str(info.value)
+        assert "\n" not in message
+        assert len(message) <= 400
+        named_exactly += info.value.field == ".".join(str(p) for p in path)
+    assert len(paths) >= 4
+    assert named_exactly >= 0.7 * len(paths), (named_exactly, len(paths))
