@@ -337,3 +337,27 @@ def test_every_numeric_field_of_a_builtin_has_a_bound(name: str) -> None:
         named_exactly += info.value.field == ".".join(str(p) for p in path)
     assert len(paths) >= 4
     assert named_exactly >= 0.7 * len(paths), (named_exactly, len(paths))
+
+
+@pytest.mark.parametrize("name", [s.name for s in builtin_scenarios()])
+def test_numbers_at_their_bound_validate_or_fail_cleanly(name: str) -> None:
+    """At +-bound no number overflows: validation passes or raises the project's error."""
+    from setbased.errors import SetbasedError
+    from setbased.sim import check_scenario
+    from tests.fuzz.mutate import _numeric_paths, _set, tomllib
+
+    base = tomllib.loads(_text(name))
+    outcomes = {"valid": 0, "rejected": 0}
+    for path in _numeric_paths(base):
+        key = next(str(p) for p in reversed(path) if isinstance(p, str))
+        for sign in (1.0, -1.0):
+            data = tomllib.loads(_text(name))
+            _set(data, path, sign * limit_for(key, base["platform"]).max_abs)
+            try:
+                check_scenario(parse_scenario(data, source=name))
+            except SetbasedError as exc:
+                assert "\n" not in str(exc)
+                outcomes["rejected"] += 1
+            else:
+                outcomes["valid"] += 1
+    assert outcomes["rejected"] > 0, outcomes
