@@ -1,7 +1,9 @@
 """The ``setbased`` command line: argument parsing, logging, progress bars; nothing else.
 
 Exit status: 0 success, 1 a check that ran and failed (e.g. a Robotarium verdict of "will not
-run"), 2 invalid input (one readable line on stderr, no traceback).
+run") or a bug in setbased (one line; ``-v`` logs the traceback), 2 invalid input or
+arguments (one readable line on stderr naming the file, field and problem; no traceback),
+130 interrupted. A failed run leaves no outputs (:mod:`setbased.sim.outputs`).
 """
 
 from __future__ import annotations
