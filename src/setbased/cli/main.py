@@ -233,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("setbased: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # a bug: one line, and the traceback only with -v
-        log.debug("internal error", exc_info=True)
+        log.info("internal error", exc_info=True)  # shown with -v
         print(
             _one_line(
                 f"setbased: internal error: {type(exc).__name__}: {exc} (a bug in setbased; "
