@@ -2,11 +2,13 @@
 
 Writes the project's 7-DOF arm with a table and a box as an MJCF file (your own model file
 goes here instead), keeps every link 3 cm from the obstacles and the wrist 1 cm from the
-shoulder, and drives the hand past the box (its forearm slides along the box) to a goal.
+shoulder, and drives the hand past the box (its forearm slides along the box) to within 2 cm
+of a goal in 6 s.
 """
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -20,10 +22,10 @@ SCENE = """<geom name="table" type="plane" size="1 1 0.01"/>
 
 
 def main() -> dict[str, float]:
-    path = Path("my_robot.xml")
-    path.write_text(arm7_mjcf().replace("</worldbody>", SCENE, 1))
-
-    arm = MjArm.from_file(path)  # MJCF or URDF; limits come from the model
+    with tempfile.TemporaryDirectory() as tmp:  # your own file goes here instead
+        path = Path(tmp) / "my_robot.xml"
+        path.write_text(arm7_mjcf().replace("</worldbody>", SCENE, 1))
+        arm = MjArm.from_file(path)  # MJCF or URDF; limits come from the model
     obstacles = [arm.geom_id("table"), arm.geom_id("box")]
     pairs = whole_body_pairs(arm, obstacles, safe_distance_m=0.03)
     pairs += self_pairs(arm, [("link1", "link6")], safe_distance_m=0.01)

@@ -61,6 +61,8 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
             "setbased.scenarios.base",
             "setbased.scenarios.arm",
             "setbased.scenarios.arm_model",
+            "setbased.scenarios.limits",
+            "setbased.scenarios.budget",
             "setbased.scenarios.vessel",
             "setbased.scenarios.unicycle",
         ),
@@ -251,8 +253,10 @@ def test_no_import_cycles_between_packages():
     # multiagent/ and sim/ used to import each other (the Robotarium export ran the simulator).
     # The registry and the shells above it (runner, loading, bench targets, the facades) sit
     # in the packages they serve by design; every module below the registry counts.
-    def package(module: str) -> str:
-        return ".".join(module.split(".")[:2])
+    builders = next(exact for name, exact, _ in LAYERS if name == "builders")
+
+    def package(module: str) -> str:  # the builders (scenario -> objects) are a layer of their own
+        return "builders" if module in builders else ".".join(module.split(".")[:2])
 
     below = layer_of("setbased.platform")
     graph: dict[str, set[str]] = {}

@@ -13,9 +13,9 @@ start-up) costs only what a program touches.
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING
+import typing as _typing
 
-if TYPE_CHECKING:
+if _typing.TYPE_CHECKING:
     from setbased.core import (
         EqualityTask,
         ModeOrder,

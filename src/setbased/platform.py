@@ -187,15 +187,17 @@ class Platform(Generic[ScenarioT, ResultT, AssemblyT]):
     ) -> RunOutput:
         """Simulate and write ``metrics.json``, the series and (optionally) the figures."""
         from setbased.sim.metrics import write_metrics_json
+        from setbased.sim.outputs import staged_directory
 
         model = self.accept(scenario)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        result = self.simulate(model, progress=progress)
-        metrics = self.compute_metrics(result)
-        files = [write_metrics_json(metrics, out_dir / "metrics.json")]
-        files.extend(self.save_series(result, out_dir))
-        if figures or animate:
-            files.extend(self.write_figures(result, out_dir, animate=animate))
+        with staged_directory(out_dir) as stage:  # nothing appears in out_dir unless all succeeds
+            result = self.simulate(model, progress=progress)
+            metrics = self.compute_metrics(result)
+            files = [write_metrics_json(metrics, stage / "metrics.json")]
+            files.extend(self.save_series(result, stage))
+            if figures or animate:
+                files.extend(self.write_figures(result, stage, animate=animate))
+        files = [out_dir / f.relative_to(stage) for f in files]
         return RunOutput(metrics=metrics, files=tuple(files), result=result)
 
 

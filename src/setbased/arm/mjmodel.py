@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from setbased._validation import FloatArray, finite_array
 from setbased.errors import InvalidParameterError, SetbasedError
 
-__all__ = ["MjArm", "MjArmState", "ModelLoadError", "Pose", "load_spec"]
+__all__ = ["MjArm", "MjArmState", "ModelLoadError", "Pose", "load_spec", "urdf_velocity_limits"]
 
 log = logging.getLogger(__name__)
 

@@ -1,22 +1,32 @@
 """The ``setbased`` command line: argument parsing, logging, progress bars; nothing else.
 
 Exit status: 0 success, 1 a check that ran and failed (e.g. a Robotarium verdict of "will not
-run"), 2 invalid input (one readable line on stderr, no traceback).
+run") or a bug in setbased (one line; ``-v`` logs the traceback), 2 invalid input or
+arguments (one readable line on stderr naming the file, field and problem; no traceback),
+130 interrupted. A failed run leaves no outputs (:mod:`setbased.sim.outputs`).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
-from setbased.errors import ScenarioError, SetbasedError
+from setbased.errors import (
+    MAX_MESSAGE_CHARS,
+    InvalidParameterError,
+    ScenarioError,
+    SetbasedError,
+    _one_line,
+)
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
 
 log = logging.getLogger("setbased")
 
@@ -66,8 +76,30 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Most timed steps of ``setbased bench``: medians need a few hundred (the default is 200);
+#: 100 000 steps of the slowest per-step target (about 1 ms) already take minutes.
+MAX_BENCH_STEPS = 100_000
+#: Most agents of ``setbased bench swarm``: ten times the default crowd of 1000; its
+#: warm-up alone takes about 15 s at 10 000 agents.
+MAX_BENCH_AGENTS = 10_000
+#: Most agent-steps of one swarm benchmark (about 10 us each: under four minutes).
+MAX_BENCH_AGENT_STEPS = 20_000_000
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from setbased.bench import run_bench
+
+    for flag, value, most in (
+        ("--steps", args.steps, MAX_BENCH_STEPS),
+        ("--agents", args.agents, MAX_BENCH_AGENTS),
+    ):
+        if value is not None and not 1 <= value <= most:
+            return _fail(f"{flag} {value}: must be between 1 and {most}")
+    agent_steps = (args.agents or 1000) * (args.steps or 200)
+    if args.target == "swarm" and agent_steps > MAX_BENCH_AGENT_STEPS:
+        return _fail(
+            f"--agents x --steps = {agent_steps}: at most {MAX_BENCH_AGENT_STEPS} agent-steps"
+        )
 
     result = run_bench(args.target, steps=args.steps, agents=args.agents, peer=args.peer)
     if args.json:
@@ -80,12 +112,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def _cmd_export_robotarium(args: argparse.Namespace) -> int:
     from setbased.scenarios import load_scenario
+    from setbased.sim.outputs import staged_directory
     from setbased.sim.robotarium import export_robotarium
 
     scenario = load_scenario(args.scenario)
-    files = export_robotarium(scenario, Path(args.out))
+    out = Path(args.out)
+    with staged_directory(out) as stage:  # checks --out first; files appear only on success
+        files = export_robotarium(scenario, stage)
     for path in files:
-        print(f"wrote {path}")
+        print(f"wrote {out / path.relative_to(stage)}")
     return 0
 
 
@@ -110,15 +145,23 @@ def _version() -> str:
     return __version__
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line too (exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        hint = f"see '{self.prog} --help'"
+        self.exit(2, _one_line(f"{self.prog}: error: {message} ({hint})", MAX_MESSAGE_CHARS) + "\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="setbased",
         description="Set-based collision avoidance: UR5 arm, surface vessel, unicycle swarms.",
     )
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     parser.add_argument("--version", action="version", version=f"setbased {_version()}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("list", help="list the built-in scenarios")
     p.set_defaults(func=_cmd_list)
@@ -164,15 +207,56 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code: int = args.func(args)
     except ScenarioError as exc:
-        print(f"setbased: error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(str(exc))
+    except InvalidParameterError as exc:
+        if exc.field == "out_dir":  # the --out argument, not the scenario
+            return _fail(f"--out {_one_line(str(exc.value), 160)}: {exc.problem}")
+        return _fail(_with_source(args, str(exc)))
     except SetbasedError as exc:
-        # Raised after the file parsed (e.g. a start inside an obstacle): name the file too.
-        source = getattr(args, "scenario", None)
-        prefix = f"{source}: " if source and not str(exc).startswith(str(source)) else ""
-        print(f"setbased: error: {prefix}{exc}", file=sys.stderr)
-        return 2
+        return _fail(_with_source(args, str(exc)))
+    except MemoryError:
+        return _fail(_with_source(args, "not enough memory for this run"))
+    except BrokenPipeError:  # `setbased list | head -1`: the reader left; nothing to report
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except OSError as exc:  # disk full, permission denied, ... while writing outputs
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(f"{where}{exc.strerror or exc}")
+    except KeyboardInterrupt:
+        print("setbased: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: one line, and the traceback only with -v
+        pydantic = sys.modules.get("pydantic")  # not imported by commands that need no schema
+        if pydantic is not None and isinstance(exc, pydantic.ValidationError):
+            # a record built from the input broke its schema
+            first = exc.errors()[0] if exc.errors() else {"loc": (), "msg": str(exc)}
+            field = ".".join(str(part) for part in first["loc"])
+            return _fail(_with_source(args, f"{field}: {first['msg']}"))
+        log.info("internal error", exc_info=True)  # shown with -v
+        print(
+            _one_line(
+                f"setbased: internal error: {type(exc).__name__}: {exc} (a bug in setbased; "
+                "run with -v for the traceback)",
+                MAX_MESSAGE_CHARS,
+            ),
+            file=sys.stderr,
+        )
+        return 1
     return code
+
+
+def _with_source(args: argparse.Namespace, message: str) -> str:
+    """Prefix ``message`` with the scenario argument (errors raised after the file parsed)."""
+    source = getattr(args, "scenario", None)
+    if source and not message.startswith(str(source)):
+        return f"{_one_line(str(source), 160)}: {message}"
+    return message
+
+
+def _fail(message: str) -> int:
+    print(_one_line(f"setbased: error: {message}", MAX_MESSAGE_CHARS), file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -37,7 +37,7 @@ if TYPE_CHECKING:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-__all__ = ["ContractEnv", "EnvSession", "float_box", "open_session", "revalidate"]
+__all__ = ["ContractEnv", "EnvSession", "float_box", "missing_build", "open_session", "revalidate"]
 
 ScenarioT = TypeVar("ScenarioT", bound=StrictModel)
 ObsT = TypeVar("ObsT")

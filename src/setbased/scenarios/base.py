@@ -10,7 +10,9 @@ file, the dotted field and the problem. The schemas derive from :class:`StrictMo
 
 from __future__ import annotations
 
+import difflib
 import sys
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -19,7 +21,14 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ConfigDict
 from pydantic import ValidationError as PydanticValidationError
 
-from setbased.errors import ScenarioError, UnknownScenarioError
+from setbased.errors import ScenarioError, UnknownScenarioError, _short_repr
+from setbased.scenarios.budget import check_budget
+from setbased.scenarios.limits import (
+    MAX_DEPTH,
+    MAX_FILE_BYTES,
+    check_magnitudes,
+    check_structure,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -34,6 +43,7 @@ __all__ = [
     "read_toml",
     "resolve_scenario_path",
     "scenario_error",
+    "validate_scenario",
 ]
 
 
@@ -41,9 +51,6 @@ class StrictModel(BaseModel):
     """Base of every schema model: frozen, unknown keys forbidden, NaN and inf rejected."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-ModelT = TypeVar("ModelT", bound=StrictModel)
 
 
 @dataclass(frozen=True)
@@ -81,17 +88,57 @@ def builtin_scenarios() -> list[BuiltinScenario]:
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
     """Map a built-in scenario name or a file path to a file path."""
     candidate = Path(name_or_path)
-    if candidate.is_file():
+    try:
+        exists = candidate.is_file()
+    except (OSError, ValueError) as exc:  # a NUL byte, a name too long for the OS
+        raise UnknownScenarioError(
+            _short_repr(str(name_or_path), 120),
+            "",
+            f"not a readable path ({getattr(exc, 'strerror', None) or exc})",
+        ) from None
+    if exists:
         return candidate
     if candidate.suffix == ".toml":
         raise UnknownScenarioError(str(name_or_path), "", "no such scenario file")
     builtin = _builtin_dir() / f"{candidate.name}.toml"
     if candidate.name == str(name_or_path) and builtin.is_file():
         return builtin
-    names = ", ".join(s.name for s in builtin_scenarios())
+    names = [s.name for s in builtin_scenarios()]
+    close = difflib.get_close_matches(candidate.name, names, n=3)
+    hint = f"did you mean {', '.join(close)}? " if close else ""
     raise UnknownScenarioError(
-        str(name_or_path), "", f"unknown scenario (not a file; built-in scenarios: {names})"
+        _short_repr(str(name_or_path), 120).strip("'"),
+        "",
+        f"unknown scenario (not a file nor a built-in name; {hint}'setbased list' shows all)",
     )
+
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
+
+
+def validate_scenario(
+    validate: Callable[[Mapping[str, Any]], ModelT], data: Mapping[str, Any], *, source: str
+) -> ModelT:
+    """Validate a parsed scenario mapping: its shape, the schema, every number, the budget.
+
+    ``check_structure`` (depth, lengths, control characters) runs before the schema,
+    ``check_magnitudes`` (every number against its unit's bound) and ``check_budget`` (memory
+    and time of the run) after it, so pydantic's own messages come first.
+
+    Raises:
+        ScenarioError: naming the file, the dotted field and the problem.
+    """
+    check_structure(dict(data), source=source)
+    try:
+        scenario = validate(data)
+    except PydanticValidationError as exc:
+        raise scenario_error(source, exc) from None
+    except (ArithmeticError, RecursionError, MemoryError) as exc:  # a validator overflowed
+        check_magnitudes(dict(data), source=source)  # names the huge value if there is one
+        raise ScenarioError(source, "", f"cannot be validated ({type(exc).__name__})") from None
+    check_magnitudes(dict(data), source=source)
+    check_budget(scenario, source=source)
+    return scenario
 
 
 def read_scenario(name_or_path: str | Path, schema: type[ModelT]) -> ModelT:
@@ -106,21 +153,33 @@ def read_scenario(name_or_path: str | Path, schema: type[ModelT]) -> ModelT:
     """
     path = resolve_scenario_path(name_or_path)
     source = str(name_or_path) if path.parent == _builtin_dir() else str(path)
-    try:
-        return schema.model_validate(read_toml(path, source))
-    except PydanticValidationError as exc:
-        raise scenario_error(source, exc) from None
+    return validate_scenario(schema.model_validate, read_toml(path, source), source=source)
 
 
 def read_toml(path: Path, source: str) -> dict[str, Any]:
     try:
         with path.open("rb") as handle:
-            data: dict[str, Any] = tomllib.load(handle)
-            return data
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(source, "", f"TOML syntax error: {exc}") from None
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ScenarioError(source, "", f"cannot read file: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(source, "", f"larger than {MAX_FILE_BYTES} bytes: not a scenario")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ScenarioError(
+            source, "", f"not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line})"
+        ) from None
+    try:
+        data: dict[str, Any] = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, "", f"TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(source, "", f"arrays nested deeper than {MAX_DEPTH}") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ScenarioError(source, "", f"unreadable value: {exc}") from None
+    return data
 
 
 def scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
@@ -132,8 +191,7 @@ def scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
     elif first["type"] == "value_error":
         message = message.removeprefix("Value error, ")
     elif "input" in first and first["type"] != "missing":
-        shown = repr(first["input"])
-        message = f"{message} (got {shown if len(shown) <= 60 else shown[:57] + '...'})"
+        message = f"{message} (got {_short_repr(first['input'], 60)})"
     more = len(exc.errors()) - 1
     if more:
         message += f" (and {more} more problem{'s' if more > 1 else ''})"

@@ -10,11 +10,14 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError as PydanticValidationError
-
-from setbased.errors import ScenarioError
+from setbased.errors import ScenarioError, _short_repr
 from setbased.platform import PLATFORMS, platform_names
-from setbased.scenarios.base import _builtin_dir, read_toml, resolve_scenario_path, scenario_error
+from setbased.scenarios.base import (
+    _builtin_dir,
+    read_toml,
+    resolve_scenario_path,
+    validate_scenario,
+)
 
 __all__ = ["load_scenario", "parse_scenario"]
 
@@ -39,13 +42,14 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> An
     loader = PLATFORMS.get(name) if isinstance(name, str) else None
     if loader is None:
         known = ", ".join(platform_names())
-        raise ScenarioError(source, "platform", f"must be one of {known}, got {name!r}")
-    try:
-        if name == "arm" and "model" in data:  # an arm from a model file (MJCF / URDF)
-            from setbased.scenarios.arm_model import parse_arm_model
+        raise ScenarioError(
+            source, "platform", f"must be one of {known}, got {_short_repr(name, 60)}"
+        )
+    if name == "arm" and "model" in data:  # an arm from a model file (MJCF / URDF)
+        from setbased.scenarios.arm_model import parse_arm_model
 
-            base = Path(source).parent if Path(source).is_file() else _builtin_dir()
-            return parse_arm_model(dict(data), base_dir=base)
-        return loader().validate(data)
-    except PydanticValidationError as exc:
-        raise scenario_error(source, exc) from None
+        base = Path(source).parent if Path(source).is_file() else _builtin_dir()
+        return validate_scenario(
+            lambda d: parse_arm_model(dict(d), base_dir=base), data, source=source
+        )
+    return validate_scenario(loader().validate, data, source=source)

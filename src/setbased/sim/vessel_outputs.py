@@ -1,7 +1,7 @@
 """Metrics and series files of a vessel run (``metrics.json``, ``series.npz``).
 
-The metrics keys are listed in ``docs/vessel.md``. Encounter figures follow
-``reference/marine.md``: per obstacle the minimum range and its time, the depth of any
+The metrics keys are listed in ``docs/vessel.md``. Encounter figures as COLAV simulators
+report them: per obstacle the minimum range and its time, the depth of any
 safe-radius violation, DCPA/TCPA of the encounter as it stood when the obstacle was first
 engaged (the vessel first inside its ``R_m``; at ``t = 0`` if never): straight-line
 extrapolation of the relative position and the relative velocity over ground at that moment,
@@ -91,7 +91,9 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
         "safe_set_violations": count_below(clearance, -VIOLATION_TOLERANCE_M)
         if clearance.size
         else 0,
-        "mode_switches": count_mode_switches(mode),
+        "safe_set_violation_tolerance_m": VIOLATION_TOLERANCE_M,
+        # Changes of the active avoidance task (path following = -1), as on every platform.
+        "mode_switches": count_mode_switches(np.where(mode == 1, active, -1)),
         "time_in_avoidance_s": time_in_mode(mode == 1, dt),
     }
     u_r, v_r = res.column("u_r_mps"), res.column("v_r_mps")
