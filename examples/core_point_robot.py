@@ -46,7 +46,7 @@ def main() -> dict[str, float]:
     obstacle = KeepOut(np.array([0.5, 0.02, 0.0]), 0.2)
     goal = Position("position", desired=np.array([1.0, 0.0, 0.0]), gain=1.0)
     # dt_s turns on the one-step prediction, so the band only absorbs the drift of a frozen task.
-    stack = TaskStack([obstacle, goal], n=3, epsilon=0.001, dt_s=0.01)
+    stack = TaskStack([obstacle, goal], n=3, band=0.001, dt_s=0.01)
     q = np.zeros(3)
     dt = 0.01
     closest = np.inf

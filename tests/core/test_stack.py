@@ -40,7 +40,7 @@ def test_single_set_task_reduces_to_algorithm_2():
     for start in (np.array([0.5, 0.0, 0.0]), np.array([0.5, 0.0, 0.3]), np.array([-3.0, 0, 0])):
         sphere = SphereDistance("s", I3, centre, 0.5)
         pos = LinearPosition(I3, goal, gain=0.4)
-        stack = TaskStack([sphere, pos], 3, damping=1e-2, epsilon=0.0)
+        stack = TaskStack([sphere, pos], 3, damping=1e-2, band=0.0, hold="paper")
         step = stack.step(start)
         # Algorithm 2 by hand: eq. (3), tangent cone, else eq. (4).
         J1 = pos.jacobian(start)
@@ -54,9 +54,9 @@ def test_single_set_task_reduces_to_algorithm_2():
         assert step.mode == mode
         np.testing.assert_allclose(step.q_dot, expected, atol=1e-12)
     # the first start is on the boundary heading in: mode 2 with zero distance rate
-    step = TaskStack([SphereDistance("s", I3, centre, 0.5), LinearPosition(I3, goal)], 3).step(
-        np.array([0.5, 0.0, 0.0])
-    )
+    step = TaskStack(
+        [SphereDistance("s", I3, centre, 0.5), LinearPosition(I3, goal)], 3, hold="paper"
+    ).step(np.array([0.5, 0.0, 0.0]))
     assert step.mode == 2
     assert abs(step.set_tasks[0].rate) < 1e-12
 
@@ -72,14 +72,23 @@ def test_two_frozen():
     assert step.frozen == (True, True, False)
     assert step.mode == 1 + 1 + 2
     assert not step.fallback
-    np.testing.assert_allclose(step.q_dot[:2], 0.0, atol=1e-12)
+    # HoldRule.TRACK: each frozen task moves to its band edge (1e-3) at the hold gain (10/s),
+    # through the damped pseudo-inverse (mu = 1e-2): 1e-2 / (1 + 1e-4).
+    np.testing.assert_allclose(step.q_dot[:2], 1e-2 / (1.0 + 1e-4), atol=1e-12)
+    paper = TaskStack(
+        [*_limits(3), LinearPosition(I3, np.array([-1.0, -1.0, 1.0]))], 3, hold="paper"
+    ).step(np.zeros(3))
+    assert paper.frozen == (True, True, False)
+    np.testing.assert_allclose(paper.q_dot[:2], 0.0, atol=1e-12)
     assert step.q_dot[2] > 0.0
     # fewest frozen first: {}, {0}, {1}, {2}, then {0, 1} passes
     assert step.modes_tried == 5
 
 
 def test_fallback_all_frozen():
-    stack = TaskStack([*_limits(3), LinearPosition(I3, np.array([-1.0, -1.0, -1.0]))], 3)
+    stack = TaskStack(
+        [*_limits(3), LinearPosition(I3, np.array([-1.0, -1.0, -1.0]))], 3, hold="paper"
+    )
     step = stack.step(np.zeros(3))
     assert step.frozen == (True, True, True)
     assert step.fallback
@@ -115,7 +124,7 @@ def test_low_priority_set_task_blocks_tasks_below_it():
     sum_task.name = "sum"
     push = LinearPosition(np.array([[0.0, 1.0, 0.0]]), np.array([-1.0]))
     push.name = "push"
-    stack = TaskStack([sum_task, Coordinate("b", 1, 3, 0.0, math.inf), push], 3)
+    stack = TaskStack([sum_task, Coordinate("b", 1, 3, 0.0, math.inf), push], 3, hold="paper")
     assert stack.high_priority == (False,)
     step = stack.step(np.zeros(3))
     assert step.frozen == (True,)
@@ -127,12 +136,14 @@ def test_fast_approach_freezes_before_the_band():
     sphere = SphereDistance("s", I3, np.array([1.0, 0.0, 0.0]), 0.5)
     goal = LinearPosition(I3, np.array([2.0, 0.0, 0.01]), gain=7.0)
     start = np.array([0.45, 0.0, 0.0])  # sigma = 0.55
-    plain = TaskStack([sphere, goal], 3, epsilon=0.001).step(start)
-    predicted = TaskStack([sphere, goal], 3, epsilon=0.001, dt_s=0.008).step(start)
+    plain = TaskStack([sphere, goal], 3, band=0.001).step(start)
+    predicted = TaskStack([sphere, goal], 3, band=0.001, dt_s=0.008).step(start)
     assert plain.frozen == (False,)
     assert predicted.frozen == (True,)
     assert predicted.modes_tried == 2  # mode 1, then the late candidate's mode 2
-    assert abs(predicted.set_tasks[0].rate) < 1e-9
+    # HoldRule.TRACK: the frozen task closes on its band edge 0.501 at 10/s, not faster; the
+    # state is the velocity's own vector, so the prediction is exact and no drift remains.
+    assert predicted.set_tasks[0].rate == pytest.approx(10.0 * (0.501 - 0.55), rel=1e-3)
 
 
 def test_frozen_task_is_held_until_its_free_rate_points_away():
@@ -141,7 +152,7 @@ def test_frozen_task_is_held_until_its_free_rate_points_away():
     # it (Algorithm 2 leaves mode 2 only when the free rate points into the set).
     limit = Coordinate("q0", 0, 3, 0.0, math.inf)
     pull = LinearPosition(I3, np.array([-1.0, 0.0, 0.0]))
-    stack = TaskStack([limit, pull], 3, epsilon=0.01)
+    stack = TaskStack([limit, pull], 3, band=0.01)
     assert stack.step(np.array([0.005, 0.0, 0.0])).frozen == (True,)
     held = stack.step(np.array([0.02, 0.0, 0.0]))
     assert held.frozen == (True,)
@@ -158,7 +169,7 @@ def test_band_must_fit_inside_the_set():
         TaskStack(
             [Coordinate("narrow", 0, 3, 0.0, 0.004), LinearPosition(I3, np.zeros(3))],
             3,
-            epsilon=0.005,
+            band=0.005,
         )
 
 
@@ -200,7 +211,7 @@ def test_high_priority_set_task_that_starts_valid_stays_valid(n, seed, n_spheres
         radius = rng.uniform(0.05, 0.95) * float(np.linalg.norm(p0 - centre))
         spheres.append(SphereDistance(f"s{i}", A, centre, radius))
     goal = p0 + rng.uniform(-2.0, 2.0, size=3)
-    stack = TaskStack([*spheres, LinearPosition(A, goal, gain=1.0)], n, epsilon=0.02)
+    stack = TaskStack([*spheres, LinearPosition(A, goal, gain=1.0)], n, band=0.02)
     dt = 0.005
     worst = math.inf
     for _ in range(400):
@@ -225,7 +236,7 @@ def test_prediction_keeps_the_set_at_any_speed(seed, gain):
     radius = 0.8 * float(np.linalg.norm(p0 - centre))
     sphere = SphereDistance("s", A, centre, radius)
     dt = 0.008
-    stack = TaskStack([sphere, LinearPosition(A, goal, gain=gain)], n, epsilon=1e-4, dt_s=dt)
+    stack = TaskStack([sphere, LinearPosition(A, goal, gain=gain)], n, band=1e-4, dt_s=dt)
     worst = math.inf
     for _ in range(300):
         q = q + dt * stack.step(q).q_dot

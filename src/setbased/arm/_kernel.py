@@ -256,15 +256,137 @@ def set_task_row(
 
 
 @_jit
+def _set_values(
+    q: FloatArray,
+    dh: FloatArray,
+    kinds: Any,
+    geom: FloatArray,
+    frames: FloatArray,
+    jp: FloatArray,
+    row: FloatArray,
+    out: FloatArray,
+) -> None:
+    """Values of every set-based task at q (frames, jp and row are scratch)."""
+    forward_frames(q, dh, frames)
+    for k in range(kinds.shape[0]):
+        out[k] = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, row)
+
+
+@_jit
+def _solve(
+    u: FloatArray,
+    set_jac: FloatArray,
+    frozen: Any,
+    refs: FloatArray,
+    damping: float,
+    scratch_mask: Any,
+    tmp: FloatArray,
+    tmp2: FloatArray,
+    out: FloatArray,
+) -> None:
+    """solve_priority for the arm stacks: the frozen rows (in stack order) with their hold
+    references, each through the damped pseudo-inverse and projected onto the null space of
+    the frozen rows above it, then the equality task's u projected onto the null space of
+    every frozen row (core.priority.solve_priority with the set tasks above the equality)."""
+    n = u.shape[0]
+    k_tasks = frozen.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    for k in range(k_tasks):
+        scratch_mask[k] = False
+    for k in range(k_tasks):
+        if not frozen[k]:
+            continue
+        if refs[k] != 0.0:
+            nn = 0.0
+            for i in range(n):
+                nn += set_jac[k, i] * set_jac[k, i]
+            if damping == 0.0:
+                inv = 1.0 / nn if nn > 1e-30 else 0.0
+            else:
+                inv = 1.0 / (nn + damping * damping)
+            for i in range(n):
+                tmp[i] = set_jac[k, i] * (refs[k] * inv)
+            project_out(tmp, set_jac, scratch_mask, tmp2)
+            for i in range(n):
+                out[i] += tmp2[i]
+        scratch_mask[k] = True
+    project_out(u, set_jac, frozen, tmp2)
+    for i in range(n):
+        out[i] += tmp2[i]
+
+
+@_jit
+def _admissible(
+    sigma: float,
+    rate: float,
+    predicted: float,
+    lo: float,
+    hi: float,
+    band: float,
+    dt: float,
+    held: bool,
+) -> bool:
+    """The free-task test of core.stack._select: exit condition if held, band test on the
+    value and (dt > 0) on the predicted next value."""
+    if held and not on_bound(sigma, rate, lo, hi):
+        return False
+    if not in_cone_band(sigma, rate, lo, hi, band):
+        return False
+    if dt <= 0.0:
+        return True
+    return in_cone_band(predicted, rate, lo, hi, band)
+
+
+@_jit
+def _apply(
+    raw: FloatArray,
+    limits: FloatArray,
+    q: FloatArray,
+    dt: float,
+    exact: bool,
+    dh: FloatArray,
+    kinds: Any,
+    geom: FloatArray,
+    frames: FloatArray,
+    jp: FloatArray,
+    row: FloatArray,
+    q_next: FloatArray,
+    out_qdot: FloatArray,
+    out_next: FloatArray,
+) -> float:
+    """Saturate raw into out_qdot and (exact) predict the set values; returns the scale."""
+    n = raw.shape[0]
+    scale = 1.0
+    if limits.shape[0] == n:
+        scale = saturation_scale(raw, limits)
+    for i in range(n):
+        out_qdot[i] = raw[i] * scale
+    if exact:
+        for i in range(n):
+            q_next[i] = q[i] + dt * out_qdot[i]
+        _set_values(q_next, dh, kinds, geom, frames, jp, row, out_next)
+    return scale
+
+
+@_jit
 def arm_step(
     q: FloatArray,
     dh: FloatArray,
-    eq_params: FloatArray,
+    desired: FloatArray,
+    desired_rate: FloatArray,
+    view: FloatArray,
+    fov_offset: float,
     gain: FloatArray,
     kinds: Any,
     geom: FloatArray,
+    bands: FloatArray,
+    hold_gains: FloatArray,
+    hold_track: bool,
+    exact: bool,
+    limits: FloatArray,
+    high: Any,
     damping: float,
-    band: float,
     dt: float,
     held: Any,
     out_qdot: FloatArray,
@@ -272,15 +394,17 @@ def arm_step(
     out_rates: FloatArray,
     out_frozen: Any,
     out_error: FloatArray,
+    out_stats: FloatArray,
 ) -> tuple[int, bool, int]:
     """One controller step; returns (mode, fallback, modes_tried), or (0, False, 0) when q
     holds a NaN or an infinite value (nothing is written then).
 
-    eq_params = (goal(3), nu_des(3), fov_epsilon); kinds (k, 2) = (kind, link or joint);
-    geom (k, 12) as in :func:`set_task_row`; dt is the one-step prediction period [s] (0 turns
-    it off); held (k,) flags the tasks frozen at the previous step (candidates, released only
-    by :func:`on_bound`). modes_tried counts the distinct modes solved. Outputs are written in
-    place.
+    Mirrors core.stack.TaskStack.step with the arm predictor (``exact``: the set values at
+    q + dt q_dot) or the linear prediction. desired (4,) = (goal, 0), desired_rate (4,), view
+    (3,) and gain (4, 4) are the equality task's live arrays; kinds (k, 2) = (kind, link or
+    joint); geom (k, 12) as in :func:`set_task_row`; bands, hold_gains (k,); limits (n,) or
+    (0,) for none; high (k,) high-priority flags; held (k,) frozen at the previous step.
+    out_stats = (scale, backtracks). Outputs are written in place.
     """
     n = q.shape[0]
     for i in range(n):
@@ -291,7 +415,7 @@ def arm_step(
     forward_frames(q, dh, frames)
     jac = np.empty((4, n))
     nu = frames[n, :3, 2]
-    dfx, dfy, dfz = eq_params[3] - nu[0], eq_params[4] - nu[1], eq_params[5] - nu[2]
+    dfx, dfy, dfz = view[0] - nu[0], view[1] - nu[1], view[2] - nu[2]
     s_fov = math.sqrt(dfx * dfx + dfy * dfy + dfz * dfz)  # eq. (19)
     p_ee = np.empty(3)
     for r in range(3):
@@ -304,26 +428,43 @@ def arm_step(
         gx = zy * nu[2] - zz * nu[1]  # eq. (18): z_{i-1} x nu
         gy = zz * nu[0] - zx * nu[2]
         gz = zx * nu[1] - zy * nu[0]
-        jac[3, i] = -(dfx * gx + dfy * gy + dfz * gz) / (s_fov + eq_params[6])  # eq. (20)
+        jac[3, i] = -(dfx * gx + dfy * gy + dfz * gz) / (s_fov + fov_offset)  # eq. (20)
     for r in range(3):
-        out_error[r] = eq_params[r] - p_ee[r]
-    out_error[3] = -s_fov
-    ref = gain @ out_error
+        out_error[r] = desired[r] - p_ee[r]
+    out_error[3] = desired[3] - s_fov
+    ref = desired_rate + gain @ out_error
     u = np.zeros(n)
     if np.any(ref != 0.0):
         damped_solve(jac, ref, damping, u)
     set_jac = np.empty((k_tasks, n))
     is_cand = np.zeros(k_tasks, dtype=np.bool_)
+    refs = np.zeros(k_tasks)
     for k in range(k_tasks):
-        out_values[k] = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, set_jac[k])
-        if held[k] or not (geom[k, 10] + band < out_values[k] < geom[k, 11] - band):
+        sigma = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, set_jac[k])
+        out_values[k] = sigma
+        lo, hi, band = geom[k, 10], geom[k, 11], bands[k]
+        if held[k] or not (lo + band < sigma < hi - band):
             is_cand[k] = True  # held, or near_bound
+        if hold_track:
+            target = lo + band if sigma - lo <= hi - sigma else hi - band
+            refs[k] = hold_gains[k] * (target - sigma)
+    # scratch
+    frames2 = np.empty((n + 1, 4, 4))
+    jp2 = np.empty((3, n))
+    row2 = np.empty(n)
+    q_next = np.empty(n)
+    raw = np.empty(n)
+    nxt = np.empty(k_tasks)
+    mask_scr = np.zeros(k_tasks, dtype=np.bool_)
+    tmp = np.empty(n)
+    tmp2 = np.empty(n)
     cand = np.empty(k_tasks, dtype=np.int64)
     idx = np.empty(max(k_tasks, 1), dtype=np.int64)
     solved = np.empty(16, dtype=np.int64)  # bit masks of the modes solved this step
     n_solved = 0
     c = 0
-    chosen_size = 0
+    scale = 1.0
+    smaller = False
     while True:
         c = 0
         for k in range(k_tasks):  # candidates in stack order, as sorted() in the core
@@ -331,6 +472,7 @@ def arm_step(
                 cand[c] = k
                 c += 1
         found = False
+        smaller = False
         for size in range(c + 1):
             for j in range(size):  # first combination of this size
                 idx[j] = j
@@ -341,7 +483,11 @@ def arm_step(
                 for j in range(size):
                     out_frozen[cand[idx[j]]] = True
                     mask |= 1 << cand[idx[j]]
-                project_out(u, set_jac, out_frozen, out_qdot)
+                _solve(u, set_jac, out_frozen, refs, damping, mask_scr, tmp, tmp2, raw)
+                scale = _apply(
+                    raw, limits, q, dt, exact, dh, kinds, geom, frames2, jp2, row2, q_next,
+                    out_qdot, nxt,
+                )
                 seen = False
                 for s in range(n_solved):
                     if solved[s] == mask:
@@ -359,24 +505,16 @@ def arm_step(
                     k = cand[j]
                     if out_frozen[k]:
                         continue
-                    if held[k] and not on_bound(
-                        out_values[k], _rate(set_jac, k, out_qdot), geom[k, 10], geom[k, 11]
-                    ):
-                        ok = False
-                        break
-                    if not in_cone_discrete(
-                        out_values[k],
-                        _rate(set_jac, k, out_qdot),
-                        geom[k, 10],
-                        geom[k, 11],
-                        band,
-                        dt,
+                    rate = _rate(set_jac, k, out_qdot)
+                    pred = nxt[k] if exact else out_values[k] + rate * dt
+                    if not _admissible(
+                        out_values[k], rate, pred, geom[k, 10], geom[k, 11], bands[k], dt, held[k]
                     ):
                         ok = False
                         break
                 if ok:
                     found = True
-                    chosen_size = size
+                    smaller = size < c
                     break
                 pos = size - 1  # next combination in itertools order
                 while pos >= 0 and idx[pos] == pos + c - size:
@@ -393,20 +531,76 @@ def arm_step(
         # the chosen velocity would carry into the band joins them, and the search repeats.
         late = False
         for k in range(k_tasks):
-            if not is_cand[k] and not in_cone_discrete(
-                out_values[k], _rate(set_jac, k, out_qdot), geom[k, 10], geom[k, 11], band, dt
+            if is_cand[k]:
+                continue
+            rate = _rate(set_jac, k, out_qdot)
+            pred = nxt[k] if exact else out_values[k] + rate * dt
+            if not _admissible(
+                out_values[k], rate, pred, geom[k, 10], geom[k, 11], bands[k], dt, False
             ):
                 is_cand[k] = True
                 late = True
         if not late:
             break
-    # "fallback": two or more candidates and the last subset (all of them frozen) was used.
-    fallback = c >= 2 and chosen_size == c
+    # "fallback": two or more candidates and no mode with fewer frozen was admissible.
+    fallback = c >= 2 and not smaller
+    backtracks = 0
+    if exact:
+        any_frozen = False
+        for k in range(k_tasks):
+            if out_frozen[k]:
+                any_frozen = True
+        if hold_track and any_frozen:  # core.stack._cancel_drift
+            offsets = np.zeros(k_tasks)
+            total = np.empty(k_tasks)
+            for _ in range(8):
+                if scale <= 0.0:
+                    break
+                worst = 0.0
+                for k in range(k_tasks):
+                    if not out_frozen[k]:
+                        continue
+                    sigma = out_values[k]
+                    drift = nxt[k] - (sigma + dt * scale * refs[k])
+                    worst = max(worst, abs(drift) / (1.0 + abs(sigma)))
+                    offsets[k] -= drift / (dt * scale)
+                if worst <= 1e-13:
+                    break
+                for k in range(k_tasks):
+                    total[k] = refs[k] + offsets[k]
+                _solve(u, set_jac, out_frozen, total, damping, mask_scr, tmp, tmp2, raw)
+                scale = _apply(
+                    raw, limits, q, dt, exact, dh, kinds, geom, frames2, jp2, row2, q_next,
+                    out_qdot, nxt,
+                )
+        # core.stack._guard: halve while a high-priority task inside its set would leave it
+        while True:
+            leaves = False
+            for k in range(k_tasks):
+                lo, hi = geom[k, 10], geom[k, 11]
+                if high[k] and lo <= out_values[k] <= hi and not lo <= nxt[k] <= hi:
+                    leaves = True
+                    break
+            if not leaves:
+                break
+            backtracks += 1
+            if backtracks > 30:
+                for i in range(n):
+                    out_qdot[i] = 0.0
+                scale = 0.0
+                break
+            scale *= 0.5
+            for i in range(n):
+                out_qdot[i] *= 0.5
+                q_next[i] = q[i] + dt * out_qdot[i]
+            _set_values(q_next, dh, kinds, geom, frames2, jp2, row2, nxt)
     mode = 1
     for k in range(k_tasks):
         if out_frozen[k]:
             mode += 1 << k
         out_rates[k] = _rate(set_jac, k, out_qdot)
+    out_stats[0] = scale
+    out_stats[1] = backtracks
     return mode, fallback, n_solved
 
 

@@ -1,12 +1,18 @@
 """The arm's kinematic controller: a task stack, a backend and joint-speed saturation.
 
-``ArmController.step(q)`` evaluates the stack at q (one forward kinematics), selects the mode,
-and scales the resulting q_dot to the joint-speed limits (pi rad/s per joint, the UR5's, unless
-given; ``speed_limits_rps=None`` turns saturation off). The recorded set-task rates are those of
-the velocity actually applied (after saturation). The ``"reference"`` backend is the
-platform-independent :class:`~setbased.core.stack.TaskStack`; ``"fast"`` is the numba kernel
-of :mod:`setbased.arm.fast` (same numbers to rounding); ``"auto"`` uses the fast path when
-numba is installed and the stack is one the kernel implements.
+``ArmController.step(ArmObservation) -> (ArmCommand, ArmStep)`` is the platform contract
+(:mod:`setbased.contract`); :meth:`ArmController.compute` is the same step on bare joint
+angles. Each step evaluates the stack at q (one forward kinematics), selects the mode, and
+scales the velocity as a whole to the joint-speed limits (pi rad/s per joint, the UR5's, unless
+given; ``speed_limits_rps=None`` turns saturation off). The saturation is part of the stack
+step (:class:`~setbased.core.stack.TaskStack` ``velocity_limits``), so the tangent-cone test,
+the one-step prediction and the step guard see the velocity actually applied: a saturated
+step cannot carry a frozen task out of its set. The recorded set-task rates are those of the
+applied velocity.
+
+Backends: ``"reference"`` is the platform-independent :class:`TaskStack`; ``"fast"`` is the
+numba kernel of :mod:`setbased.arm.fast` (same numbers to rounding); ``"auto"`` (the default)
+uses the fast path whenever the kernel implements the stack and logs why when it does not.
 """
 
 from __future__ import annotations
@@ -21,11 +27,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from setbased._validation import FloatArray, finite_array
 from setbased.arm.dh import DHChain
-from setbased.arm.fast import FastArmStep, numba_available, supports
+from setbased.arm.fast import ArmPredictor, FastArmStep, numba_available, supports
 from setbased.arm.kinematics import ArmState
-from setbased.arm.saturation import saturate_joint_speed
 from setbased.arm.ur5 import UR5_JOINT_SPEED_LIMITS_RPS
-from setbased.core.stack import ModeOrder, TaskStack
+from setbased.contract import ArmCommand, ArmObservation
+from setbased.core.stack import HoldRule, ModeOrder, TaskStack
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError, SetbasedError, UnsafeStartError
 
@@ -44,14 +50,17 @@ class ArmStep:
     """One controller step of the arm.
 
     Attributes:
-        q_dot: Saturated joint velocity [rad/s], shape (n,).
-        scale: Saturation factor in (0, 1].
+        q_dot: Applied (saturated) joint velocity [rad/s], shape (n,).
+        scale: Factor in [0, 1] applied to the selected mode's velocity (saturation times the
+            step guard's halvings).
         mode: Mode number (1 = all set-based tasks free; see :func:`setbased.core.mode_id`).
         frozen: Frozen flag per set-based task, shape (k,).
         set_values: sigma of each set-based task, shape (k,).
-        set_rates: J sigma q_dot of the saturated (applied) q_dot, shape (k,).
+        set_rates: J sigma q_dot of the applied q_dot, shape (k,).
         equality_error: sigma_tilde of the equality tasks, concatenated, shape (m,).
         fallback: True when the all-frozen fallback was used (see ``StackStep.fallback``).
+        backtracks: Halvings made by the step guard (see :mod:`setbased.core.stack`).
+        modes_tried: Distinct modes solved in the step.
     """
 
     q_dot: FloatArray
@@ -62,25 +71,30 @@ class ArmStep:
     set_rates: FloatArray
     equality_error: FloatArray
     fallback: bool
+    backtracks: int = 0
+    modes_tried: int = 1
 
 
 class ArmController:
-    """Set-based kinematic controller of a DH chain.
+    """Set-based kinematic controller of a DH chain (the platform contract's arm controller).
 
     Args:
         chain: The manipulator.
         levels: Equality and set-based tasks over :class:`ArmState`, highest priority first.
         damping: mu of the damped pseudo-inverse.
-        band: Tangent-cone band epsilon [task units]; every finite set must be wider than
-            ``2 band``.
-        dt_s: Control period [s] of the tangent cone's one-step prediction (see
-            :class:`~setbased.core.stack.TaskStack`); None (or 0) disables it. A closed loop
-            at rate f should pass ``1 / f``.
+        band: Default tangent-cone band for the set-based tasks without their own
+            (``band_m`` of an obstacle [m], ``band_rad`` of a joint limit [rad]); every
+            finite set must be wider than twice its band.
+        dt_s: Control period [s]: turns on the one-step prediction with the arm's exact
+            predictor (:class:`~setbased.arm.fast.ArmPredictor`), the drift correction and the
+            step guard (see :class:`~setbased.core.stack.TaskStack`); None (or 0) disables
+            them. A closed loop at rate f should pass ``1 / f``.
         mode_order: Mode selection policy.
+        hold: :class:`~setbased.core.stack.HoldRule` (``"paper"``: zero rate, eq. (4)).
         speed_limits_rps: Joint speed limits [rad/s], shape (n,) or one value for every
             joint; ``"default"`` is :data:`DEFAULT_SPEED_LIMIT_RPS` (the UR5's pi rad/s) for
             every joint; ``None`` disables saturation.
-        backend: ``"reference"``, ``"fast"`` or ``"auto"``.
+        backend: ``"auto"`` (fast whenever supported), ``"reference"`` or ``"fast"``.
 
     Raises:
         InvalidParameterError: bad options; ``backend="fast"`` for an unsupported stack.
@@ -96,18 +110,11 @@ class ArmController:
         band: float = 5e-3,
         dt_s: float | None = None,
         mode_order: ModeOrder | str = ModeOrder.PAPER,
+        hold: HoldRule | str = HoldRule.TRACK,
         speed_limits_rps: ArrayLike | Literal["default"] | None = "default",
-        backend: Backend = "reference",
+        backend: Backend = "auto",
     ) -> None:
         self.chain = chain
-        self.stack: TaskStack[ArmState] = TaskStack(
-            levels,
-            chain.n,
-            damping=damping,
-            epsilon=band,
-            dt_s=dt_s,
-            mode_order=ModeOrder(mode_order),
-        )
         self.speed_limits_rps: FloatArray | None = None
         if isinstance(speed_limits_rps, str):
             if speed_limits_rps != "default":
@@ -126,16 +133,30 @@ class ArmController:
                     f"must be one positive value or {chain.n} positive values",
                 )
             self.speed_limits_rps = limits
+        self.stack: TaskStack[ArmState] = TaskStack(
+            levels,
+            chain.n,
+            damping=damping,
+            band=band,
+            dt_s=dt_s,
+            mode_order=ModeOrder(mode_order),
+            hold=HoldRule(hold),
+            velocity_limits=self.speed_limits_rps,
+            predict=ArmPredictor(chain) if dt_s else None,
+        )
         if backend not in ("reference", "fast", "auto"):
             raise InvalidParameterError("backend", backend, "must be reference, fast or auto")
         self._fast: FastArmStep | None = None
-        reason = supports(self.stack)
+        reason = supports(self.stack, chain)
         if backend == "fast" and not numba_available():
-            raise SetbasedError("backend 'fast' needs numba: pip install 'setbased[fast]'")
+            raise SetbasedError("backend 'fast' needs numba: pip install numba")
         if backend == "fast" and reason is not None:
             raise InvalidParameterError("backend", backend, reason)
-        if backend != "reference" and reason is None and numba_available():
-            self._fast = FastArmStep(chain, self.stack)
+        if backend != "reference":
+            if reason is None and numba_available():
+                self._fast = FastArmStep(chain, self.stack)
+            else:
+                log.info("arm controller: reference path (%s)", reason or "numba missing")
         self.backend: str = "fast" if self._fast is not None else "reference"
         log.debug("arm controller backend: %s", self.backend)
 
@@ -162,11 +183,15 @@ class ArmController:
         if self._fast is not None:
             self._fast.reset()
 
-    def step(self, q: ArrayLike) -> ArmStep:
-        """One step at joint angles ``q`` [rad], shape (n,)."""
+    def step(self, observation: ArmObservation, /) -> tuple[ArmCommand, ArmStep]:
+        """One control period (the platform contract): the joint-velocity command and the
+        record of the decision, for the observed joint angles."""
+        out = self.compute(observation.q_rad)
+        return ArmCommand(q_dot_radps=out.q_dot), out
+
+    def compute(self, q: ArrayLike) -> ArmStep:
+        """One step at joint angles ``q`` [rad], shape (n,) (same as :meth:`step`)."""
         fast = self._fast
-        limits = self.speed_limits_rps
-        scale = 1.0
         if fast is not None:
             try:
                 qv = np.ascontiguousarray(q, dtype=np.float64)
@@ -175,30 +200,31 @@ class ArmController:
             if qv.shape != (self.chain.n,):
                 qv = self.chain.check_q(q)  # raises, naming the shape
             fast.step_inplace(qv)  # raises on NaN / inf
-            raw, rates = fast.q_dot, fast.rates
-            frozen, values = fast.frozen.copy(), fast.values.copy()
-            error, mode, fallback = fast.error.copy(), fast.mode, fast.fallback
-            if limits is not None:
-                scale = fast.saturation_scale(limits)
-        else:
-            qv = self.chain.check_q(q)
-            rec = self.stack.step(ArmState.compute(self.chain, qv))
-            raw = rec.q_dot
-            frozen = np.array(rec.frozen, dtype=np.bool_)
-            values = np.array([s.value for s in rec.set_tasks])
-            rates = np.array([s.rate for s in rec.set_tasks])
-            error = np.concatenate(rec.equality_errors) if rec.equality_errors else np.zeros(0)
-            mode, fallback = rec.mode, rec.fallback
-            if limits is not None:
-                scale = saturate_joint_speed(raw, limits).scale
-        # The rates are linear in q_dot: scaling q_dot scales every J q_dot by the same factor.
+            return ArmStep(
+                q_dot=fast.q_dot.copy(),
+                scale=fast.scale,
+                mode=fast.mode,
+                frozen=fast.frozen.copy(),
+                set_values=fast.values.copy(),
+                set_rates=fast.rates.copy(),
+                equality_error=fast.error.copy(),
+                fallback=fast.fallback,
+                backtracks=fast.backtracks,
+                modes_tried=fast.modes_tried,
+            )
+        qv = self.chain.check_q(q)
+        rec = self.stack.step(ArmState.compute(self.chain, qv))
         return ArmStep(
-            q_dot=raw * scale,
-            scale=scale,
-            mode=mode,
-            frozen=frozen,
-            set_values=values,
-            set_rates=rates * scale,
-            equality_error=error,
-            fallback=fallback,
+            q_dot=rec.q_dot,
+            scale=rec.scale,
+            mode=rec.mode,
+            frozen=np.array(rec.frozen, dtype=np.bool_),
+            set_values=np.array([s.value for s in rec.set_tasks]),
+            set_rates=np.array([s.rate for s in rec.set_tasks]),
+            equality_error=np.concatenate(rec.equality_errors)
+            if rec.equality_errors
+            else np.zeros(0),
+            fallback=rec.fallback,
+            backtracks=rec.backtracks,
+            modes_tried=rec.modes_tried,
         )

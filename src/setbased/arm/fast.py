@@ -1,12 +1,17 @@
 """The fast path: one arm controller step in a numba kernel, behind a small Python class.
 
 :class:`FastArmStep` takes the same task objects as the reference
-:class:`~setbased.core.stack.TaskStack` and computes the same step (to rounding), about ten
-times faster. It supports a :class:`DHChain`, one :class:`PositionFovTask` and any number of
-high-priority :class:`SphereTask`, :class:`ColumnTask`, :class:`CapsuleTask` and
-:class:`JointLimitTask` with the paper's mode order, including the stack's one-step prediction
-(``dt_s``) and its late candidates. numba is the optional extra
-``setbased[fast]``; :func:`numba_available` says whether it can be used.
+:class:`~setbased.core.stack.TaskStack` and computes the same step (to rounding; the whole-run
+agreement is tested in ``tests/arm/test_fast.py``). It supports a :class:`DHChain`, one
+:class:`PositionFovTask` as the last level and any number of high-priority
+:class:`SphereTask`, :class:`ColumnTask`, :class:`CapsuleTask` and :class:`JointLimitTask`
+(exact types), with the paper's mode order, both hold rules, velocity limits, per-task bands,
+and either the arm's exact predictor (:class:`ArmPredictor`) or the linear prediction.
+
+What it reads when: the equality task's goal (``set_target``), view direction, gain, desired
+rate and denominator offset are read live at every step, as the reference does; the obstacle
+geometry (read-only arrays), the bounds, bands and gains of the set-based tasks and the stack's
+options are read once at construction.
 """
 
 from __future__ import annotations
@@ -25,11 +30,11 @@ from setbased.arm.dh import DHChain
 from setbased.arm.kinematics import ArmState
 from setbased.arm.obstacles import CapsuleTask, ColumnTask, JointLimitTask, SphereTask
 from setbased.arm.tasks import PositionFovTask
-from setbased.core.stack import ModeOrder, TaskStack
+from setbased.core.stack import HoldRule, ModeOrder, TaskStack
 from setbased.core.tasks import SetBasedTask
 from setbased.errors import InvalidParameterError, SetbasedError
 
-__all__ = ["FastArmStep", "numba_available", "supports"]
+__all__ = ["ArmPredictor", "FastArmStep", "numba_available", "supports"]
 
 _KINDS = {SphereTask: 0, ColumnTask: 1, CapsuleTask: 2, JointLimitTask: 3}
 
@@ -37,8 +42,25 @@ _KINDS = {SphereTask: 0, ColumnTask: 1, CapsuleTask: 2, JointLimitTask: 3}
 _MAX_SET_TASKS = 62
 
 
+class ArmPredictor:
+    """The arm's one-step predictor for :class:`TaskStack`: the kinematic loop
+    ``q+ = q + dt q_dot`` evaluated by forward kinematics (exact for the kinematic plant).
+
+    Args:
+        chain: The DH chain.
+    """
+
+    def __init__(self, chain: DHChain) -> None:
+        self.chain = chain
+
+    def __call__(self, state: ArmState, q_dot: FloatArray, dt_s: float) -> ArmState:
+        """The state one period later."""
+        return ArmState.compute(self.chain, state.q + dt_s * q_dot)
+
+
 def numba_available() -> bool:
-    """True when numba can be imported (the ``setbased[fast]`` extra is installed)."""
+    """True when numba can be imported (a required dependency; False only in a broken
+    environment)."""
     return importlib.util.find_spec("numba") is not None
 
 
@@ -46,31 +68,48 @@ def _kernel() -> ModuleType:
     try:
         return importlib.import_module("setbased.arm._kernel")
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise SetbasedError("the fast arm path needs numba: pip install 'setbased[fast]'") from exc
+        raise SetbasedError("the fast arm path needs numba: pip install numba") from exc
 
 
-def supports(stack: TaskStack[ArmState]) -> str | None:
-    """None when :class:`FastArmStep` can run ``stack``, else the reason it cannot."""
+def supports(stack: TaskStack[ArmState], chain: DHChain | None = None) -> str | None:
+    """None when :class:`FastArmStep` can run ``stack`` (on ``chain``), else the reason."""
     levels = stack.levels
     if stack.mode_order is not ModeOrder.PAPER:
         return "the fast path implements only mode_order='paper'"
     eq = [t for t in levels if not isinstance(t, SetBasedTask)]
-    if len(eq) != 1 or not isinstance(eq[0], PositionFovTask) or levels[-1] is not eq[0]:
+    if len(eq) != 1 or type(eq[0]) is not PositionFovTask or levels[-1] is not eq[0]:
         return "the fast path needs one PositionFovTask as the last (lowest) level"
     for task in levels[:-1]:
         if type(task) not in _KINDS:
             return f"set-based task {task.name!r} of type {type(task).__name__} is not supported"
     if len(levels) - 1 > _MAX_SET_TASKS:
         return f"the fast path handles at most {_MAX_SET_TASKS} set-based tasks"
+    predict = stack.predict
+    if isinstance(predict, ArmPredictor):
+        if chain is not None and predict.chain is not chain:
+            return "the stack's ArmPredictor is for another chain"
+    elif predict not in (None, "linear"):
+        return "the fast path mirrors only the ArmPredictor or the linear prediction"
+    if chain is not None:
+        n = chain.n
+        for task in levels[:-1]:
+            if isinstance(task, JointLimitTask) and task.joint >= n:
+                return f"{task.name}: joint {task.joint} is out of range for {n} joints"
+            if isinstance(task, (SphereTask, ColumnTask, CapsuleTask)):
+                link = n if task.point.link == -1 else int(task.point.link)
+                if not 0 <= link <= n:
+                    return f"{task.name}: point.link {task.point.link} not in -1, 0..{n}"
     return None
 
 
 class FastArmStep:
-    """numba implementation of ``TaskStack.step(chain.state(q))`` for the arm stacks above.
+    """numba implementation of ``TaskStack.step(ArmState.compute(chain, q))`` for the arm
+    stacks above.
 
     Args:
         chain: The DH chain.
-        stack: The reference stack (its tasks and options are read once).
+        stack: The reference stack (its set-based tasks and options are read once; its
+            equality task at every step).
 
     Raises:
         InvalidParameterError: the stack is outside what the kernel implements.
@@ -78,18 +117,16 @@ class FastArmStep:
     """
 
     def __init__(self, chain: DHChain, stack: TaskStack[ArmState]) -> None:
-        reason = supports(stack)
+        reason = supports(stack, chain)
         if reason is not None:
             raise InvalidParameterError("stack", [t.name for t in stack.levels], reason)
         self._k = _kernel()
         n = chain.n
         self.n = n
-        eq = cast(PositionFovTask, stack.levels[-1])  # checked by supports()
+        self._eq_task = cast(PositionFovTask, stack.levels[-1])  # checked by supports()
         self._dh = np.ascontiguousarray(
             np.column_stack([chain.a_m, chain.alpha_rad, chain.d_m, chain.offset_rad])
         )
-        self._eq = np.concatenate([eq.goal_m, eq.view_direction, [eq.epsilon]])
-        self._gain = np.ascontiguousarray(eq.gain, dtype=np.float64)
         sets: Sequence[SetBasedTask[ArmState]] = stack.set_tasks
         self.set_names = tuple(t.name for t in sets)
         k = len(sets)
@@ -99,15 +136,10 @@ class FastArmStep:
             self._kinds[row, 0] = _KINDS[type(task)]
             self._geom[row, 10:12] = (task.lower, task.upper)
             if isinstance(task, JointLimitTask):
-                if task.joint >= n:
-                    raise InvalidParameterError(f"{task.name}.joint", task.joint, "out of range")
                 self._kinds[row, 1] = task.joint
                 continue
             task = cast(SphereTask | ColumnTask | CapsuleTask, task)  # checked by supports()
-            link = n if task.point.link == -1 else int(task.point.link)
-            if not 0 <= link <= n:
-                raise InvalidParameterError(f"{task.name}.point.link", link, f"not in 0..{n}")
-            self._kinds[row, 1] = link
+            self._kinds[row, 1] = n if task.point.link == -1 else int(task.point.link)
             self._geom[row, 0:3] = task.point.offset_m
             if isinstance(task, SphereTask):
                 self._geom[row, 3:6] = task.center_m
@@ -116,8 +148,14 @@ class FastArmStep:
                 self._geom[row, 6:9] = task.axis
             if isinstance(task, CapsuleTask):
                 self._geom[row, 9] = task.length_m
+        self._bands = np.array(stack.bands, dtype=np.float64).reshape(k)
+        self._hold_gains = np.array(stack.hold_gains, dtype=np.float64).reshape(k)
+        self._hold_track = stack.hold is HoldRule.TRACK
+        self._exact = isinstance(stack.predict, ArmPredictor) and stack.dt_s > 0.0
+        limits = stack.velocity_limits
+        self._limits = np.zeros(0) if limits is None else np.ascontiguousarray(limits)
+        self._high = np.array(stack.high_priority, dtype=np.bool_).reshape(k)
         self._damping = float(stack.damping)
-        self._band = float(stack.epsilon)
         self._dt = float(stack.dt_s)
         self.q_dot = np.zeros(n)
         self.values = np.zeros(k)
@@ -125,9 +163,21 @@ class FastArmStep:
         self.frozen: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
         self._held: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
         self.error = np.zeros(4)
+        self._stats = np.zeros(2)
         self.mode = 1
         self.fallback = False
         self.modes_tried = 0
+
+    @property
+    def scale(self) -> float:
+        """Factor applied to the selected mode's velocity at the last step (velocity
+        limits times the step guard's halvings)."""
+        return float(self._stats[0])
+
+    @property
+    def backtracks(self) -> int:
+        """Halvings made by the step guard at the last step."""
+        return int(self._stats[1])
 
     def reset(self) -> None:
         """Forget which tasks were frozen (as :meth:`TaskStack.reset`)."""
@@ -144,15 +194,24 @@ class FastArmStep:
             InvalidParameterError: q holds a NaN or an infinite value.
         """
         self._held[:] = self.frozen
+        eq = self._eq_task
         mode, fallback, tried = self._k.arm_step(
             q,
             self._dh,
-            self._eq,
-            self._gain,
+            eq.desired,
+            eq.desired_rate,
+            eq.view_direction,
+            eq.denominator_offset,
+            eq.gain,
             self._kinds,
             self._geom,
+            self._bands,
+            self._hold_gains,
+            self._hold_track,
+            self._exact,
+            self._limits,
+            self._high,
             self._damping,
-            self._band,
             self._dt,
             self._held,
             self.q_dot,
@@ -160,6 +219,7 @@ class FastArmStep:
             self.rates,
             self.frozen,
             self.error,
+            self._stats,
         )
         if mode == 0:
             raise InvalidParameterError("q", q, "must contain only finite values")
@@ -167,11 +227,6 @@ class FastArmStep:
         self.fallback = bool(fallback)
         self.modes_tried = int(tried)
         return self.mode
-
-    def saturation_scale(self, limits_rps: FloatArray) -> float:
-        """Scale factor in (0, 1] of :func:`~setbased.arm.saturation.saturate_joint_speed`
-        for the current ``q_dot`` and the limits [rad/s], shape (n,) (compiled)."""
-        return float(self._k.saturation_scale(self.q_dot, limits_rps))
 
     def step(self, q: ArrayLike) -> FloatArray:
         """Copying convenience wrapper: q_dot [rad/s], shape (n,), for joint angles ``q``."""

@@ -23,18 +23,29 @@ __all__ = ["CapsuleTask", "ColumnTask", "JointLimitTask", "ObstacleTask", "Spher
 _TINY_M = 1e-12
 
 
+def _frozen(arr: FloatArray) -> FloatArray:
+    arr.setflags(write=False)
+    return arr
+
+
 class ObstacleTask(SetBasedTask[ArmState]):
     """Common part of the obstacle tasks: watched point, safe radius, valid set [R_s, inf).
+
+    The geometry is fixed at construction (its arrays are read-only), which is what lets the
+    fast path copy it once.
 
     Args:
         name: Task label.
         radius_m: Safe radius R_s [m] (eq. (5), (26)).
         point: Point on the arm to keep away (default: end effector).
+        band_m: Tangent-cone band [m]; None uses the stack's default.
     """
 
-    def __init__(self, name: str, *, radius_m: float, point: LinkPoint | None) -> None:
+    def __init__(
+        self, name: str, *, radius_m: float, point: LinkPoint | None, band_m: float | None = None
+    ) -> None:
         radius = positive_float(f"{name}.radius_m", radius_m)
-        super().__init__(name, lower=radius, upper=math.inf)
+        super().__init__(name, lower=radius, upper=math.inf, band=band_m)
         self.radius_m = radius
         self.point = end_effector() if point is None else point
 
@@ -70,6 +81,7 @@ class SphereTask(ObstacleTask):
         radius_m: R_s [m].
         point: Watched point on the arm (default: end effector).
         name: Task label.
+        band_m: Tangent-cone band [m]; None uses the stack's default.
     """
 
     def __init__(
@@ -79,9 +91,10 @@ class SphereTask(ObstacleTask):
         radius_m: float,
         point: LinkPoint | None = None,
         name: str = "sphere",
+        band_m: float | None = None,
     ) -> None:
-        super().__init__(name, radius_m=radius_m, point=point)
-        self.center_m = finite_array(f"{name}.center_m", center_m, (3,))
+        super().__init__(name, radius_m=radius_m, point=point, band_m=band_m)
+        self.center_m = _frozen(finite_array(f"{name}.center_m", center_m, (3,)))
 
     def closest_point(self, p: FloatArray) -> FloatArray:
         """The centre p_o."""
@@ -101,6 +114,7 @@ class ColumnTask(ObstacleTask):
         radius_m: R_s [m] (eq. (26)).
         point: Watched point on the arm (default: end effector).
         name: Task label.
+        band_m: Tangent-cone band [m]; None uses the stack's default.
     """
 
     def __init__(
@@ -111,10 +125,11 @@ class ColumnTask(ObstacleTask):
         radius_m: float,
         point: LinkPoint | None = None,
         name: str = "column",
+        band_m: float | None = None,
     ) -> None:
-        super().__init__(name, radius_m=radius_m, point=point)
-        self.point_m = finite_array(f"{name}.point_m", point_m, (3,))
-        self.axis = unit_vector(f"{name}.axis", axis)
+        super().__init__(name, radius_m=radius_m, point=point, band_m=band_m)
+        self.point_m = _frozen(finite_array(f"{name}.point_m", point_m, (3,)))
+        self.axis = _frozen(unit_vector(f"{name}.axis", axis))
 
     def closest_point(self, p: FloatArray) -> FloatArray:
         """l(k_bar) with k_bar = (p - p_0) . a (eq. (10))."""
@@ -163,6 +178,7 @@ class CapsuleTask(ObstacleTask):
         radius_m: R_s [m].
         point: Watched point on the arm (default: end effector).
         name: Task label.
+        band_m: Tangent-cone band [m]; None uses the stack's default.
     """
 
     def __init__(
@@ -174,10 +190,11 @@ class CapsuleTask(ObstacleTask):
         radius_m: float,
         point: LinkPoint | None = None,
         name: str = "capsule",
+        band_m: float | None = None,
     ) -> None:
-        super().__init__(name, radius_m=radius_m, point=point)
-        self.point_m = finite_array(f"{name}.point_m", point_m, (3,))
-        self.axis = unit_vector(f"{name}.axis", axis)
+        super().__init__(name, radius_m=radius_m, point=point, band_m=band_m)
+        self.point_m = _frozen(finite_array(f"{name}.point_m", point_m, (3,)))
+        self.axis = _frozen(unit_vector(f"{name}.axis", axis))
         self.length_m = positive_float(f"{name}.length_m", length_m)
 
     def closest_point(self, p: FloatArray) -> FloatArray:
@@ -195,14 +212,23 @@ class JointLimitTask(SetBasedTask[ArmState]):
         lower_rad: Lower limit [rad].
         upper_rad: Upper limit [rad].
         name: Task label (default ``"joint-limit-<joint+1>"``).
+        band_rad: Tangent-cone band [rad]; None uses the stack's default.
     """
 
     def __init__(
-        self, joint: int, *, lower_rad: float, upper_rad: float, name: str | None = None
+        self,
+        joint: int,
+        *,
+        lower_rad: float,
+        upper_rad: float,
+        name: str | None = None,
+        band_rad: float | None = None,
     ) -> None:
         if joint < 0:
             raise InvalidParameterError("joint", joint, "must be a non-negative index")
-        super().__init__(name or f"joint-limit-{joint + 1}", lower=lower_rad, upper=upper_rad)
+        super().__init__(
+            name or f"joint-limit-{joint + 1}", lower=lower_rad, upper=upper_rad, band=band_rad
+        )
         self.joint = int(joint)
 
     def value(self, state: ArmState) -> float:

@@ -23,8 +23,8 @@ __all__ = [
     "fov_value_jacobian",
 ]
 
-#: Default epsilon added to the denominator of eq. (20) [-].
-FOV_EPSILON = 1e-6
+#: Default offset added to the denominator of eq. (20) (the paper's small epsilon) [-].
+FOV_DENOMINATOR_OFFSET = 1e-6
 
 
 class PositionTask(EqualityTask[ArmState]):
@@ -48,6 +48,15 @@ class PositionTask(EqualityTask[ArmState]):
         super().__init__(name, desired=finite_array(f"{name}.goal_m", goal_m, (3,)), gain=gain)
         self.point = end_effector() if point is None else point
 
+    @property
+    def goal_m(self) -> FloatArray:
+        """The desired position [m], shape (3,) (a view of ``desired``)."""
+        return self.desired
+
+    def set_target(self, goal_m: ArrayLike) -> None:
+        """Move the goal [m], shape (3,), at run time (as mink's ``set_target``)."""
+        self.desired = finite_array(f"{self.name}.goal_m", goal_m, (3,))
+
     def value(self, state: ArmState) -> FloatArray:
         """p [m], shape (3,)."""
         return state.point_position(self.point)
@@ -58,19 +67,20 @@ class PositionTask(EqualityTask[ArmState]):
 
 
 def fov_value_jacobian(
-    state: ArmState, view_direction: FloatArray, epsilon: float
+    state: ArmState, view_direction: FloatArray, denominator_offset: float
 ) -> tuple[float, FloatArray]:
     """sigma_FOV = |nu_des - nu| (eq. (19)) and its Jacobian (eq. (20)).
 
-    J_FOV = -(nu_des - nu)^T J_FOV,3DOF / (sigma_FOV + epsilon): the paper adds a small
-    epsilon to the denominator because eq. (20) is undefined at sigma_FOV = 0.
+    J_FOV = -(nu_des - nu)^T J_FOV,3DOF / (sigma_FOV + offset): the paper adds a small
+    epsilon (here ``denominator_offset``, not to be confused with a tangent-cone band) to the
+    denominator because eq. (20) is undefined at sigma_FOV = 0.
 
     Returns:
         (sigma_FOV [-], J_FOV of shape (n,)).
     """
     diff = view_direction - state.ee_axis
     sigma = float(np.sqrt(diff @ diff))
-    jac: FloatArray = -(diff @ state.axis_jacobian()) / (sigma + epsilon)
+    jac: FloatArray = -(diff @ state.axis_jacobian()) / (sigma + denominator_offset)
     return sigma, jac
 
 
@@ -80,7 +90,7 @@ class FovTask(EqualityTask[ArmState]):
     Args:
         view_direction: nu_des (normalised), shape (3,).
         gain: Lambda [1/s] (scalar).
-        epsilon: Added to the denominator of eq. (20).
+        denominator_offset: Added to the denominator of eq. (20) (the paper's epsilon).
         name: Task label.
     """
 
@@ -89,20 +99,23 @@ class FovTask(EqualityTask[ArmState]):
         view_direction: ArrayLike,
         *,
         gain: float | FloatArray,
-        epsilon: float = FOV_EPSILON,
+        denominator_offset: float = FOV_DENOMINATOR_OFFSET,
         name: str = "fov",
     ) -> None:
         super().__init__(name, desired=np.zeros(1), gain=gain)
         self.view_direction = unit_vector(f"{name}.view_direction", view_direction)
-        self.epsilon = positive_float(f"{name}.epsilon", epsilon)
+        self.denominator_offset = positive_float(
+            f"{name}.denominator_offset", denominator_offset
+        )
 
     def value(self, state: ArmState) -> FloatArray:
         """sigma_FOV, shape (1,)."""
-        return np.array([fov_value_jacobian(state, self.view_direction, self.epsilon)[0]])
+        sigma, _ = fov_value_jacobian(state, self.view_direction, self.denominator_offset)
+        return np.array([sigma])
 
     def jacobian(self, state: ArmState) -> FloatArray:
         """J_FOV, shape (1, n)."""
-        return fov_value_jacobian(state, self.view_direction, self.epsilon)[1][None, :]
+        return fov_value_jacobian(state, self.view_direction, self.denominator_offset)[1][None, :]
 
 
 class FovAxisTask(EqualityTask[ArmState]):
@@ -144,7 +157,7 @@ class PositionFovTask(EqualityTask[ArmState]):
         goal_m: Desired end-effector position [m], shape (3,).
         view_direction: nu_des, shape (3,) (eq. (22)).
         gain: Lambda_1 [1/s] (scalar, (4,) or (4, 4); eq. (23)).
-        epsilon: Denominator epsilon of eq. (20).
+        denominator_offset: Added to the denominator of eq. (20) (the paper's epsilon).
         name: Task label.
     """
 
@@ -154,23 +167,39 @@ class PositionFovTask(EqualityTask[ArmState]):
         view_direction: ArrayLike,
         *,
         gain: float | FloatArray,
-        epsilon: float = FOV_EPSILON,
+        denominator_offset: float = FOV_DENOMINATOR_OFFSET,
         name: str = "position+fov",
     ) -> None:
         goal = finite_array(f"{name}.goal_m", goal_m, (3,))
         super().__init__(name, desired=np.concatenate([goal, [0.0]]), gain=gain)
-        self.goal_m = goal
         self.view_direction = unit_vector(f"{name}.view_direction", view_direction)
-        self.epsilon = positive_float(f"{name}.epsilon", epsilon)
+        self.denominator_offset = positive_float(
+            f"{name}.denominator_offset", denominator_offset
+        )
+
+    @property
+    def goal_m(self) -> FloatArray:
+        """The desired end-effector position [m], shape (3,) (a view of ``desired``)."""
+        return self.desired[:3]
+
+    def set_target(self, goal_m: ArrayLike) -> None:
+        """Move the goal [m], shape (3,), at run time (as mink's ``set_target``); every
+        backend reads it at the next step."""
+        goal = finite_array(f"{self.name}.goal_m", goal_m, (3,))
+        self.desired = np.concatenate([goal, [0.0]])
+
+    def set_view_direction(self, view_direction: ArrayLike) -> None:
+        """Change nu_des, shape (3,) (normalised here), at run time."""
+        self.view_direction = unit_vector(f"{self.name}.view_direction", view_direction)
 
     def value(self, state: ArmState) -> FloatArray:
         """[p; sigma_FOV], shape (4,)."""
-        sigma, _ = fov_value_jacobian(state, self.view_direction, self.epsilon)
+        sigma, _ = fov_value_jacobian(state, self.view_direction, self.denominator_offset)
         return np.concatenate([state.ee_position, [sigma]])
 
     def jacobian(self, state: ArmState) -> FloatArray:
         """[J_pos; J_FOV], shape (4, n)."""
-        _, jac = fov_value_jacobian(state, self.view_direction, self.epsilon)
+        _, jac = fov_value_jacobian(state, self.view_direction, self.denominator_offset)
         return np.vstack([state.ee_jacobian[:3], jac[None, :]])
 
 

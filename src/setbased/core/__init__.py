@@ -3,6 +3,7 @@
 from setbased.core.priority import PriorityLevel, damped_pinv, nullspace_projector, solve_priority
 from setbased.core.stack import (
     EvaluatedStack,
+    HoldRule,
     ModeOrder,
     SetTaskStatus,
     StackStep,
@@ -24,6 +25,7 @@ from setbased.core.tasks import EqualityTask, SetBasedTask
 __all__ = [
     "EqualityTask",
     "EvaluatedStack",
+    "HoldRule",
     "ModeOrder",
     "PriorityLevel",
     "SetBasedTask",

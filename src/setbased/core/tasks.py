@@ -59,6 +59,14 @@ class EqualityTask(ABC, Generic[S]):
         """Task dimension m."""
         return int(self.desired.shape[0])
 
+    def set_desired(self, desired: FloatArray) -> None:
+        """Change sigma_des at run time (read by every backend at the next step)."""
+        self.desired = finite_array(f"{self.name}.desired", desired, (self.dim,))
+
+    def set_desired_rate(self, desired_rate: FloatArray) -> None:
+        """Change sigma_dot_des at run time (the feed-forward of eq. (3))."""
+        self.desired_rate = finite_array(f"{self.name}.desired_rate", desired_rate, (self.dim,))
+
     @abstractmethod
     def value(self, state: S) -> FloatArray:
         """Task value sigma, shape (m,)."""
@@ -81,9 +89,23 @@ class SetBasedTask(ABC, Generic[S]):
         name: Label used in records and plots.
         lower: sigma_min (may be ``-inf``).
         upper: sigma_max (may be ``+inf``).
+        band: Tangent-cone band of this task, in the task's own unit (metres for a
+            distance, radians for a joint angle); ``None`` uses the stack's default ``band``.
+            The set must be wider than twice the band.
+        hold_gain_per_s: Gain [1/s] with which the task, while frozen, tracks the value it was
+            frozen at (extension, see :class:`~setbased.core.stack.HoldRule`); ``None`` uses
+            the stack's default. At most ``1 / dt_s`` when the stack knows its period.
     """
 
-    def __init__(self, name: str, *, lower: float, upper: float) -> None:
+    def __init__(
+        self,
+        name: str,
+        *,
+        lower: float,
+        upper: float,
+        band: float | None = None,
+        hold_gain_per_s: float | None = None,
+    ) -> None:
         self.name = name
         lo = float(lower)
         hi = float(upper)
@@ -95,6 +117,20 @@ class SetBasedTask(ABC, Generic[S]):
             raise InvalidParameterError(f"{name}.upper", upper, f"must exceed lower = {lo}")
         self.lower = lo
         self.upper = hi
+        self.band: float | None = None
+        if band is not None:
+            b = finite_float(f"{name}.band", band)
+            if b < 0.0:
+                raise InvalidParameterError(f"{name}.band", band, "must be >= 0")
+            self.band = b
+        self.hold_gain_per_s: float | None = None
+        if hold_gain_per_s is not None:
+            g = finite_float(f"{name}.hold_gain_per_s", hold_gain_per_s)
+            if g <= 0.0:
+                raise InvalidParameterError(
+                    f"{name}.hold_gain_per_s", hold_gain_per_s, "must be > 0"
+                )
+            self.hold_gain_per_s = g
 
     @abstractmethod
     def value(self, state: S) -> float:

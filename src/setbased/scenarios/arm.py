@@ -99,7 +99,7 @@ class TaskConfig(StrictModel):
     view_direction: Vec3 = [1.0, 0.0, 0.0]
     gain_per_s: PositiveFloat = 0.4
     fov: Literal["norm", "axis"] = "norm"
-    fov_epsilon: PositiveFloat = 1e-6
+    fov_denominator_offset: PositiveFloat = 1e-6
     position_tolerance_m: PositiveFloat = 1e-3
     fov_tolerance: PositiveFloat = 1e-2
 
@@ -186,17 +186,21 @@ class JointLimitsConfig(StrictModel):
 
 
 class ControllerConfig(StrictModel):
-    """Solver options: damping mu, tangent-cone band epsilon, mode order, backend.
+    """Solver options: damping mu, tangent-cone bands, mode order, hold rule, backend.
 
-    ``backend``: ``"reference"`` (the core TaskStack, numpy), ``"fast"`` (the numba kernel;
-    needs ``setbased[fast]``) or ``"auto"`` (fast when numba is installed and the stack is one
-    the kernel implements). Both give the same numbers to rounding (tested).
+    ``band_m`` is the band of the obstacle tasks [m], ``band_rad`` that of the joint limits
+    [rad]. ``hold``: ``"track"`` (extension: a frozen task tracks its band edge and the drift
+    of each step is cancelled) or ``"paper"`` (zero rate, eq. (4)). ``backend``: ``"auto"``
+    (the numba kernel whenever it implements the stack), ``"reference"`` (the core TaskStack,
+    numpy) or ``"fast"`` (the kernel, or an error). Both give the same numbers to rounding.
     """
 
     damping: Annotated[float, Field(ge=0.0)] = 1e-2
-    band: Annotated[float, Field(ge=0.0)] = 5e-3
+    band_m: Annotated[float, Field(ge=0.0)] = 5e-3
+    band_rad: Annotated[float, Field(ge=0.0)] = 5e-3
     mode_order: Literal["paper", "min-norm"] = "paper"
-    backend: Literal["reference", "fast", "auto"] = "reference"
+    hold: Literal["track", "paper"] = "track"
+    backend: Literal["reference", "fast", "auto"] = "auto"
 
 
 class ArmScenario(StrictModel):
@@ -210,8 +214,10 @@ class ArmScenario(StrictModel):
     robot: RobotConfig
     task: TaskConfig
     obstacles: list[Obstacle] = []
-    # controller is validated before joint_limits, whose check reads the band.
-    controller: ControllerConfig = ControllerConfig()
+    # controller is validated before joint_limits, whose check reads the band. A string
+    # selects the controller by name ("setbased" or the baseline "mink"); a table gives the
+    # set-based controller's solver options.
+    controller: ControllerConfig | Literal["setbased", "mink"] = ControllerConfig()
     joint_limits: JointLimitsConfig | None = None
 
     @field_validator("rate_hz")
@@ -243,12 +249,14 @@ class ArmScenario(StrictModel):
         controller = info.data.get("controller")
         if value is None or controller is None:
             return value
-        band = controller.band
+        if isinstance(controller, str):
+            controller = ControllerConfig()
+        band = controller.band_rad
         for joint, lo, hi in zip(value.joints, value.lower_deg, value.upper_deg):
             if math.radians(hi - lo) <= 2.0 * band:  # TaskStack's rule: the shrunk set is empty
                 raise ValueError(
                     f"joint {joint}'s set [{lo}, {hi}] deg must be wider than twice "
-                    f"controller.band = {band} rad ({math.degrees(2.0 * band):.3g} deg)"
+                    f"controller.band_rad = {band} rad ({math.degrees(2.0 * band):.3g} deg)"
                 )
         return value
 
@@ -263,6 +271,17 @@ class ArmScenario(StrictModel):
                 if j > n:
                     raise ValueError(f"joint_limits.joints: joint {j} > number of joints {n}")
         return self
+
+    @property
+    def solver(self) -> ControllerConfig:
+        """The set-based controller's options (the defaults when ``controller`` is a name)."""
+        ctl = self.controller
+        return ctl if isinstance(ctl, ControllerConfig) else ControllerConfig()
+
+    @property
+    def controller_name(self) -> str:
+        """``"setbased"`` or the baseline's name."""
+        return self.controller if isinstance(self.controller, str) else "setbased"
 
     @property
     def dt_s(self) -> float:

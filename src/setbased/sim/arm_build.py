@@ -1,9 +1,10 @@
 """Turn a validated :class:`ArmScenario` into the arm's chain, tasks and controller.
 
 Degrees are converted to radians here (fields ending in ``_deg``), the only place they occur.
-Stack order: obstacle tasks (in file order), then joint-limit tasks, all high priority, then
-the position + field-of-view equality task, stacked as one level (Section 4.2). The stack's
-one-step prediction uses the scenario's control period ``1 / rate_hz``.
+Stack order: obstacle tasks (in file order, band ``controller.band_m``), then joint-limit tasks
+(band ``controller.band_rad``), all high priority, then the position + field-of-view equality
+task, stacked as one level (Section 4.2). The stack's one-step prediction uses the scenario's
+control period ``1 / rate_hz``.
 """
 
 from __future__ import annotations
@@ -43,14 +44,21 @@ def build_chain(scenario: ArmScenario) -> DHChain:
 
 
 def _obstacle(
-    spec: SphereObstacle | ColumnObstacle | CapsuleObstacle,
+    spec: SphereObstacle | ColumnObstacle | CapsuleObstacle, band_m: float
 ) -> SetBasedTask[ArmState]:
     point = LinkPoint(spec.link, (spec.offset_m[0], spec.offset_m[1], spec.offset_m[2]))
     if isinstance(spec, SphereObstacle):
-        return SphereTask(spec.center_m, radius_m=spec.radius_m, point=point, name=spec.name)
+        return SphereTask(
+            spec.center_m, radius_m=spec.radius_m, point=point, name=spec.name, band_m=band_m
+        )
     if isinstance(spec, ColumnObstacle):
         return ColumnTask(
-            spec.point_m, spec.axis, radius_m=spec.radius_m, point=point, name=spec.name
+            spec.point_m,
+            spec.axis,
+            radius_m=spec.radius_m,
+            point=point,
+            name=spec.name,
+            band_m=band_m,
         )
     return CapsuleTask(
         spec.point_m,
@@ -59,6 +67,7 @@ def _obstacle(
         radius_m=spec.radius_m,
         point=point,
         name=spec.name,
+        band_m=band_m,
     )
 
 
@@ -66,28 +75,37 @@ def build_tasks(
     scenario: ArmScenario,
 ) -> list[EqualityTask[ArmState] | SetBasedTask[ArmState]]:
     """The task stack of the scenario, highest priority first."""
+    solver = scenario.solver
     levels: list[EqualityTask[ArmState] | SetBasedTask[ArmState]] = [
-        _obstacle(o) for o in scenario.obstacles
+        _obstacle(o, solver.band_m) for o in scenario.obstacles
     ]
     limits = scenario.joint_limits
     if limits is not None:
-        band = scenario.controller.band
+        band = solver.band_rad
         for i, (joint, lo, hi) in enumerate(zip(limits.joints, limits.lower_deg, limits.upper_deg)):
             if math.radians(hi - lo) <= 2.0 * band:  # the core's rule, named by scenario field
                 raise ScenarioError(
                     scenario.name,
                     f"joint_limits.upper_deg.{i}",
                     f"joint {joint}'s set [{lo}, {hi}] deg must be wider than twice "
-                    f"controller.band = {band} rad ({math.degrees(2.0 * band):.3g} deg)",
+                    f"controller.band_rad = {band} rad ({math.degrees(2.0 * band):.3g} deg)",
                 )
             levels.append(
-                JointLimitTask(joint - 1, lower_rad=math.radians(lo), upper_rad=math.radians(hi))
+                JointLimitTask(
+                    joint - 1,
+                    lower_rad=math.radians(lo),
+                    upper_rad=math.radians(hi),
+                    band_rad=band,
+                )
             )
     task = scenario.task
     if task.fov == "norm":
         levels.append(
             PositionFovTask(
-                task.goal_m, task.view_direction, gain=task.gain_per_s, epsilon=task.fov_epsilon
+                task.goal_m,
+                task.view_direction,
+                gain=task.gain_per_s,
+                denominator_offset=task.fov_denominator_offset,
             )
         )
     else:
@@ -112,26 +130,28 @@ def speed_limits(scenario: ArmScenario, n: int) -> list[float] | None:
     return [DEFAULT_SPEED_LIMIT_RPS] * n
 
 
-def build_controller(scenario: ArmScenario, *, backend: Backend = "reference") -> ArmController:
-    """The scenario's :class:`ArmController`.
+def build_controller(scenario: ArmScenario, *, backend: Backend | None = None) -> ArmController:
+    """The scenario's set-based :class:`ArmController` (``backend`` None: the scenario's
+    ``controller.backend``, ``"auto"`` by default).
 
     Raises:
-        ScenarioError: a set-based task's set is not wider than twice ``controller.band``
-            (or another option the controller refuses), naming the scenario field.
+        ScenarioError: a set-based task's set is not wider than twice its band (or another
+            option the controller refuses), naming the scenario field.
     """
     chain = build_chain(scenario)
-    ctl = scenario.controller
+    ctl = scenario.solver
     levels = build_tasks(scenario)
     try:
         return ArmController(
             chain,
             levels,
             damping=ctl.damping,
-            band=ctl.band,
+            band=ctl.band_m,
             dt_s=scenario.dt_s,
             mode_order=ctl.mode_order,
+            hold=ctl.hold,
             speed_limits_rps=speed_limits(scenario, chain.n),
-            backend=backend,
+            backend=ctl.backend if backend is None else backend,
         )
     except InvalidParameterError as exc:
         raise ScenarioError(scenario.name, "controller", str(exc)) from None
