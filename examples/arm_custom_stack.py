@@ -41,7 +41,7 @@ def main() -> None:
     closest = np.inf
     modes = set()
     for _ in range(int(12.0 / dt_s)):
-        step = controller.step(q)
+        step = controller.compute(q)
         q = q + step.q_dot * dt_s  # q = q_des, as in the paper
         modes.add(step.mode)
         state = ArmState.compute(robot, q)

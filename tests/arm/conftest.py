@@ -28,7 +28,7 @@ def rng() -> np.random.Generator:
 @pytest.fixture(scope="session")
 def column_run() -> ArmResult:
     """One reference-path run of ur5-column (shared by the metric and figure tests)."""
-    return simulate(load_scenario("ur5-column"))
+    return simulate(load_scenario("ur5-column"), backend="reference")
 
 
 def numeric_jacobian(

@@ -15,6 +15,7 @@ EXPECTED = {
     "UR5_JOINT_SPEED_LIMITS_RPS",
     "UR5_PRESETS",
     "ArmController",
+    "ArmPredictor",
     "ArmState",
     "ArmStep",
     "Backend",

@@ -87,7 +87,7 @@ def test_fast_step_matches_reference_at_random_states(
         tasks.append(JointLimitTask(1, lower_rad=q[1] - 0.001, upper_rad=q[1] + 1.0))
         gain = rng.uniform(0.4, 20.0) if dt_s > 0.0 else 0.4
         eq = PositionFovTask(rng.uniform(-0.5, 0.5, 3), rng.normal(size=3), gain=gain)
-        stack = TaskStack([*tasks, eq], 6, damping=0.01, epsilon=0.005, dt_s=dt_s)
+        stack = TaskStack([*tasks, eq], 6, damping=0.01, band=0.005, dt_s=dt_s)
         ref = stack.step(state)
         fast = FastArmStep(robot, stack)
         fast.step_inplace(q)
@@ -113,7 +113,7 @@ def test_fast_path_reads_the_prediction_period(robot: DHChain) -> None:
     eq = PositionFovTask([0.55, 0.40, 0.30], [1, 0, 0], gain=10.0)
     modes = []
     for dt_s in (None, 1.0 / 125.0):
-        stack = TaskStack([column, eq], 6, damping=0.01, epsilon=0.005, dt_s=dt_s)
+        stack = TaskStack([column, eq], 6, damping=0.01, band=0.005, dt_s=dt_s)
         fast = FastArmStep(robot, stack)
         fast.step_inplace(q)
         ref = stack.step(ArmState.compute(robot, q))
@@ -157,4 +157,4 @@ def test_fast_controller_rejects_bad_joint_angles() -> None:
     controller = build_controller(load_scenario("ur5-column"), backend="fast")
     for bad in ([0.0, float("nan"), 0, 0, 0, 0], [0.0] * 5, ["a"] * 6):
         with pytest.raises(InvalidParameterError, match=r"^q:"):
-            controller.step(bad)
+            controller.compute(bad)

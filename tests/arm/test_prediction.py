@@ -66,7 +66,7 @@ def test_column_is_not_released_while_heading_in_at_3_456_s(column_run: ArmResul
     assert column_run.mode[i - 1 : i + 2].tolist() == [2, 2, 2]
     assert all(abs(t - 3.456) > 0.05 for t in _single_step_releases(column_run))
     # Every release leaves the next free step outside the band (the core's rule).
-    lo, band, dt = 0.10, column_run.scenario.controller.band, column_run.scenario.dt_s
+    lo, band, dt = 0.10, column_run.scenario.solver.band_m, column_run.scenario.dt_s
     released = np.flatnonzero(column_run.frozen[:-1, 0] & ~column_run.frozen[1:, 0]) + 1
     for j in released:
         sigma, rate = column_run.set_values[j, 0], column_run.set_rates[j, 0]
@@ -92,7 +92,7 @@ def test_high_gain_column_keeps_the_safe_set() -> None:
 @pytest.mark.parametrize("name", ["ur5-sphere", "ur5-multi"])
 def test_other_builtins_keep_the_band(name: str) -> None:
     m = compute_metrics(simulate(load_scenario(name), backend="auto"))
-    assert m["min_clearance_m"] >= load_scenario(name).controller.band - 1e-4
+    assert m["min_clearance_m"] >= load_scenario(name).solver.band_m - 1e-4
     assert m["safe_set_violations"] == 0
     assert m["converged"] is True
 
@@ -109,7 +109,7 @@ def test_lag_does_not_feed_back_into_the_controller() -> None:
     result = simulate(lagged, backend="auto")
     assert np.max(np.abs(result.q - result.q_des)) > 1e-3
     m = compute_metrics(result)
-    assert m["min_reference_clearance_m"] >= base.controller.band - 1e-4
+    assert m["min_reference_clearance_m"] >= base.solver.band_m - 1e-4
     assert 0.0 < m["min_clearance_m"] < m["min_reference_clearance_m"]  # measured on q
     np.testing.assert_allclose(
         result.clearance_m[:, 0], result.measured_set_values[:, 0] - 0.10, atol=1e-15
@@ -130,7 +130,7 @@ def test_set_narrower_than_twice_the_band_names_the_field() -> None:
     data["joint_limits"] = {"joints": [4], "lower_deg": [35.5], "upper_deg": [35.7]}
     err = _error(data)
     assert err.field == "joint_limits"
-    assert "controller.band" in err.problem
+    assert "controller.band_rad" in err.problem
     # A model built past the schema (model_copy) is caught by the build, field named too.
     limits = parse_scenario(
         {**data, "joint_limits": {"joints": [4], "lower_deg": [0.0], "upper_deg": [90.0]}}
@@ -262,7 +262,7 @@ def test_recorded_rates_are_of_the_saturated_velocity(robot: DHChain, backend: B
         dt_s=0.008,
         backend=backend,
     )
-    out = controller.step(Q0)
+    out = controller.compute(Q0)
     assert out.scale < 0.5
     assert np.max(np.abs(out.q_dot)) == pytest.approx(0.05)
     np.testing.assert_allclose(out.set_rates, [out.q_dot[0]], atol=1e-12)

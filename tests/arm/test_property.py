@@ -79,7 +79,7 @@ def test_high_priority_set_task_stays_valid(
     lowest = np.inf
     frozen_steps = 0
     for _ in range(STEPS):
-        step = controller.step(q)
+        step = controller.compute(q)
         frozen_steps += int(step.frozen[0])
         q = q + step.q_dot * DT_S
         lowest = min(lowest, obstacle.value(ArmState.compute(ROBOT, q)))

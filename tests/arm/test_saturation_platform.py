@@ -55,6 +55,6 @@ def test_long_lag_needs_a_larger_mode_change_band() -> None:
     assert np.max(np.abs(tight.q - tight.q_des)) > 1e-3
     assert np.min(tight.reference_clearance_m) > 0.0
     assert np.min(tight.clearance_m) < 0.0
-    wide = lagged.controller.model_copy(update={"band": 0.015})
+    wide = lagged.controller.model_copy(update={"band_m": 0.015})
     safe = simulate(lagged.model_copy(update={"controller": wide}), backend="auto")
     assert np.min(safe.clearance_m) > 0.0

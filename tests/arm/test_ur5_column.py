@@ -37,14 +37,28 @@ def test_metrics_match_figs_5_and_6(column_run: ArmResult) -> None:
 def test_distance_held_at_radius_while_frozen(column_run: ArmResult) -> None:
     frozen = column_run.frozen[:, 0]
     dist = column_run.set_values[frozen, 0]
-    band = column_run.scenario.controller.band
+    band = column_run.scenario.solver.band_m
     # The prediction freezes the task up to one step's travel (|sigma_dot| dt, under 3 mm
     # here) before it reaches the band.
     step_m = np.max(np.abs(column_run.set_rates[:, 0])) * column_run.scenario.dt_s
     assert step_m < 3e-3
     assert np.all(dist >= 0.10 - 1e-3)
     assert np.all(dist <= 0.10 + band + step_m + 1e-4)  # circling on the boundary
-    assert np.all(np.abs(column_run.set_rates[frozen, 0]) < 1e-9)  # eq. (4): zero rate
+    # HoldRule.TRACK: a frozen task closes on its band edge R + band (never faster than the
+    # hold gain 10/s times the gap), so its rate is <= 0 above the edge and it never passes it.
+    rates = column_run.set_rates[frozen, 0]
+    assert np.all(rates <= 1e-9)
+    assert np.all(dist >= 0.10 + band - 1e-9)
+
+
+def test_paper_hold_rule_gives_zero_rate_while_frozen() -> None:
+    """hold = "paper" keeps eq. (4): a frozen task enters with a zero rate."""
+    base = load_scenario("ur5-column")
+    solver = base.solver.model_copy(update={"hold": "paper", "backend": "reference"})
+    run = simulate(base.model_copy(update={"duration_s": 6.0, "controller": solver}))
+    frozen = run.frozen[:, 0]
+    assert frozen.sum() > 100
+    assert np.all(np.abs(run.set_rates[frozen, 0]) < 1e-9)
 
 
 def test_end_effector_reaches_goal_pointing_along_x(column_run: ArmResult) -> None:
@@ -53,7 +67,7 @@ def test_end_effector_reaches_goal_pointing_along_x(column_run: ArmResult) -> No
 
 
 def test_deterministic_identical_arrays(column_run: ArmResult) -> None:
-    again = simulate(load_scenario("ur5-column"))
+    again = simulate(load_scenario("ur5-column"), backend="reference")
     for key in ("q", "q_dot", "set_values", "equality_error", "mode", "frozen"):
         np.testing.assert_array_equal(getattr(again, key), getattr(column_run, key))
 

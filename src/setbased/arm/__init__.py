@@ -10,12 +10,12 @@ Build your own stack in a few lines::
         [ColumnTask([0.52, 0.0, 0.15], [0, 0, -1], radius_m=0.10),
          PositionFovTask([0.55, 0.40, 0.30], [1, 0, 0], gain=0.4)],
     )
-    q_dot = controller.step(q).q_dot
+    q_dot = controller.compute(q).q_dot
 """
 
 from setbased.arm.controller import ArmController, ArmStep, Backend
 from setbased.arm.dh import DHChain, dh_transform
-from setbased.arm.fast import FastArmStep, numba_available
+from setbased.arm.fast import ArmPredictor, FastArmStep, numba_available
 from setbased.arm.kinematics import ArmState, LinkPoint, end_effector
 from setbased.arm.obstacles import CapsuleTask, ColumnTask, JointLimitTask, ObstacleTask, SphereTask
 from setbased.arm.saturation import Saturated, saturate_joint_speed
@@ -32,6 +32,7 @@ __all__ = [
     "UR5_JOINT_SPEED_LIMITS_RPS",
     "UR5_PRESETS",
     "ArmController",
+    "ArmPredictor",
     "ArmState",
     "ArmStep",
     "Backend",

@@ -485,8 +485,20 @@ def arm_step(
                     mask |= 1 << cand[idx[j]]
                 _solve(u, set_jac, out_frozen, refs, damping, mask_scr, tmp, tmp2, raw)
                 scale = _apply(
-                    raw, limits, q, dt, exact, dh, kinds, geom, frames2, jp2, row2, q_next,
-                    out_qdot, nxt,
+                    raw,
+                    limits,
+                    q,
+                    dt,
+                    exact,
+                    dh,
+                    kinds,
+                    geom,
+                    frames2,
+                    jp2,
+                    row2,
+                    q_next,
+                    out_qdot,
+                    nxt,
                 )
                 seen = False
                 for s in range(n_solved):
@@ -570,8 +582,20 @@ def arm_step(
                     total[k] = refs[k] + offsets[k]
                 _solve(u, set_jac, out_frozen, total, damping, mask_scr, tmp, tmp2, raw)
                 scale = _apply(
-                    raw, limits, q, dt, exact, dh, kinds, geom, frames2, jp2, row2, q_next,
-                    out_qdot, nxt,
+                    raw,
+                    limits,
+                    q,
+                    dt,
+                    exact,
+                    dh,
+                    kinds,
+                    geom,
+                    frames2,
+                    jp2,
+                    row2,
+                    q_next,
+                    out_qdot,
+                    nxt,
                 )
         # core.stack._guard: halve while a high-priority task inside its set would leave it
         while True:

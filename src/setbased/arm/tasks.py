@@ -104,9 +104,7 @@ class FovTask(EqualityTask[ArmState]):
     ) -> None:
         super().__init__(name, desired=np.zeros(1), gain=gain)
         self.view_direction = unit_vector(f"{name}.view_direction", view_direction)
-        self.denominator_offset = positive_float(
-            f"{name}.denominator_offset", denominator_offset
-        )
+        self.denominator_offset = positive_float(f"{name}.denominator_offset", denominator_offset)
 
     def value(self, state: ArmState) -> FloatArray:
         """sigma_FOV, shape (1,)."""
@@ -173,9 +171,7 @@ class PositionFovTask(EqualityTask[ArmState]):
         goal = finite_array(f"{name}.goal_m", goal_m, (3,))
         super().__init__(name, desired=np.concatenate([goal, [0.0]]), gain=gain)
         self.view_direction = unit_vector(f"{name}.view_direction", view_direction)
-        self.denominator_offset = positive_float(
-            f"{name}.denominator_offset", denominator_offset
-        )
+        self.denominator_offset = positive_float(f"{name}.denominator_offset", denominator_offset)
 
     @property
     def goal_m(self) -> FloatArray:

@@ -21,6 +21,7 @@ import numpy as np
 from setbased.arm.fast import FastArmStep, numba_available
 from setbased.arm.kinematics import ArmState
 from setbased.bench.timing import measure
+from setbased.contract import ArmObservation
 from setbased.errors import InvalidParameterError
 from setbased.scenarios import load_scenario
 from setbased.sim.arm import simulate
@@ -86,7 +87,7 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         wrapped = build_controller(scenario, backend="fast")
 
         def controller_step(k: int) -> object:
-            return wrapped.step(configs[k % count])
+            return wrapped.step(ArmObservation(t_s=0.0, q_rad=configs[k % count]))
 
         public = measure(controller_step, steps=n_steps, warmup=500)
         out.update(
@@ -101,7 +102,7 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         wrapped = controller
 
         def controller_step(k: int) -> object:
-            return wrapped.step(configs[k % count])
+            return wrapped.step(ArmObservation(t_s=0.0, q_rad=configs[k % count]))
 
         public = measure(controller_step, steps=ref_steps, warmup=20)
         out.update(controller_backend="reference")
