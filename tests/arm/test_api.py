@@ -67,3 +67,17 @@ def test_bench_reports_figures() -> None:
         assert key in out
     assert out["median_us"] > 0.0
     assert out["controller_median_us"] > 0.0
+
+
+def test_controller_loop_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
+    """The controller in a user's own loop (no simulator), with a goal moved every step."""
+    example = Path(__file__).parents[2] / "examples" / "arm_controller_loop.py"
+    runpy.run_path(str(example), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "backend=fast" in out
+    frozen = int(out.split("frozen steps=")[1].split()[0])
+    assert frozen > 50  # the column was engaged
+    clearance_mm = float(out.split("min clearance=")[1].split()[0])
+    assert clearance_mm >= 5.0 - 1e-6  # never inside the band's edge, never in the column
+    tracking_mm = float(out.split("tracking error=")[1].split()[0])
+    assert tracking_mm < 1.0  # following the moving goal (feed-forward)

@@ -36,7 +36,8 @@ Q0 = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
 
 def _replay(fast: ArmController, ref: ArmController, qs: np.ndarray) -> int:
     """Feed both controllers the same joint angles; return the number of frozen steps."""
-    assert fast.backend == "fast" and ref.backend == "reference"
+    assert fast.backend == "fast"
+    assert ref.backend == "reference"
     frozen = 0
     for q in qs:
         a, b = fast.compute(q), ref.compute(q)
@@ -112,7 +113,7 @@ def test_near_singularity_same_decisions(damping: float) -> None:
     (fast, ref), _ = _controllers(np.array([1.3, 0.5, 0.3]), damping=damping, gain=3.0)
     q, qs = Q0.copy(), []
     for k in range(500):
-        cmd, rec = ref.step(ArmObservation(t_s=k * 0.008, q_rad=q))
+        cmd, _ = ref.step(ArmObservation(t_s=k * 0.008, q_rad=q))
         qs.append(q)
         q = q + 0.008 * cmd.q_dot_radps
     ref.reset()

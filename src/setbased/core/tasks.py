@@ -13,6 +13,7 @@ from abc import ABC, abstractmethod
 from typing import Generic, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from setbased._validation import FloatArray, finite_array, finite_float
 from setbased.errors import InvalidParameterError
@@ -59,11 +60,11 @@ class EqualityTask(ABC, Generic[S]):
         """Task dimension m."""
         return int(self.desired.shape[0])
 
-    def set_desired(self, desired: FloatArray) -> None:
+    def set_desired(self, desired: ArrayLike) -> None:
         """Change sigma_des at run time (read by every backend at the next step)."""
         self.desired = finite_array(f"{self.name}.desired", desired, (self.dim,))
 
-    def set_desired_rate(self, desired_rate: FloatArray) -> None:
+    def set_desired_rate(self, desired_rate: ArrayLike) -> None:
         """Change sigma_dot_des at run time (the feed-forward of eq. (3))."""
         self.desired_rate = finite_array(f"{self.name}.desired_rate", desired_rate, (self.dim,))
 

@@ -13,7 +13,13 @@ from setbased.plotting.style import MODE_COLORS, new_figure, save_figure, write_
 from setbased.scenarios.arm import CapsuleObstacle, ColumnObstacle, SphereObstacle
 from setbased.sim.arm import ArmResult
 
-__all__ = ["write_figures"]
+__all__ = [
+    "plot_equality_error",
+    "plot_modes",
+    "plot_set_task",
+    "plot_top_view",
+    "write_figures",
+]
 
 #: Number of frames of the GIF.
 GIF_FRAMES = 60
@@ -120,6 +126,28 @@ def _fig5(result: ArmResult, out_dir: Path) -> Path:
     return save_figure(fig, out_dir / "fig5_trajectory.png")
 
 
+def plot_top_view(
+    result: ArmResult,
+    *,
+    ax: Any = None,
+    lo: FloatArray | None = None,
+    hi: FloatArray | None = None,
+) -> Any:
+    """The end-effector path and the obstacles seen from above (x-y); returns the axes.
+
+    Args:
+        result: The run.
+        ax: Axes to draw into (None: a new figure).
+        lo, hi: Corners of the shown box [m], shape (>= 2,) (None: the path's extent).
+    """
+    ax = _axes(ax)
+    p_all = result.ee_position_m
+    lo = p_all.min(axis=0) - 0.1 if lo is None else lo
+    hi = p_all.max(axis=0) + 0.1 if hi is None else hi
+    _top_view(ax, result, lo, hi)
+    return ax
+
+
 def _top_view(ax: Any, result: ArmResult, lo: FloatArray, hi: FloatArray) -> None:
     """The x-y plane seen from above: vertical columns appear as their safe circles."""
     theta = np.linspace(0.0, 2.0 * np.pi, 100)
@@ -155,44 +183,76 @@ def _top_view(ax: Any, result: ArmResult, lo: FloatArray, hi: FloatArray) -> Non
     ax.legend(fontsize=8, loc="upper left")
 
 
-def _fig6(result: ArmResult, out_dir: Path) -> Path:
-    k = len(result.set_names)
-    fig, axes = new_figure(
-        2 + k, 1, figsize=(7.0, 1.9 * (2 + k)), sharex=True, layout="constrained"
-    )
-    t = result.time_s
-    err = result.equality_error
-    ax = axes[0]
+def _axes(ax: Any) -> Any:
+    if ax is None:
+        _, ax = new_figure()
+    return ax
+
+
+def plot_equality_error(result: ArmResult, *, ax: Any = None) -> Any:
+    """Position error per axis [m] and the FOV error [-] over time; returns the axes."""
+    ax = _axes(ax)
+    t, err = result.time_s, result.equality_error
     for i, label in enumerate(("x", "y", "z")):
         ax.plot(t, err[:, i], label=f"position error {label} [m]")
     ax.plot(t, np.linalg.norm(err[:, 3:], axis=1), "k--", label="FOV error [-]")
     ax.axhline(0.0, color="0.7", linewidth=0.8)
     ax.set_ylabel("equality task error")
     ax.legend(fontsize=7, ncol=2)
-    ax = axes[1]
-    ax.step(t, result.mode, where="post", color=MODE_COLORS["avoid"])
+    return ax
+
+
+def plot_modes(result: ArmResult, *, ax: Any = None) -> Any:
+    """The active mode over time (1: all free); returns the axes."""
+    ax = _axes(ax)
+    ax.step(result.time_s, result.mode, where="post", color=MODE_COLORS["avoid"])
     ax.set_ylabel("active mode")
     ax.set_title("mode = 1 + sum of 2^k over frozen set-based tasks k (1: all free)", fontsize=8)
     ax.set_yticks(sorted(set(result.mode.tolist()) | {1}))
-    for j, name in enumerate(result.set_names):
-        ax = axes[2 + j]
-        ax.plot(t, result.set_values[:, j], color=MODE_COLORS["free"], label=name)
-        frozen = np.where(result.frozen[:, j], result.set_values[:, j], np.nan)
-        ax.plot(t, frozen, color=MODE_COLORS["avoid"], linewidth=2.5, label="frozen")
-        values = result.set_values[:, j]
-        span = float(values.max() - values.min()) + 1e-3
-        shown = [float(values.min()), float(values.max())]
-        for bound in (result.set_lower[j], result.set_upper[j]):
-            # Draw a bound when it is finite and near the data (a +-180 deg joint limit
-            # far from the motion would squash the curve).
-            if np.isfinite(bound) and min(abs(bound - v) for v in shown) < 2.0 * span:
-                bound_label = "bound" if len(shown) == 2 else None
-                ax.axhline(bound, color=MODE_COLORS["bound"], linestyle="--", label=bound_label)
-                shown.append(float(bound))
-        ax.set_ylim(min(shown) - 0.08 * span, max(shown) + 0.08 * span)
-        unit = "[m]" if result.is_obstacle[j] else "[rad]"
-        ax.set_ylabel(f"{name} {unit}")
-        ax.legend(fontsize=7, loc="best")
+    return ax
+
+
+def plot_set_task(result: ArmResult, task: int | str, *, ax: Any = None) -> Any:
+    """One set-based task's value, its frozen stretches and its bounds; returns the axes.
+
+    Args:
+        result: The run.
+        task: Index (stack order) or name of the set-based task.
+        ax: Axes to draw into (None: a new figure).
+    """
+    j = result.set_names.index(task) if isinstance(task, str) else int(task)
+    name = result.set_names[j]
+    ax = _axes(ax)
+    t = result.time_s
+    ax.plot(t, result.set_values[:, j], color=MODE_COLORS["free"], label=name)
+    frozen = np.where(result.frozen[:, j], result.set_values[:, j], np.nan)
+    ax.plot(t, frozen, color=MODE_COLORS["avoid"], linewidth=2.5, label="frozen")
+    values = result.set_values[:, j]
+    span = float(values.max() - values.min()) + 1e-3
+    shown = [float(values.min()), float(values.max())]
+    for bound in (result.set_lower[j], result.set_upper[j]):
+        # Draw a bound when it is finite and near the data (a +-180 deg joint limit
+        # far from the motion would squash the curve).
+        if np.isfinite(bound) and min(abs(bound - v) for v in shown) < 2.0 * span:
+            bound_label = "bound" if len(shown) == 2 else None
+            ax.axhline(bound, color=MODE_COLORS["bound"], linestyle="--", label=bound_label)
+            shown.append(float(bound))
+    ax.set_ylim(min(shown) - 0.08 * span, max(shown) + 0.08 * span)
+    unit = "[m]" if result.is_obstacle[j] else "[rad]"
+    ax.set_ylabel(f"{name} {unit}")
+    ax.legend(fontsize=7, loc="best")
+    return ax
+
+
+def _fig6(result: ArmResult, out_dir: Path) -> Path:
+    k = len(result.set_names)
+    fig, axes = new_figure(
+        2 + k, 1, figsize=(7.0, 1.9 * (2 + k)), sharex=True, layout="constrained"
+    )
+    plot_equality_error(result, ax=axes[0])
+    plot_modes(result, ax=axes[1])
+    for j in range(k):
+        plot_set_task(result, j, ax=axes[2 + j])
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"{result.scenario.name}: tasks and modes (cf. Fig. 6)")
     return save_figure(fig, out_dir / "fig6_tasks.png")
