@@ -75,6 +75,25 @@ def point_jacobian(frames: FloatArray, link: int, p: FloatArray, out: FloatArray
 
 
 @_jit
+def point_jacobian_xyz(
+    frames: FloatArray, link: int, px: float, py: float, pz: float, out: FloatArray
+) -> None:
+    """:func:`point_jacobian` of the point (px, py, pz)."""
+    n = out.shape[1]
+    for i in range(n):
+        if i < link:
+            zx, zy, zz = frames[i, 0, 2], frames[i, 1, 2], frames[i, 2, 2]
+            dx, dy, dz = px - frames[i, 0, 3], py - frames[i, 1, 3], pz - frames[i, 2, 3]
+            out[0, i] = zy * dz - zz * dy
+            out[1, i] = zz * dx - zx * dz
+            out[2, i] = zx * dy - zy * dx
+        else:
+            out[0, i] = 0.0
+            out[1, i] = 0.0
+            out[2, i] = 0.0
+
+
+@_jit
 def damped_solve(jac: FloatArray, ref: FloatArray, damping: float, out: FloatArray) -> None:
     """out = J^T (J J^T + mu^2 I)^-1 r via Cholesky (mu > 0), or pinv(J) r (mu = 0)."""
     m, n = jac.shape
@@ -201,35 +220,35 @@ def set_task_row(
     geom: FloatArray,
     jp: FloatArray,
     out_row: FloatArray,
+    want_jac: bool,
 ) -> float:
-    """Value of one set-based task and its Jacobian row (written into out_row).
+    """Value of one set-based task and (want_jac) its Jacobian row, written into out_row.
 
     geom = (offset(3), p0 or centre(3), axis(3), length, lower, upper).
     """
     n = out_row.shape[0]
     if kind == KIND_JOINT:
-        for i in range(n):
-            out_row[i] = 0.0
-        out_row[link] = 1.0
+        if want_jac:
+            for i in range(n):
+                out_row[i] = 0.0
+            out_row[link] = 1.0
         return float(q[link])
-    p = np.empty(3)
-    for r in range(3):
-        p[r] = (
-            frames[link, r, 0] * geom[0]
-            + frames[link, r, 1] * geom[1]
-            + frames[link, r, 2] * geom[2]
-            + frames[link, r, 3]
-        )
-    d = np.empty(3)
-    for r in range(3):
-        d[r] = p[r] - geom[3 + r]
+    px = frames[link, 0, 0] * geom[0] + frames[link, 0, 1] * geom[1]
+    px += frames[link, 0, 2] * geom[2] + frames[link, 0, 3]
+    py = frames[link, 1, 0] * geom[0] + frames[link, 1, 1] * geom[1]
+    py += frames[link, 1, 2] * geom[2] + frames[link, 1, 3]
+    pz = frames[link, 2, 0] * geom[0] + frames[link, 2, 1] * geom[1]
+    pz += frames[link, 2, 2] * geom[2] + frames[link, 2, 3]
+    d0, d1, d2 = px - geom[3], py - geom[4], pz - geom[5]
     if kind == KIND_COLUMN:
         ax, ay, az = geom[6], geom[7], geom[8]
-        al = ay * d[0] - ax * d[1]  # eq. (13)
-        be = az * d[0] - ax * d[2]
-        ga = az * d[1] - ay * d[2]
+        al = ay * d0 - ax * d1  # eq. (13)
+        be = az * d0 - ax * d2
+        ga = az * d1 - ay * d2
         sigma = math.sqrt(al * al + be * be + ga * ga)  # eq. (11)
-        point_jacobian(frames, link, p, jp)
+        if not want_jac:
+            return sigma
+        point_jacobian_xyz(frames, link, px, py, pz, jp)
         for i in range(n):  # eq. (12)
             if sigma < 1e-12:
                 out_row[i] = 0.0
@@ -241,17 +260,20 @@ def set_task_row(
                 ) / sigma
         return sigma
     if kind == KIND_CAPSULE:
-        k_bar = d[0] * geom[6] + d[1] * geom[7] + d[2] * geom[8]  # eq. (10), clipped
+        k_bar = d0 * geom[6] + d1 * geom[7] + d2 * geom[8]  # eq. (10), clipped
         k_bar = min(max(k_bar, 0.0), geom[9])
-        for r in range(3):
-            d[r] -= geom[6 + r] * k_bar
-    sigma = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])  # eq. (6)
-    point_jacobian(frames, link, p, jp)
+        d0 -= geom[6] * k_bar
+        d1 -= geom[7] * k_bar
+        d2 -= geom[8] * k_bar
+    sigma = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)  # eq. (6)
+    if not want_jac:
+        return sigma
+    point_jacobian_xyz(frames, link, px, py, pz, jp)
     for i in range(n):  # eq. (7)
         if sigma < 1e-12:
             out_row[i] = 0.0
         else:
-            out_row[i] = (d[0] * jp[0, i] + d[1] * jp[1, i] + d[2] * jp[2, i]) / sigma
+            out_row[i] = (d0 * jp[0, i] + d1 * jp[1, i] + d2 * jp[2, i]) / sigma
     return sigma
 
 
@@ -269,7 +291,7 @@ def _set_values(
     """Values of every set-based task at q (frames, jp and row are scratch)."""
     forward_frames(q, dh, frames)
     for k in range(kinds.shape[0]):
-        out[k] = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, row)
+        out[k] = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, row, False)
 
 
 @_jit
@@ -411,16 +433,60 @@ def arm_step(
         if not math.isfinite(q[i]):
             return 0, False, 0
     k_tasks = kinds.shape[0]
-    frames = np.empty((n + 1, 4, 4))
+    # one allocation per type for every scratch array of the step
+    nf = (n + 1) * 16
+    sizes = 2 * nf + 4 * n + 6 * n + k_tasks * n + 8 * n + 4 * k_tasks + 8
+    work = np.empty(sizes)
+    at = 0
+    frames = work[at : at + nf].reshape((n + 1, 4, 4))
+    at += nf
+    frames2 = work[at : at + nf].reshape((n + 1, 4, 4))
+    at += nf
+    jac = work[at : at + 4 * n].reshape((4, n))
+    at += 4 * n
+    jp = work[at : at + 3 * n].reshape((3, n))
+    at += 3 * n
+    jp2 = work[at : at + 3 * n].reshape((3, n))
+    at += 3 * n
+    set_jac = work[at : at + k_tasks * n].reshape((k_tasks, n))
+    at += k_tasks * n
+    u = work[at : at + n]
+    at += n
+    row2 = work[at : at + n]
+    at += n
+    q_next = work[at : at + n]
+    at += n
+    raw = work[at : at + n]
+    at += n
+    tmp = work[at : at + n]
+    at += n
+    tmp2 = work[at : at + n]
+    at += n
+    at += 2 * n
+    refs = work[at : at + k_tasks]
+    at += k_tasks
+    nxt = work[at : at + k_tasks]
+    at += k_tasks
+    offsets = work[at : at + k_tasks]
+    at += k_tasks
+    total = work[at : at + k_tasks]
+    at += k_tasks
+    ref = work[at : at + 4]
+    at += 4
+    p_ee = work[at : at + 3]
+    flags = np.zeros(2 * k_tasks, dtype=np.bool_)
+    is_cand = flags[:k_tasks]
+    mask_scr = flags[k_tasks:]
+    ints = np.empty(2 * k_tasks + 1 + 16, dtype=np.int64)
+    cand = ints[:k_tasks]
+    idx = ints[k_tasks : 2 * k_tasks + 1]
+    solved = ints[2 * k_tasks + 1 :]  # bit masks of the modes solved this step
     forward_frames(q, dh, frames)
-    jac = np.empty((4, n))
     nu = frames[n, :3, 2]
     dfx, dfy, dfz = view[0] - nu[0], view[1] - nu[1], view[2] - nu[2]
     s_fov = math.sqrt(dfx * dfx + dfy * dfy + dfz * dfz)  # eq. (19)
-    p_ee = np.empty(3)
     for r in range(3):
         p_ee[r] = frames[n, r, 3]
-    jp = np.empty((3, n))
     point_jacobian(frames, n, p_ee, jp)
     for i in range(n):
         jac[0, i], jac[1, i], jac[2, i] = jp[0, i], jp[1, i], jp[2, i]
@@ -432,15 +498,19 @@ def arm_step(
     for r in range(3):
         out_error[r] = desired[r] - p_ee[r]
     out_error[3] = desired[3] - s_fov
-    ref = desired_rate + gain @ out_error
-    u = np.zeros(n)
-    if np.any(ref != 0.0):
+    nonzero = False
+    for r in range(4):
+        t = desired_rate[r]
+        for c2 in range(4):
+            t += gain[r, c2] * out_error[c2]
+        ref[r] = t
+        nonzero = nonzero or t != 0.0
+    u[:] = 0.0
+    if nonzero:
         damped_solve(jac, ref, damping, u)
-    set_jac = np.empty((k_tasks, n))
-    is_cand = np.zeros(k_tasks, dtype=np.bool_)
-    refs = np.zeros(k_tasks)
+    refs[:] = 0.0
     for k in range(k_tasks):
-        sigma = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, set_jac[k])
+        sigma = set_task_row(frames, q, kinds[k, 0], kinds[k, 1], geom[k], jp, set_jac[k], True)
         out_values[k] = sigma
         lo, hi, band = geom[k, 10], geom[k, 11], bands[k]
         if held[k] or not (lo + band < sigma < hi - band):
@@ -448,19 +518,6 @@ def arm_step(
         if hold_track:
             target = lo + band if sigma - lo <= hi - sigma else hi - band
             refs[k] = hold_gains[k] * (target - sigma)
-    # scratch
-    frames2 = np.empty((n + 1, 4, 4))
-    jp2 = np.empty((3, n))
-    row2 = np.empty(n)
-    q_next = np.empty(n)
-    raw = np.empty(n)
-    nxt = np.empty(k_tasks)
-    mask_scr = np.zeros(k_tasks, dtype=np.bool_)
-    tmp = np.empty(n)
-    tmp2 = np.empty(n)
-    cand = np.empty(k_tasks, dtype=np.int64)
-    idx = np.empty(max(k_tasks, 1), dtype=np.int64)
-    solved = np.empty(16, dtype=np.int64)  # bit masks of the modes solved this step
     n_solved = 0
     c = 0
     scale = 1.0
@@ -563,8 +620,7 @@ def arm_step(
             if out_frozen[k]:
                 any_frozen = True
         if hold_track and any_frozen:  # core.stack._cancel_drift
-            offsets = np.zeros(k_tasks)
-            total = np.empty(k_tasks)
+            offsets[:] = 0.0
             for _ in range(8):
                 if scale <= 0.0:
                     break

@@ -19,8 +19,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,9 +44,8 @@ Backend = Literal["reference", "fast", "auto"]
 DEFAULT_SPEED_LIMIT_RPS = float(UR5_JOINT_SPEED_LIMITS_RPS[0])
 
 
-@dataclass(frozen=True)
-class ArmStep:
-    """One controller step of the arm.
+class ArmStep(NamedTuple):
+    """One controller step of the arm (a NamedTuple: cheap to build at 1 kHz).
 
     Attributes:
         q_dot: Applied (saturated) joint velocity [rad/s], shape (n,).
@@ -193,25 +191,14 @@ class ArmController:
         """One step at joint angles ``q`` [rad], shape (n,) (same as :meth:`step`)."""
         fast = self._fast
         if fast is not None:
-            try:
-                qv = np.ascontiguousarray(q, dtype=np.float64)
-            except (TypeError, ValueError):
-                qv = self.chain.check_q(q)  # raises, naming the field
-            if qv.shape != (self.chain.n,):
-                qv = self.chain.check_q(q)  # raises, naming the shape
-            fast.step_inplace(qv)  # raises on NaN / inf
-            return ArmStep(
-                q_dot=fast.q_dot.copy(),
-                scale=fast.scale,
-                mode=fast.mode,
-                frozen=fast.frozen.copy(),
-                set_values=fast.values.copy(),
-                set_rates=fast.rates.copy(),
-                equality_error=fast.error.copy(),
-                fallback=fast.fallback,
-                backtracks=fast.backtracks,
-                modes_tried=fast.modes_tried,
-            )
+            if not (
+                type(q) is np.ndarray
+                and q.dtype == np.float64
+                and q.shape == (self.chain.n,)
+                and q.flags.c_contiguous
+            ):
+                q = np.ascontiguousarray(self.chain.check_q(q))  # raises, naming the field
+            return ArmStep(*fast.step_fresh(q))  # raises on NaN / inf
         qv = self.chain.check_q(q)
         rec = self.stack.step(ArmState.compute(self.chain, qv))
         return ArmStep(

@@ -228,6 +228,75 @@ class FastArmStep:
         self.modes_tried = int(tried)
         return self.mode
 
+    def step_fresh(
+        self, q: FloatArray
+    ) -> tuple[
+        FloatArray,
+        float,
+        int,
+        NDArray[np.bool_],
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        bool,
+        int,
+        int,
+    ]:
+        """:meth:`step_inplace` into newly allocated arrays (a record the caller may keep):
+        (q_dot, scale, mode, frozen, values, rates, error, fallback, backtracks, modes_tried).
+        This object's ``q_dot``, ``frozen`` ... then refer to these arrays."""
+        k = self._held.shape[0]
+        self._held[:] = self.frozen
+        self.q_dot = np.empty(self.n)
+        self.values = np.empty(k)
+        self.rates = np.empty(k)
+        self.frozen = np.empty(k, dtype=np.bool_)
+        self.error = np.empty(4)
+        eq = self._eq_task
+        mode, fallback, tried = self._k.arm_step(
+            q,
+            self._dh,
+            eq.desired,
+            eq.desired_rate,
+            eq.view_direction,
+            eq.denominator_offset,
+            eq.gain,
+            self._kinds,
+            self._geom,
+            self._bands,
+            self._hold_gains,
+            self._hold_track,
+            self._exact,
+            self._limits,
+            self._high,
+            self._damping,
+            self._dt,
+            self._held,
+            self.q_dot,
+            self.values,
+            self.rates,
+            self.frozen,
+            self.error,
+            self._stats,
+        )
+        if mode == 0:
+            self.frozen[:] = self._held
+            raise InvalidParameterError("q", q, "must contain only finite values")
+        self.mode, self.fallback, self.modes_tried = mode, fallback, tried
+        stats = self._stats
+        return (
+            self.q_dot,
+            float(stats[0]),
+            mode,
+            self.frozen,
+            self.values,
+            self.rates,
+            self.error,
+            fallback,
+            int(stats[1]),
+            tried,
+        )
+
     def step(self, q: ArrayLike) -> FloatArray:
         """Copying convenience wrapper: q_dot [rad/s], shape (n,), for joint angles ``q``."""
         qv = np.ascontiguousarray(q, dtype=np.float64)
