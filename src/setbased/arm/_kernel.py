@@ -658,7 +658,7 @@ def arm_step(
             leaves = False
             for k in range(k_tasks):
                 lo, hi = geom[k, 10], geom[k, 11]
-                if high[k] and lo <= out_values[k] <= hi and not lo <= nxt[k] <= hi:
+                if high[k] > 0.5 and lo <= out_values[k] <= hi and not lo <= nxt[k] <= hi:
                     leaves = True
                     break
             if not leaves:
@@ -682,6 +682,62 @@ def arm_step(
     out_stats[0] = scale
     out_stats[1] = backtracks
     return mode, fallback, n_solved
+
+
+@_jit
+def arm_step_packed(
+    q: FloatArray,
+    live: FloatArray,
+    static: FloatArray,
+    kinds: Any,
+    held: Any,
+    out: FloatArray,
+    out_frozen: Any,
+) -> tuple[int, bool, int]:
+    """:func:`arm_step` with its arguments packed into few arrays (a numba call pays per
+    argument): live = PositionFovTask.live; static = (damping, dt, hold_track, exact, n, k,
+    has_limits, dh (n x 4), limits (n), geom (k x 12), bands (k), hold gains (k), high (k));
+    out = (q_dot (n), error (4), values (k), rates (k), scale, backtracks)."""
+    n = int(static[4])
+    k = int(static[5])
+    at = 7
+    dh = static[at : at + 4 * n].reshape((n, 4))
+    at += 4 * n
+    limits = static[at : at + n] if static[6] > 0.5 else static[at:at]
+    at += n
+    geom = static[at : at + 12 * k].reshape((k, 12))
+    at += 12 * k
+    bands = static[at : at + k]
+    at += k
+    hold_gains = static[at : at + k]
+    at += k
+    high = static[at : at + k]
+    return arm_step(
+        q,
+        dh,
+        live[0:4],
+        live[4:8],
+        live[8:11],
+        live[11],
+        live[12:28].reshape((4, 4)),
+        kinds,
+        geom,
+        bands,
+        hold_gains,
+        static[2] > 0.5,
+        static[3] > 0.5,
+        limits,
+        high,
+        static[0],
+        static[1],
+        held,
+        out[0:n],
+        out[n + 4 : n + 4 + k],
+        out[n + 4 + k : n + 4 + 2 * k],
+        out_frozen,
+        out[n : n + 4],
+        out[n + 4 + 2 * k : n + 6 + 2 * k],
+    )
 
 
 @_jit

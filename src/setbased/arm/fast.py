@@ -157,6 +157,19 @@ class FastArmStep:
         self._high = np.array(stack.high_priority, dtype=np.bool_).reshape(k)
         self._damping = float(stack.damping)
         self._dt = float(stack.dt_s)
+        has_limits = self._limits.shape[0] == n
+        self._static = np.concatenate(
+            [
+                [self._damping, self._dt, float(self._hold_track), float(self._exact), n, k],
+                [float(has_limits)],
+                self._dh.reshape(-1),
+                self._limits if has_limits else np.zeros(n),
+                self._geom.reshape(-1),
+                self._bands,
+                self._hold_gains,
+                self._high.astype(np.float64),
+            ]
+        )
         self.q_dot = np.zeros(n)
         self.values = np.zeros(k)
         self.rates = np.zeros(k)
@@ -193,39 +206,7 @@ class FastArmStep:
         Raises:
             InvalidParameterError: q holds a NaN or an infinite value.
         """
-        self._held[:] = self.frozen
-        eq = self._eq_task
-        mode, fallback, tried = self._k.arm_step(
-            q,
-            self._dh,
-            eq.desired,
-            eq.desired_rate,
-            eq.view_direction,
-            eq.denominator_offset,
-            eq.gain,
-            self._kinds,
-            self._geom,
-            self._bands,
-            self._hold_gains,
-            self._hold_track,
-            self._exact,
-            self._limits,
-            self._high,
-            self._damping,
-            self._dt,
-            self._held,
-            self.q_dot,
-            self.values,
-            self.rates,
-            self.frozen,
-            self.error,
-            self._stats,
-        )
-        if mode == 0:
-            raise InvalidParameterError("q", q, "must contain only finite values")
-        self.mode = int(mode)
-        self.fallback = bool(fallback)
-        self.modes_tried = int(tried)
+        self.step_fresh(q)
         return self.mode
 
     def step_fresh(
@@ -246,54 +227,30 @@ class FastArmStep:
         (q_dot, scale, mode, frozen, values, rates, error, fallback, backtracks, modes_tried).
         This object's ``q_dot``, ``frozen`` ... then refer to these arrays."""
         k = self._held.shape[0]
+        n = self.n
         self._held[:] = self.frozen
-        self.q_dot = np.empty(self.n)
-        self.values = np.empty(k)
-        self.rates = np.empty(k)
-        self.frozen = np.empty(k, dtype=np.bool_)
-        self.error = np.empty(4)
-        eq = self._eq_task
-        mode, fallback, tried = self._k.arm_step(
-            q,
-            self._dh,
-            eq.desired,
-            eq.desired_rate,
-            eq.view_direction,
-            eq.denominator_offset,
-            eq.gain,
-            self._kinds,
-            self._geom,
-            self._bands,
-            self._hold_gains,
-            self._hold_track,
-            self._exact,
-            self._limits,
-            self._high,
-            self._damping,
-            self._dt,
-            self._held,
-            self.q_dot,
-            self.values,
-            self.rates,
-            self.frozen,
-            self.error,
-            self._stats,
+        out = np.empty(n + 6 + 2 * k)
+        frozen = np.empty(k, dtype=np.bool_)
+        mode, fallback, tried = self._k.arm_step_packed(
+            q, self._eq_task.live, self._static, self._kinds, self._held, out, frozen
         )
         if mode == 0:
-            self.frozen[:] = self._held
             raise InvalidParameterError("q", q, "must contain only finite values")
+        self.q_dot, self.error = out[:n], out[n : n + 4]
+        self.values, self.rates = out[n + 4 : n + 4 + k], out[n + 4 + k : n + 4 + 2 * k]
+        self.frozen = frozen
         self.mode, self.fallback, self.modes_tried = mode, fallback, tried
-        stats = self._stats
+        self._stats = out[n + 4 + 2 * k :]
         return (
             self.q_dot,
-            float(stats[0]),
+            float(out[n + 4 + 2 * k]),
             mode,
-            self.frozen,
+            frozen,
             self.values,
             self.rates,
             self.error,
             fallback,
-            int(stats[1]),
+            int(out[n + 5 + 2 * k]),
             tried,
         )
 

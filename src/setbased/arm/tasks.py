@@ -168,10 +168,59 @@ class PositionFovTask(EqualityTask[ArmState]):
         denominator_offset: float = FOV_DENOMINATOR_OFFSET,
         name: str = "position+fov",
     ) -> None:
+        #: Every parameter the fast path reads at each step, packed (desired (4), desired
+        #: rate (4), view direction (3), denominator offset, gain (4 x 4) row-major); the
+        #: attributes below are views of it, so a setter is seen at the next step.
+        self.live = np.zeros(28)
         goal = finite_array(f"{name}.goal_m", goal_m, (3,))
         super().__init__(name, desired=np.concatenate([goal, [0.0]]), gain=gain)
         self.view_direction = unit_vector(f"{name}.view_direction", view_direction)
         self.denominator_offset = positive_float(f"{name}.denominator_offset", denominator_offset)
+
+    @property
+    def desired(self) -> FloatArray:
+        """sigma_des = [goal; 0], shape (4,) (a view of ``live``)."""
+        return self.live[0:4]
+
+    @desired.setter
+    def desired(self, value: FloatArray) -> None:
+        self.live[0:4] = np.asarray(value, dtype=np.float64).reshape(4)
+
+    @property
+    def desired_rate(self) -> FloatArray:
+        """sigma_dot_des, shape (4,) (a view of ``live``)."""
+        return self.live[4:8]
+
+    @desired_rate.setter
+    def desired_rate(self, value: FloatArray) -> None:
+        self.live[4:8] = np.asarray(value, dtype=np.float64).reshape(4)
+
+    @property
+    def view_direction(self) -> FloatArray:
+        """nu_des, shape (3,) (a view of ``live``)."""
+        return self.live[8:11]
+
+    @view_direction.setter
+    def view_direction(self, value: FloatArray) -> None:
+        self.live[8:11] = np.asarray(value, dtype=np.float64).reshape(3)
+
+    @property
+    def denominator_offset(self) -> float:
+        """The epsilon of eq. (20)."""
+        return float(self.live[11])
+
+    @denominator_offset.setter
+    def denominator_offset(self, value: float) -> None:
+        self.live[11] = value
+
+    @property
+    def gain(self) -> FloatArray:
+        """Lambda_1, shape (4, 4) (a view of ``live``)."""
+        return self.live[12:28].reshape(4, 4)
+
+    @gain.setter
+    def gain(self, value: FloatArray) -> None:
+        self.live[12:28] = np.asarray(value, dtype=np.float64).reshape(16)
 
     @property
     def goal_m(self) -> FloatArray:
