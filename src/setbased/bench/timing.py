@@ -18,6 +18,7 @@ __all__ = ["BENCH_TARGETS", "TimingStats", "measure", "run_bench"]
 #: ``setbased bench TARGET`` -> module with ``run(*, steps, agents) -> dict``.
 BENCH_TARGETS: dict[str, str] = {
     "ur5-column": "setbased.bench.arm",
+    "core": "setbased.bench.core",
     "vessel": "setbased.bench.vessel",
     "swarm": "setbased.bench.swarm",
 }
