@@ -242,3 +242,17 @@ def test_prediction_keeps_the_set_at_any_speed(seed, gain):
         q = q + dt * stack.step(q).q_dot
         worst = min(worst, sphere.value(q) - radius)
     assert worst >= -1e-9
+
+
+def test_min_norm_fallback_means_no_smaller_mode_was_admissible():
+    """MIN_NORM picks the smallest |q_dot| among admissible modes (here: both frozen) but
+    reports fallback only when no mode with fewer frozen tasks was admissible."""
+    tasks = [Coordinate("q0", 0, 3, 0.0, math.inf), Coordinate("q1", 1, 3, 0.0, math.inf)]
+    goal = LinearPosition(I3, np.array([-1.0, 1.0, 1.0]))
+    small = TaskStack([*tasks, goal], 3, mode_order="min-norm", hold="paper").step(np.zeros(3))
+    assert small.frozen == (True, True)
+    assert not small.fallback  # freezing q0 alone was admissible
+    both_out = LinearPosition(I3, np.array([-1.0, -1.0, 1.0]))
+    forced = TaskStack([*tasks, both_out], 3, mode_order="min-norm").step(np.zeros(3))
+    assert forced.frozen == (True, True)
+    assert forced.fallback  # every smaller mode failed the tangent cone

@@ -318,11 +318,6 @@ class TaskStack(Generic[S]):
             i < first_eq for i, t in enumerate(levels) if isinstance(t, SetBasedTask)
         )
 
-    @property
-    def epsilon(self) -> float:
-        """The default band (read-only alias kept for callers of earlier versions)."""
-        return self.band
-
     def evaluate(self, state: S) -> EvaluatedStack:
         """Evaluate every task at ``state``."""
         kinds: list[str] = []
