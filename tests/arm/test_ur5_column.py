@@ -28,8 +28,9 @@ def test_metrics_match_figs_5_and_6(column_run: ArmResult) -> None:
     assert set(mode.tolist()) == {1, 2}
     into = np.flatnonzero((mode[1:] == 2) & (mode[:-1] == 1))
     out_of = np.flatnonzero((mode[1:] == 1) & (mode[:-1] == 2))
-    assert into.size >= 1
-    assert out_of.size >= 1
+    assert into.size == 1  # one entry into mode 2 ...
+    assert out_of.size == 1  # ... and one exit, as in Fig. 6
+    assert m["min_clearance_m"] >= 0.005 - 1e-9  # held on the band edge, never inside it
     assert mode[0] == 1
     assert mode[-1] == 1
 
@@ -64,6 +65,17 @@ def test_paper_hold_rule_gives_zero_rate_while_frozen() -> None:
 def test_end_effector_reaches_goal_pointing_along_x(column_run: ArmResult) -> None:
     np.testing.assert_allclose(column_run.ee_position_m[-1], [0.55, 0.40, 0.30], atol=1e-3)
     np.testing.assert_allclose(column_run.ee_axis[-1], [1.0, 0.0, 0.0], atol=1e-2)
+
+
+def test_fast_default_reproduces_the_paper_run() -> None:
+    """The default (numba) path: same mode sequence, no violation, converged."""
+    fast = simulate(load_scenario("ur5-column"))
+    assert fast.backend == "fast"
+    m = compute_metrics(fast)
+    assert m["mode_switches"] == 2
+    assert m["safe_set_violations"] == 0
+    assert m["converged"] is True
+    assert m["min_clearance_m"] >= 0.005 - 1e-9
 
 
 def test_deterministic_identical_arrays(column_run: ArmResult) -> None:

@@ -174,7 +174,7 @@ class FastArmStep:
         self.values = np.zeros(k)
         self.rates = np.zeros(k)
         self.frozen: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
-        self._held: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
+        self._k_tasks = k
         self.error = np.zeros(4)
         self._stats = np.zeros(2)
         self.mode = 1
@@ -194,7 +194,7 @@ class FastArmStep:
 
     def reset(self) -> None:
         """Forget which tasks were frozen (as :meth:`TaskStack.reset`)."""
-        self.frozen[:] = False
+        self.frozen = np.zeros(self._k_tasks, dtype=np.bool_)
 
     def step_inplace(self, q: FloatArray) -> int:
         """Run one step at ``q`` (float64, shape (n,)); results land in this object's
@@ -226,13 +226,13 @@ class FastArmStep:
         """:meth:`step_inplace` into newly allocated arrays (a record the caller may keep):
         (q_dot, scale, mode, frozen, values, rates, error, fallback, backtracks, modes_tried).
         This object's ``q_dot``, ``frozen`` ... then refer to these arrays."""
-        k = self._held.shape[0]
+        k = self._k_tasks
         n = self.n
-        self._held[:] = self.frozen
         out = np.empty(n + 6 + 2 * k)
         frozen = np.empty(k, dtype=np.bool_)
+        # the previous step's flags are the held ones (a fresh array each step: never mutated)
         mode, fallback, tried = self._k.arm_step_packed(
-            q, self._eq_task.live, self._static, self._kinds, self._held, out, frozen
+            q, self._eq_task.live, self._static, self._kinds, self.frozen, out, frozen
         )
         if mode == 0:
             raise InvalidParameterError("q", q, "must contain only finite values")
