@@ -175,7 +175,7 @@ def test_high_priority_task_stays_in_its_set(kind: str) -> None:
             q0, goal = 0.9 * direction, 3.0 * (direction + 0.8 * perp)
         elif kind == "outside-sphere":  # goal behind the sphere: the lower bound is reached
             task = OutsideSphere(np.zeros(3), 0.5, band)
-            q0, goal = 0.8 * direction, -1.5 * direction + 0.05
+            q0, goal = 0.6 * direction, -1.5 * direction + 0.05
         elif kind == "slab":  # both bounds: start near one, goal beyond the other or this one
             normal = direction
             task = Slab(normal, -0.3, 0.3, band)
@@ -255,3 +255,15 @@ def test_mode_search_is_lazy() -> None:
     stack = TaskStack([*many, Position(np.array([0.0, -5.0, 0.0]), 1.0)], 3, dt_s=DT_S)
     out = stack.step(np.array([0.0, 1.0, 0.0]))  # within the band of every upper bound
     assert out.modes_tried == 1  # the goal pulls inward: all free is admissible at once
+
+
+def test_a_step_cannot_jump_across_an_obstacle() -> None:
+    """At gain 1/dt one step would carry the point from 0.1 m outside a sphere to the far
+    side (both samples outside it): the linear prediction refuses that step and freezes."""
+    task = OutsideSphere(np.zeros(3), 0.5, 0.0)
+    stack = TaskStack([task, Position(np.array([-1.45, 0.0, 0.05]), 1.0 / DT_S)], 3, dt_s=DT_S)
+    q = np.array([0.6, 0.0, 0.0])
+    step = stack.step(q)
+    assert step.frozen == (True,)
+    segment = [q + s * DT_S * step.q_dot for s in np.linspace(0.0, 1.0, 101)]
+    assert min(task.value(p) for p in segment) >= 0.5 - 1e-9  # no tunnelling within the step

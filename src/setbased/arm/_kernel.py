@@ -350,14 +350,16 @@ def _admissible(
     held: bool,
 ) -> bool:
     """The free-task test of core.stack._select: exit condition if held, band test on the
-    value and (dt > 0) on the predicted next value."""
+    value and (dt > 0) on the linear and on the predicted next value."""
     if held and not on_bound(sigma, rate, lo, hi):
         return False
     if not in_cone_band(sigma, rate, lo, hi, band):
         return False
     if dt <= 0.0:
         return True
-    return in_cone_band(predicted, rate, lo, hi, band)
+    if not in_cone_band(sigma + rate * dt, rate, lo, hi, band):  # linear prediction
+        return False
+    return in_cone_band(predicted, rate, lo, hi, band)  # exact (= linear without predictor)
 
 
 @_jit

@@ -14,11 +14,12 @@ the stack holds.
 Discrete time (extensions, each reachable as the paper's behaviour by an option)
 ------------------------------------------------------------------------------------
 * **One-step prediction** (``dt_s``): a free task is admissible only if its value at the next
-  sample also passes the band test. With a *predictor* (``predict``; automatic when the state
-  is the joint vector itself) the value is that of the task at the predicted next state
-  ``predict(state, q_dot, dt_s)``, so curvature over a long step is seen; without one it is the
-  linear ``sigma + sigma_dot dt``. A task the selected velocity would carry into the band joins
-  the candidates and the search is repeated.
+  sample also passes the band test: the linear ``sigma + sigma_dot dt`` (which also refuses a
+  step that would jump across the set's complement) and, with a *predictor* (``predict``;
+  automatic when the state is the joint vector itself), the task's value at the predicted next
+  state ``predict(state, q_dot, dt_s)``, so curvature over a long step is seen. A task the
+  selected velocity would carry into the band joins the candidates and the search is
+  repeated.
 * **Hold rule** (:class:`HoldRule`): the paper (eq. (4)) freezes a task with a zero rate;
   ``HoldRule.TRACK`` (the default) makes the frozen task track the inner edge of its band at
   the nearer bound (``sigma_min + band`` or ``sigma_max - band``) with its own gain, and with
@@ -498,8 +499,11 @@ def _select(
             return False
         if dt_s <= 0.0:
             return True
-        predicted = m.nxt[k] if m.nxt is not None else sigma + rate * dt_s
-        return in_tangent_cone_band(predicted, rate, lo, hi, band)
+        # the linear prediction: catches a step that would jump across the set's complement
+        if not in_tangent_cone_band(sigma + rate * dt_s, rate, lo, hi, band):
+            return False
+        # the exact prediction (with a predictor): catches the curvature of a long step
+        return m.nxt is None or in_tangent_cone_band(m.nxt[k], rate, lo, hi, band)
 
     candidates = [
         k
