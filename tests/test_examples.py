@@ -31,7 +31,9 @@ def _number(pattern: str, text: str) -> float:
 
 
 def test_every_example_is_checked() -> None:
+    # arm_controller_loop's claims are checked in tests/arm/test_api.py
     assert set(EXAMPLES) == {
+        "arm_controller_loop",
         "arm_custom_stack",
         "arm_own_robot",
         "core_point_robot",

@@ -74,6 +74,7 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
             {
                 "setbased.multiagent",
                 "setbased.multiagent.setup",
+                "setbased.arm.random_family",
             }
         ),
         ("setbased.baselines",),

@@ -31,8 +31,6 @@ from setbased.errors import InvalidParameterError
 
 if TYPE_CHECKING:
     from setbased.contract import (
-        ArmCommand,
-        ArmObservation,
         Assembly,
         FleetCommand,
         FleetObservation,
@@ -241,7 +239,8 @@ class RegisteredPlatform(Protocol):
 if TYPE_CHECKING:
     # Each platform's Assembly until its ``build`` is wired; at merge the owner's concrete
     # Assembly type (its own plant state and controller record) replaces ``object``.
-    ArmAssembly = Assembly[object, ArmObservation, ArmCommand, object]
+    from setbased.sim.arm import ArmAssembly
+
     VesselAssembly = Assembly[object, VesselObservation, VesselCommand, object]
     FleetAssembly = Assembly[object, FleetObservation, FleetCommand, object]
 
@@ -273,6 +272,7 @@ def arm_platform() -> Platform[ArmScenario, ArmResult, ArmAssembly]:
         save_series=arm.save_series,
         write_figures=_arm_figures,
         benchmarks={"ur5-column": _bench_ur5_column, "arm-model": _bench_arm_model},
+        build=arm.build,
     )
 
 

@@ -21,7 +21,10 @@ def _section() -> str:
 
 def test_readme_python_snippet_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    runpy.run_path(str(ROOT / "examples" / "arm_own_robot.py"), run_name="__main__")
+    from setbased.arm.mjrobots import arm7_mjcf
+
+    scene = runpy.run_path(str(ROOT / "examples" / "arm_own_robot.py"))["SCENE"]
+    (tmp_path / "my_robot.xml").write_text(arm7_mjcf().replace("</worldbody>", scene, 1))
     code = re.findall(r"```python\n(.*?)```", _section(), flags=re.S)[0]
     namespace: dict[str, object] = {}
     exec(compile(code, "README", "exec"), namespace)

@@ -19,10 +19,11 @@ from setbased.scenarios.arm import ArmScenario
 from setbased.scenarios.base import read_scenario
 from setbased.scenarios.unicycle import UnicycleScenario
 from setbased.scenarios.vessel import VesselScenario
+from setbased.sim.arm import build as build_arm
 from setbased.sim.arm import simulate as simulate_arm
 from setbased.sim.loop import run_loop
 from setbased.sim.multiagent import simulate_setup
-from tests.envs.assemblies import build_arm, build_fleet, build_vessel
+from tests.envs.assemblies import build_fleet, build_vessel
 
 
 def _arm(duration_s: float = 0.4) -> ArmScenario:
@@ -234,8 +235,9 @@ def test_the_registry_build_drives_the_env(cls, scenario, platform):
         with pytest.raises(SetbasedError, match="registers no build"):
             cls(scenario())
         return
+    env_id = next(i for i, c in ENV_IDS.items() if c is cls)
+    check_env(gym.make(env_id, scenario=scenario()).unwrapped)  # the real build, normalised
     env = cls(scenario(), normalize_actions=False)
-    check_env(env)
     records, _ = _policy_run(env, seed=3)
     reference = _loop_run(platform().build(env.episode_scenario))
     for got, want in zip(records, reference):

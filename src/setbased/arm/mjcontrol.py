@@ -220,7 +220,7 @@ class MjArmController:
             equality,
         ]
         self.stack: TaskStack[MjArmState] = TaskStack(
-            levels, width, damping=damping, epsilon=band, dt_s=self.dt_s
+            levels, width, damping=damping, band=band, dt_s=self.dt_s
         )
         limits = arm.speed_limits_rps if speed_limits_rps is None else speed_limits_rps
         self.speed_limits_rps = finite_array_inf("speed_limits_rps", limits, arm.n)

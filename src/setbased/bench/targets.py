@@ -16,8 +16,16 @@ from setbased.sim.results import JsonValue
 
 __all__ = ["STANDALONE_TARGETS", "bench_targets", "run_bench"]
 
-#: Benchmarks of no platform, name -> function (none yet).
-STANDALONE_TARGETS: Mapping[str, BenchFn] = {}
+
+def _bench_core(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
+    from setbased.bench.core import run
+
+    figures: dict[str, JsonValue] = run(steps=steps, agents=agents)
+    return figures
+
+
+#: Benchmarks of no platform, name -> function (the core solver alone).
+STANDALONE_TARGETS: Mapping[str, BenchFn] = {"core": _bench_core}
 
 
 def bench_targets() -> dict[str, BenchFn]:
