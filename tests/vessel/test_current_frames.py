@@ -30,7 +30,7 @@ def test_moving_target_under_current_no_violation_and_rejoins(direction_deg):
     assert m["safe_set_violations"] == 0
     assert m["mode_switches"] == 2
     assert m["obstacles"][0]["direction"] == -1
-    assert result.column("mode")[-1] == 0
+    assert result.mode[-1] == 0
     assert m["final_crosstrack_m"] < 0.5
     assert m["crosstrack_rms_after_rejoin_m"] < 2.0
 

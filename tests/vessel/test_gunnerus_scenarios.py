@@ -32,7 +32,7 @@ def test_paper_experiment(name, builtin_run):
     assert m["rejoined_path"]
     assert m["final_crosstrack_m"] < 5.0
     assert m["k_saturated_steps"] == 0
-    mode = result.column("mode")
+    mode = result.mode
     assert mode[0] == 0
     assert mode[-1] == 0
 
@@ -41,12 +41,8 @@ def test_less_sharp_turn_really_is_less_sharp(builtin_run):
     # at the switch to avoidance, the chosen psi_oa is the one closer to the heading
     for name in ("gunnerus-munkholmen", "gunnerus-overtaking"):
         result, _ = builtin_run(name)
-        k = int(np.flatnonzero(result.column("mode") == 1)[0])
-        turn = abs(
-            math.remainder(
-                result.column("psi_des_rad")[k] - result.column("psi_rad")[k], 2 * math.pi
-            )
-        )
+        k = int(np.flatnonzero(result.mode == 1)[0])
+        turn = abs(math.remainder(result.psi_des_rad[k] - result.psi_rad[k], 2 * math.pi))
         assert turn < math.radians(90.0)
 
 

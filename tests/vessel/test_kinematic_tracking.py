@@ -17,7 +17,7 @@ from .helpers import scenario
 
 def _tracking_band(result):
     d = result.distance_m[:, 0]
-    oa = np.flatnonzero(result.column("mode") == 1)
+    oa = np.flatnonzero(result.mode == 1)
     rs = result.safe_radius_m[0]
     near = oa[d[oa] < rs + 3.0]  # converged part of the avoidance
     return d, oa, near, rs

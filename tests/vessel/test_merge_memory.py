@@ -3,6 +3,7 @@
 import itertools
 
 import setbased.sim.vessel as sv
+import setbased.vessel.controller as vc
 from setbased.scenarios import load_scenario
 
 
@@ -18,7 +19,7 @@ def test_remap_active_follows_the_member_tuple():
 
 
 def test_merge_loop_passes_the_same_obstacle_as_active(monkeypatch):
-    real = sv.algorithm4
+    real = vc.algorithm4
     calls = []
 
     def spy(**kw):
@@ -26,7 +27,7 @@ def test_merge_loop_passes_the_same_obstacle_as_active(monkeypatch):
         calls.append((kw["memory"].active, tuple(kw["obstacles"]), out.active))
         return out
 
-    monkeypatch.setattr(sv, "algorithm4", spy)
+    monkeypatch.setattr(vc, "algorithm4", spy)
     sv.simulate(load_scenario("usv-overlapping-merge"))
     wrong = []
     pairs = enumerate(itertools.pairwise(calls))

@@ -8,7 +8,7 @@ from setbased.bench.vessel import run as bench_run
 from setbased.cli.main import main
 from setbased.scenarios import load_scenario, parse_scenario
 from setbased.sim import run_to_directory
-from setbased.sim.vessel import COLUMNS, compute_metrics, simulate
+from setbased.sim.vessel import SERIES, compute_metrics, simulate
 from setbased.sim.vessel_outputs import REJOIN_BAND_M
 
 from .helpers import scenario
@@ -72,14 +72,15 @@ def test_run_to_directory_writes_metrics_series_figures_and_gif(tmp_path):
     assert m["obstacles"][0]["dcpa_m"] < 1.0  # on a collision course without avoidance
     assert m["extra_path_length_m"] > 0.0
     with np.load(tmp_path / "series.npz") as z:
-        for key in (*COLUMNS, "obstacle_xy_m", "distance_m", "safe_radius_m", "path_xy_m"):
+        for key in (*SERIES, "obstacle_xy_m", "distance_m", "safe_radius_m", "path_xy_m"):
             assert key in z.files, key
         assert z["distance_m"].shape == (m["steps"], 1)
 
 
 def test_same_scenario_gives_bit_identical_results():
     a, b = simulate(_small()), simulate(_small())
-    assert np.array_equal(a.record, b.record, equal_nan=True)
+    for name in SERIES:
+        assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
     assert np.array_equal(a.distance_m, b.distance_m)
 
 
@@ -155,7 +156,7 @@ def test_cpa_falls_back_to_t0_and_lists_are_empty_without_avoidance():
 def test_crosstrack_rms_after_rejoin_covers_only_the_final_path_following():
     res = simulate(_two_ship_encounter())
     m = compute_metrics(res)
-    mode, y_e = res.column("mode"), res.column("cross_track_m")
+    mode, y_e = res.mode, res.cross_track_m
     back = int(np.flatnonzero((mode[1:] == 0) & (mode[:-1] == 1))[-1]) + 1
     start = back + int(np.flatnonzero(np.abs(y_e[back:]) <= REJOIN_BAND_M)[0])
     assert m["crosstrack_rms_after_rejoin_m"] == pytest.approx(

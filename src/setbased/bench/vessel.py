@@ -1,13 +1,16 @@
 """``setbased bench vessel``: time one closed-loop step of ``gunnerus-head-on``.
 
-A step is everything :class:`~setbased.sim.vessel.VesselLoop` does per 0.1 s: move the
-target, update the path parameter, LOS (28), Algorithm 4/3 with the tangent cone, the k term
-and COLREGs when avoiding, the surge controller and heading autopilot, one RK4 step of the
-3-DOF Gunnerus model, and recording the step into the preallocated arrays. The timed steps
-run through the whole encounter (path following, avoidance, path following again). The peer
-is PythonVehicleSimulator's own loop (about 220 us per step for its Otter model without
-logging). The backend is pure-Python scalar math (no numpy in the loop). The benchmark
-reports; it asserts nothing.
+A step is one pass of :func:`setbased.sim.loop.run_loop`'s body on the assembly that
+:func:`setbased.sim.vessel.build` makes, exactly as :func:`~setbased.sim.vessel.simulate` runs
+it: ``plant.observe`` (own pose and velocity over ground, the target's position),
+``controller.step`` of :class:`~setbased.vessel.VesselGuidanceController` (path parameter,
+LOS (28), Algorithm 4/3 with the tangent cone, the k term and COLREGs when avoiding),
+recording the step into the preallocated arrays (:class:`~setbased.sim.vessel.VesselRecorder`)
+and ``plant.step`` (surge controller and heading autopilot, one RK4 step of the 3-DOF
+Gunnerus model). The timed steps run through the whole encounter (path following, avoidance,
+path following again). The backend is pure-Python scalar math. The benchmark reports; it
+asserts nothing. The peer (PythonVehicleSimulator) is not installable from PyPI; see
+``docs/vessel.md`` for a side-by-side measurement.
 """
 
 from __future__ import annotations
@@ -19,16 +22,14 @@ from typing import Any
 from setbased.bench.timing import measure
 from setbased.errors import InvalidParameterError
 from setbased.scenarios import load_scenario
-from setbased.sim.vessel import VesselLoop
+from setbased.sim.vessel import VesselRecorder, _build
 
-__all__ = ["DEFAULT_STEPS", "PEER_US", "TARGET_MEDIAN_US", "run"]
+__all__ = ["DEFAULT_STEPS", "TARGET_MEDIAN_US", "run"]
 
 #: Default timed steps (the head-on encounter lasts 15 000 steps; 12 000 covers all phases).
 DEFAULT_STEPS = 12_000
 #: Goal of issue 3: five times faster than the peer, with recording.
 TARGET_MEDIAN_US = 45.0
-#: PythonVehicleSimulator, Otter model, no logging [us per step].
-PEER_US = 220.0
 _WARMUP = 50
 
 
@@ -41,28 +42,41 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
 
     Returns:
         JSON-ready figures: ``median_us``, ``p99_us``, ``mean_us``, ``min_us``, ``steps``,
-        ``backend``, ``target_median_us``, ``peer_us``, ``speedup_vs_peer``.
+        ``backend``, ``target_median_us``, ``avoidance_steps``.
     """
     if agents not in (None, 1):
         raise InvalidParameterError("agents", agents, "the vessel benchmark has one vessel")
     n_steps = DEFAULT_STEPS if steps is None else int(steps)
     if n_steps < 1:
         raise InvalidParameterError("steps", steps, "must be at least 1")
-    loop = VesselLoop(load_scenario("gunnerus-head-on"), max_steps=n_steps + _WARMUP)
-    step = loop.step
+    scenario = load_scenario("gunnerus-head-on")
+    asm, plant = _build(scenario, None)
+    controller, dt = asm.controller, asm.dt_s
+    recorder = VesselRecorder(scenario, plant, n_steps + _WARMUP, scenario.path.build())
+    controller.reset()
+    state = [asm.state0]
+    counter = [0]
+    observe, control, record, advance = plant.observe, controller.step, recorder.record, plant.step
 
     def call(_: int) -> object:
-        return step()
+        k = counter[0]
+        t_s = k * dt
+        s = state[0]
+        observation = observe(s, t_s)
+        command, decision = control(observation)
+        record(k, t_s, s, observation, command, decision)
+        state[0] = advance(s, command, dt)
+        counter[0] = k + 1
+        return None
 
     stats = measure(call, steps=n_steps, warmup=_WARMUP)
     out = stats.as_dict()
+    result = recorder.result("setbased")
     out.update(
         scenario="gunnerus-head-on",
         backend="python-scalar",
         target_median_us=TARGET_MEDIAN_US,
-        peer_us=PEER_US,
-        speedup_vs_peer=PEER_US / stats.median_us if stats.median_us > 0 else None,
-        avoidance_steps=int((loop.rec[: loop.k, 11] == 1).sum()),
+        avoidance_steps=int((result.mode == 1).sum()),
         python=sys.version.split()[0],
         machine=platform.machine(),
     )

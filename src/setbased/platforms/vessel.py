@@ -20,26 +20,38 @@ Two models share one state layout, a 6-tuple ``(x_m, y_m, psi_rad, u_r_mps, v_r_
 
 Both step with fixed-step RK4 (default ``dt = 0.1 s``); the control input is held constant
 over a step (zero-order hold). All functions are pure and return new tuples.
+
+:class:`VesselPlant` is the platform's :class:`~setbased.contract.Plant`: one of the two
+models with its autopilot (surge controller and heading autopilot inside, fed by a
+:class:`~setbased.contract.VesselCommand`), the constant current and the target ships moving
+at constant velocity over ground; its state is a :class:`VesselState`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from setbased._validation import positive_float
+from setbased.contract import VesselCommand, VesselObservation
+from setbased.errors import InvalidParameterError
 
 __all__ = [
     "AutopilotGains",
     "GunnerusParams",
     "KinematicVesselParams",
     "State",
+    "VesselPlant",
+    "VesselState",
     "gunnerus_control",
     "gunnerus_rhs",
     "gunnerus_step",
     "kinematic_step",
+    "steady_top_speed_mps",
 ]
 
 #: ``(x_m, y_m, psi_rad, u_r_mps, v_r_mps, r_radps)``.
@@ -269,3 +281,121 @@ def kinematic_step(
         0.0,
         f((x, y, psi, u, 0.0, 0.0), u_des_mps, psi_des_rad, p, current_ne_mps)[2],
     )
+
+
+def steady_top_speed_mps(p: GunnerusParams | None = None) -> float:
+    """The Gunnerus model's steady top speed in calm water [m/s].
+
+    The surge speed at which the full surge force balances the damping,
+    ``X_max = (d_l + d_u u) u``: ``u = (-d_l + sqrt(d_l^2 + 4 d_u X_max)) / (2 d_u)``
+    (9.28 m/s with the published figures; straight ahead, no current).
+    """
+    p = GunnerusParams() if p is None else p
+    d_l, d_u = p.linear_damping[0], p.quadratic_damping[0]
+    return (-d_l + math.sqrt(d_l * d_l + 4.0 * d_u * p.max_surge_force_n)) / (2.0 * d_u)
+
+
+class VesselState(NamedTuple):
+    """State of :class:`VesselPlant`.
+
+    Attributes:
+        t_s: Time [s] (the target ships' positions are ``p0 + v t``).
+        own: The own ship's :data:`State` ``(x, y, psi, u_r, v_r, r)``.
+    """
+
+    t_s: float
+    own: State
+
+
+_NO_TAU = (math.nan, math.nan, math.nan)
+
+
+class VesselPlant:
+    """The vessel plant: model + autopilot + current + target ships (pure; see module doc).
+
+    Args:
+        model: ``"gunnerus"`` (3-DOF, :func:`gunnerus_control` + :func:`gunnerus_step`) or
+            ``"kinematic"`` (:func:`kinematic_step`).
+        current_ne_mps: Constant current (north, east) [m/s].
+        target_positions_ne_m: Target positions at ``t = 0``, shape (K, 2) [m].
+        target_velocities_ne_mps: Target velocities over ground, shape (K, 2) [m/s].
+        gunnerus: Model parameters (``"gunnerus"``).
+        gains: Autopilot gains (``"gunnerus"``).
+        kinematic: Kinematic-model parameters (``"kinematic"``).
+    """
+
+    def __init__(
+        self,
+        *,
+        model: str,
+        current_ne_mps: tuple[float, float] = (0.0, 0.0),
+        target_positions_ne_m: Sequence[Sequence[float]] = (),
+        target_velocities_ne_mps: Sequence[Sequence[float]] = (),
+        gunnerus: GunnerusParams | None = None,
+        gains: AutopilotGains | None = None,
+        kinematic: KinematicVesselParams | None = None,
+    ) -> None:
+        if model not in ("gunnerus", "kinematic"):
+            raise InvalidParameterError("vessel_model", model, "must be 'gunnerus' or 'kinematic'")
+        self.model = model
+        self.dynamic = model == "gunnerus"
+        self.gunnerus = GunnerusParams() if gunnerus is None else gunnerus
+        self.gains = AutopilotGains() if gains is None else gains
+        self.kinematic = KinematicVesselParams() if kinematic is None else kinematic
+        self.current_ne_mps = (float(current_ne_mps[0]), float(current_ne_mps[1]))
+        p0 = np.array(target_positions_ne_m, dtype=float).reshape(-1, 2)
+        v = np.array(target_velocities_ne_mps, dtype=float).reshape(-1, 2)
+        if p0.shape != v.shape:
+            raise InvalidParameterError(
+                "target_velocities_ne_mps", v.shape, f"must match the positions {p0.shape}"
+            )
+        self.target_p0_ne_m, self.target_v_ne_mps = p0, v
+        self._p0, self._v = p0.tolist(), v.tolist()
+        self._v_array = v.copy()
+        self._v_array.setflags(write=False)
+        self._current = np.array(self.current_ne_mps)
+        self._current.setflags(write=False)
+
+    def forces(self, state: VesselState, command: VesselCommand) -> tuple[float, float, float]:
+        """``tau = (X [N], Y [N], N [N m])`` the autopilot applies (NaN for the kinematic)."""
+        if not self.dynamic:
+            return _NO_TAU
+        return gunnerus_control(
+            state.own, command.surge_mps, command.heading_rad, self.gunnerus, self.gains
+        )
+
+    def step(self, state: VesselState, command: VesselCommand, dt_s: float, /) -> VesselState:
+        """The state ``dt_s`` later: autopilot forces held over one RK4 step."""
+        if self.dynamic:
+            tau = gunnerus_control(
+                state.own, command.surge_mps, command.heading_rad, self.gunnerus, self.gains
+            )
+            own = gunnerus_step(state.own, tau, dt_s, self.gunnerus, self.current_ne_mps)
+        else:
+            own = kinematic_step(
+                state.own,
+                command.surge_mps,
+                command.heading_rad,
+                dt_s,
+                self.kinematic,
+                self.current_ne_mps,
+            )
+        return VesselState(state.t_s + dt_s, own)
+
+    def target_positions(self, t_s: float) -> list[tuple[float, float]]:
+        """Target positions (north, east) at ``t_s`` [m]."""
+        return [(p[0] + v[0] * t_s, p[1] + v[1] * t_s) for p, v in zip(self._p0, self._v)]
+
+    def observe(self, state: VesselState, t_s: float, /) -> VesselObservation:
+        """Own pose, body velocity over ground, targets and the current at ``t_s``."""
+        x, y, psi, u_r, v_r, r = state.own
+        cn, ce = self.current_ne_mps
+        c, s = math.cos(psi), math.sin(psi)
+        return VesselObservation(
+            t_s,
+            np.array((x, y, psi)),
+            np.array((u_r + c * cn + s * ce, v_r - s * cn + c * ce, r)),
+            self.target_p0_ne_m + self.target_v_ne_mps * t_s,
+            self._v_array,
+            self._current,
+        )

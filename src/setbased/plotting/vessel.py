@@ -15,7 +15,7 @@ from matplotlib.patches import Circle
 from setbased.plotting.style import MODE_COLORS, new_figure, save_figure, write_gif
 
 if TYPE_CHECKING:
-    from setbased.sim.vessel import VesselResult
+    from setbased.sim.vessel_outputs import VesselResult
 
 __all__ = ["plot_distance", "plot_map", "plot_modes", "write_animation", "write_figures"]
 
@@ -25,7 +25,7 @@ GIF_FRAMES = 60
 
 def _instants(res: VesselResult) -> list[int]:
     """Steps worth drawing the circles at: avoidance on, closest approach, avoidance off."""
-    mode = res.column("mode")
+    mode = res.mode
     change = [int(i) for i in np.flatnonzero(mode[1:] != mode[:-1]) + 1]
     picks: list[int] = [0, *change]
     if res.distance_m.size:
@@ -45,7 +45,7 @@ def _draw_circles(ax: Any, res: VesselResult, k: int, alpha: float) -> list[Any]
             c = Circle((oy, ox), radius, fill=False, lw=1.0, alpha=alpha, **style)
             ax.add_patch(c)
             artists.append(c)
-    vx, vy, vr = (res.column(n)[k] for n in ("virtual_x_m", "virtual_y_m", "virtual_safe_radius_m"))
+    vx, vy, vr = res.virtual_x_m[k], res.virtual_y_m[k], res.virtual_safe_radius_m[k]
     if np.isfinite(vr):
         c = Circle((vy, vx), vr, fill=False, lw=1.5, ec="tab:purple", ls="-.", alpha=alpha)
         ax.add_patch(c)
@@ -54,7 +54,7 @@ def _draw_circles(ax: Any, res: VesselResult, k: int, alpha: float) -> list[Any]
 
 
 def _base_map(res: VesselResult, ax: Any) -> None:
-    x, y = res.column("x_m"), res.column("y_m")
+    x, y = res.x_m, res.y_m
     pts = res.path.points(np.linspace(res.path.theta_start, res.path.theta_end, 800))
     ax.plot(pts[:, 1], pts[:, 0], color=MODE_COLORS["path"], lw=1.5, label="desired path")
     for j, _name in enumerate(res.names):
@@ -75,11 +75,23 @@ def _base_map(res: VesselResult, ax: Any) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def plot_map(res: VesselResult, path: FsPath) -> FsPath:
-    """Trajectory on a north-east map with R_s / R_m circles at a few instants."""
-    fig, ax = new_figure(figsize=(8.0, 7.0))
+def _new_ax(ax: Any, figsize: tuple[float, float]) -> Any:
+    return new_figure(figsize=figsize)[1] if ax is None else ax
+
+
+def plot_map(res: VesselResult, *, ax: Any = None) -> Any:
+    """Trajectory on a north-east map with R_s / R_m circles at a few instants.
+
+    Args:
+        res: The run.
+        ax: Matplotlib axes to draw into (None: a new figure).
+
+    Returns:
+        The axes.
+    """
+    ax = _new_ax(ax, (8.0, 7.0))
     _base_map(res, ax)
-    x, y, mode = res.column("x_m"), res.column("y_m"), res.column("mode")
+    x, y, mode = res.x_m, res.y_m, res.mode
     pf = np.where(mode == 0, 1.0, np.nan)
     oa = np.where(mode == 1, 1.0, np.nan)
     ax.plot(y * pf, x * pf, color=MODE_COLORS["free"], ls="--", lw=1.5, label="path following")
@@ -90,7 +102,7 @@ def plot_map(res: VesselResult, path: FsPath) -> FsPath:
         _draw_circles(ax, res, k, alpha)
         ax.plot(y[k], x[k], "^", color="k", ms=6, alpha=alpha)
         ax.annotate(
-            f"{res.column('t_s')[k]:.0f} s",
+            f"{res.t_s[k]:.0f} s",
             (y[k], x[k]),
             fontsize=7,
             xytext=(4, 4),
@@ -98,17 +110,17 @@ def plot_map(res: VesselResult, path: FsPath) -> FsPath:
         )
     ax.plot([], [], color="tab:red", label="$R_s$")
     ax.plot([], [], color="k", ls="--", label="$R_m$")
-    if np.isfinite(res.column("virtual_safe_radius_m")).any():
+    if np.isfinite(res.virtual_safe_radius_m).any():
         ax.plot([], [], color="tab:purple", ls="-.", label="virtual obstacle $R_s$ (merged)")
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"{res.scenario.name}: trajectory (east-north)")
-    return save_figure(fig, path)
+    return ax
 
 
-def plot_distance(res: VesselResult, path: FsPath) -> FsPath:
-    """Distance to each obstacle against its R_s and R_m over time (Fig. 11b)."""
-    fig, ax = new_figure(figsize=(8.0, 4.0))
-    t = res.column("t_s")
+def plot_distance(res: VesselResult, *, ax: Any = None) -> Any:
+    """Distance to each obstacle against its R_s and R_m over time (Fig. 11b); returns ax."""
+    ax = _new_ax(ax, (8.0, 4.0))
+    t = res.t_s
     for j, name in enumerate(res.names):
         line = ax.plot(t, res.distance_m[:, j], lw=1.5, label=f"distance to {name}")[0]
         ax.axhline(res.safe_radius_m[j], color="tab:red", lw=1.0, label="$R_s$" if j == 0 else None)
@@ -123,11 +135,11 @@ def plot_distance(res: VesselResult, path: FsPath) -> FsPath:
     ax.set_ylabel("distance [m]")
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(True, alpha=0.3)
-    return save_figure(fig, path)
+    return ax
 
 
 def _shade_avoidance(ax: Any, res: VesselResult) -> None:
-    t, mode = res.column("t_s"), res.column("mode")
+    t, mode = res.t_s, res.mode
     ax.fill_between(
         t,
         0,
@@ -140,36 +152,45 @@ def _shade_avoidance(ax: Any, res: VesselResult) -> None:
     )
 
 
-def plot_modes(res: VesselResult, path: FsPath) -> FsPath:
-    """Mode, lambda, headings and cross-track error over time."""
-    fig, axes = new_figure(4, 1, figsize=(8.0, 7.5), sharex=True)
-    t = res.column("t_s")
-    mode = res.column("mode")
+def plot_modes(res: VesselResult, *, axes: Any = None) -> Any:
+    """Mode, lambda, headings and cross-track error over time.
+
+    Args:
+        res: The run.
+        axes: Four matplotlib axes (None: a new figure with four rows).
+
+    Returns:
+        The axes.
+    """
+    if axes is None:
+        axes = new_figure(4, 1, figsize=(8.0, 7.5), sharex=True)[1]
+    t = res.t_s
+    mode = res.mode
     axes[0].step(t, mode, where="post", color="k")
     axes[0].set_yticks([0, 1], ["path following", "avoidance"])
     axes[0].set_title("active mode")
-    lam = np.where(mode == 1, res.column("lam"), np.nan)
+    lam = np.where(mode == 1, res.lam, np.nan)
     axes[1].step(t, lam, where="post", color="tab:purple")
     axes[1].set_yticks([-1, 1], ["-1 (ccw)", "+1 (cw)"])
     axes[1].set_ylim(-1.5, 1.5)
     axes[1].set_title("direction lambda (in avoidance)")
-    axes[2].plot(t, np.degrees(res.column("psi_rad")), label="heading psi")
-    axes[2].plot(t, np.degrees(res.column("psi_des_rad")), lw=0.8, label="psi_des")
+    axes[2].plot(t, np.degrees(res.psi_rad), label="heading psi")
+    axes[2].plot(t, np.degrees(res.psi_des_rad), lw=0.8, label="psi_des")
     axes[2].set_ylabel("[deg]")
     axes[2].legend(fontsize=8, loc="best")
-    axes[3].plot(t, res.column("cross_track_m"), color="tab:green")
+    axes[3].plot(t, res.cross_track_m, color="tab:green")
     axes[3].set_ylabel("y_e [m]")
     axes[3].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    return save_figure(fig, path)
+    return axes
 
 
 def write_animation(res: VesselResult, path: FsPath, *, frames: int = GIF_FRAMES) -> FsPath:
     """A ~60-frame GIF of the encounter (ship, obstacles with R_s / R_m, trail)."""
     fig, ax = new_figure(figsize=(6.0, 6.0))
     _base_map(res, ax)
-    x, y = res.column("x_m"), res.column("y_m")
+    x, y = res.x_m, res.y_m
     trail = ax.plot([], [], color=MODE_COLORS["free"], lw=1.5)[0]
     ship = ax.plot([], [], "^", color="k", ms=7)[0]
     title = ax.set_title("")
@@ -192,8 +213,8 @@ def write_animation(res: VesselResult, path: FsPath, *, frames: int = GIF_FRAMES
         live.extend(_draw_circles(ax, res, k, 0.9))
         trail.set_data(y[: k + 1], x[: k + 1])
         ship.set_data([y[k]], [x[k]])
-        mode = "avoidance" if res.column("mode")[k] == 1 else "path following"
-        title.set_text(f"{res.scenario.name}  t = {res.column('t_s')[k]:.0f} s  ({mode})")
+        mode = "avoidance" if res.mode[k] == 1 else "path following"
+        title.set_text(f"{res.scenario.name}  t = {res.t_s[k]:.0f} s  ({mode})")
         return trail, ship
 
     return write_gif(fig, update, frames, path, fps=12)
@@ -202,9 +223,9 @@ def write_animation(res: VesselResult, path: FsPath, *, frames: int = GIF_FRAMES
 def write_figures(result: VesselResult, out_dir: FsPath, *, animate: bool) -> list[FsPath]:
     """``map.png``, ``distance.png``, ``modes.png`` (and ``animation.gif``) in ``out_dir``."""
     files = [
-        plot_map(result, out_dir / "map.png"),
-        plot_distance(result, out_dir / "distance.png"),
-        plot_modes(result, out_dir / "modes.png"),
+        save_figure(plot_map(result).figure, out_dir / "map.png"),
+        save_figure(plot_distance(result).figure, out_dir / "distance.png"),
+        save_figure(plot_modes(result)[0].figure, out_dir / "modes.png"),
     ]
     if animate:
         files.append(write_animation(result, out_dir / "animation.gif"))

@@ -218,6 +218,7 @@ class VesselScenario(StrictModel):
     platform: Literal["vessel"]
     name: str
     description: str = ""
+    controller: Literal["setbased", "none", "vo", "sbmpc"] = "setbased"
     vessel_model: Literal["gunnerus", "kinematic"] = "gunnerus"
     kinematic: KinematicConfig = KinematicConfig()
     speed_mps: PositiveFloat = 4.0

@@ -1,142 +1,68 @@
-"""The surface-vessel closed loop: LOS (28) + Algorithm 4 (3 for one obstacle) + autopilot +
-3-DOF (or kinematic) vessel, with every step recorded in preallocated arrays.
+"""The surface-vessel simulator: a scenario becomes an :class:`~setbased.contract.Assembly`
+(controller + plant + initial state) run by :func:`setbased.sim.loop.run_loop`.
 
-Per step ``k`` (``t = k dt``): obstacles move (targets at constant velocity over ground);
-the path parameter is updated and (28) gives ``psi_pf``; Algorithm 4 with the COLREGs rule
-for a single engaged obstacle (this *is* Algorithm 3) and Algorithm 5 or merging for several
-chooses ``psi_des``; the controller and RK4 advance the vessel by ``dt``. The run stops at
-``duration_s`` or when the path parameter reaches the path's end. See ``docs/vessel.md``.
-
-Guidance works in the ground frame, like the targets' velocities in ``V_o``: with
-``side_slip = "ground"``, ``beta = atan2(v_g, u_g)`` in (28) and (30) and
-``U = hypot(u_g, v_g)`` in (38), (42) and Algorithm 5, where ``(u_g, v_g)`` is the body-frame
-velocity over ground: the low-pass filtered water-relative ``(u_r, v_r)`` plus the current
-seen at the commanded heading (one fixed-point step: the current's share of ``beta`` depends
-on the heading). With ``side_slip = "off"``: ``u_des`` and ``v = 0``.
+* :func:`build` maps a validated :class:`~setbased.scenarios.vessel.VesselScenario` to the
+  set-based :class:`~setbased.vessel.VesselGuidanceController` (or the baseline named by the
+  scenario's ``controller`` key, resolved lazily with ``setbased.baselines.make_controller``,
+  or a controller given by the caller) and a :class:`~setbased.platforms.vessel.VesselPlant`.
+* :func:`simulate` runs it, recording every step into preallocated arrays
+  (:class:`VesselRecorder`), and stops at ``duration_s`` or when the path parameter reaches
+  the path's end. See ``docs/vessel.md``.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from setbased.contract import Assembly, Controller, VesselCommand, VesselObservation
 from setbased.errors import UnsafeStartError
-from setbased.mobile.algorithms import (
-    GuidanceMemory,
-    GuidanceOutput,
-    GuidanceParams,
-    algorithm4,
-)
-from setbased.mobile.avoidance import ObstacleState
-from setbased.mobile.merge import merge_engaged
+from setbased.mobile.colregs import Situation
 from setbased.mobile.paths import Path
 from setbased.platforms.vessel import (
-    AutopilotGains,
     GunnerusParams,
     State,
-    gunnerus_control,
-    gunnerus_step,
-    kinematic_step,
+    VesselPlant,
+    VesselState,
 )
 from setbased.scenarios.vessel import IslandConfig, VesselScenario
+from setbased.sim.loop import run_loop
 from setbased.sim.runner import ProgressFn
-from setbased.sim.vessel_outputs import compute_metrics, save_series
+from setbased.sim.vessel_outputs import SERIES, VesselResult, compute_metrics, save_series
+from setbased.vessel.controller import (
+    IslandSpec,
+    TargetSpec,
+    VesselGuidanceController,
+    VesselGuidanceParams,
+    VesselGuidanceRecord,
+    remap_active,
+)
 
 __all__ = [
-    "COLUMNS",
-    "VesselLoop",
+    "SERIES",
+    "VesselAssembly",
+    "VesselRecorder",
     "VesselResult",
+    "build",
+    "check",
     "compute_metrics",
+    "make_controller",
     "remap_active",
     "save_series",
     "simulate",
     "start_state",
 ]
 
+#: What :func:`build` returns.
+VesselAssembly = Assembly[VesselState, VesselObservation, VesselCommand, Any]
+
 _NAN = math.nan
-_TWO_PI = 2.0 * math.pi
-
-#: Columns of :attr:`VesselResult.record`.
-COLUMNS = (
-    "t_s",
-    "x_m",
-    "y_m",
-    "psi_rad",
-    "u_r_mps",
-    "v_r_mps",
-    "r_radps",
-    "psi_des_rad",
-    "psi_pf_rad",
-    "theta",
-    "cross_track_m",
-    "mode",
-    "active",
-    "lam",
-    "situation",
-    "k_m",
-    "k_feasible",
-    "tau_x_n",
-    "tau_y_n",
-    "tau_n_nm",
-    "virtual_x_m",
-    "virtual_y_m",
-    "virtual_safe_radius_m",
-)
-_COL = {name: i for i, name in enumerate(COLUMNS)}
-
-
-@dataclass(frozen=True)
-class VesselResult:
-    """A finished vessel run (arrays have ``T`` = number of recorded steps rows).
-
-    Attributes:
-        scenario: The scenario that was run.
-        path: The desired path.
-        record: Shape (T, len(COLUMNS)); see :data:`COLUMNS` and :meth:`column`.
-        obstacle_xy_m: Obstacle centres, shape (T, n, 2) [m] (islands first, then targets).
-        distance_m: ``sigma_a`` per obstacle, shape (T, n) [m].
-        names: Obstacle names, length n.
-        kinds: ``"island"`` or ``"target"`` per obstacle.
-        safe_radius_m, mode_radius_m: ``R_s`` and ``R_m`` per obstacle, shape (n,) [m].
-        velocity_ne_mps: Obstacle velocity over ground, shape (n, 2) [m/s].
-    """
-
-    scenario: VesselScenario
-    path: Path
-    record: np.ndarray
-    obstacle_xy_m: np.ndarray
-    distance_m: np.ndarray
-    names: tuple[str, ...]
-    kinds: tuple[str, ...]
-    safe_radius_m: np.ndarray
-    mode_radius_m: np.ndarray
-    velocity_ne_mps: np.ndarray
-
-    def column(self, name: str) -> np.ndarray:
-        """One recorded series, shape (T,), by its name in :data:`COLUMNS`."""
-        return self.record[:, _COL[name]]
-
-    @property
-    def steps(self) -> int:
-        """Number of recorded steps ``T``."""
-        return int(self.record.shape[0])
-
-
-def _obstacle_table(sc: VesselScenario) -> tuple[list[Any], np.ndarray, np.ndarray]:
-    items: list[Any] = [*sc.islands, *sc.targets]
-    p0 = np.array(
-        [i.center_m if isinstance(i, IslandConfig) else i.position_m for i in items], dtype=float
-    ).reshape(-1, 2)
-    vel = np.zeros((len(items), 2))
-    for j, item in enumerate(items):
-        if not isinstance(item, IslandConfig):
-            c = math.radians(item.course_deg)
-            vel[j] = (item.speed_mps * math.cos(c), item.speed_mps * math.sin(c))
-    return items, p0, vel
+_COL = {name: i for i, name in enumerate(SERIES)}
+_PROGRESS_EVERY = 500
 
 
 def start_state(sc: VesselScenario, path: Path) -> tuple[State, float]:
@@ -155,224 +81,239 @@ def start_state(sc: VesselScenario, path: Path) -> tuple[State, float]:
     return (x0, y0, psi, sc.speed_mps, 0.0, 0.0), theta
 
 
-def _ground_body_velocity(
-    psi: float, u_r: float, v_r: float, cur: tuple[float, float]
-) -> tuple[float, float]:
-    """Body-frame velocity over ground ``(u_g, v_g)`` [m/s]: ``nu_r + R(psi)^T v_c``."""
-    c, s = math.cos(psi), math.sin(psi)
-    return u_r + c * cur[0] + s * cur[1], v_r - s * cur[0] + c * cur[1]
+def _target_kinematics(sc: VesselScenario) -> tuple[list[list[float]], list[list[float]]]:
+    pos, vel = [], []
+    for t in sc.targets:
+        c = math.radians(t.course_deg)
+        pos.append([float(t.position_m[0]), float(t.position_m[1])])
+        vel.append([t.speed_mps * math.cos(c), t.speed_mps * math.sin(c)])
+    return pos, vel
 
 
-def remap_active(active_members: tuple[int, ...] | None, members: Sequence[tuple[int, ...]]) -> int:
-    """Index of the previously active (merged) obstacle in this step's effective list.
-
-    In merge mode the effective obstacle list is rebuilt every step, so an index kept in
-    :class:`~setbased.mobile.GuidanceMemory` may point at another obstacle once groups form
-    or break. The active obstacle is identified by its member tuple instead.
-
-    Args:
-        active_members: Member indices of the obstacle active in the previous step (None:
-            none was active).
-        members: This step's member groups (:attr:`MergedObstacles.members`).
-
-    Returns:
-        Its index in this step's list, or -1 if that group no longer exists (then
-        Algorithm 4 re-latches lambda, line 21).
-    """
-    if active_members is None:
-        return -1
-    try:
-        return list(members).index(active_members)
-    except ValueError:
-        return -1
-
-
-class VesselLoop:
-    """The preallocated closed loop of one scenario; :meth:`step` advances it by ``dt``.
-
-    Used by :func:`simulate` and by the benchmark (``setbased bench vessel``), so both time
-    exactly the same work: guidance, controller, dynamics and recording.
-    """
-
-    def __init__(self, scenario: VesselScenario, *, max_steps: int | None = None) -> None:
-        sc = self.scenario = scenario
-        self.path = path = sc.path.build()
-        items, p0, vel = _obstacle_table(sc)
-        self.items, self.p0, self.vel = items, p0, vel
-        n = self.n = len(items)
-        self.r_s = np.array([i.safe_radius_m for i in items], dtype=float)
-        self.r_m = np.array([i.mode_radius_m for i in items], dtype=float)
-        self.state, self.theta = start_state(sc, path)
-        for j in range(n):
-            d = math.hypot(self.state[0] - p0[j, 0], self.state[1] - p0[j, 1])
-            if d < self.r_s[j]:
-                raise UnsafeStartError(
-                    "start_m",
-                    self.state[:2],
-                    f"inside the safe radius of obstacle {j} ({d:.1f} m < R_s)",
-                )
-        total = round(sc.duration_s / sc.dt_s) + 1
-        self.total = total if max_steps is None else max_steps
-        self.rec = np.full((self.total, len(COLUMNS)), np.nan)
-        self.obs_xy = np.empty((self.total, n, 2))
-        self.dist = np.empty((self.total, n))
-        self.params = GuidanceParams(
-            lookahead_oa_m=sc.lookahead_oa_m,
-            surge_des_mps=sc.speed_mps,
-            classifier=sc.colregs_classifier,
-            single_rule="colregs",
-            k1=sc.k1,
-            k2=sc.k2,
+def make_controller(sc: VesselScenario, path: Path | None = None) -> VesselGuidanceController:
+    """The set-based guidance controller a scenario describes."""
+    params = VesselGuidanceParams(
+        surge_des_mps=sc.speed_mps,
+        dt_s=sc.dt_s,
+        lookahead_pf_m=sc.lookahead_pf_m,
+        lookahead_oa_m=sc.lookahead_oa_m,
+        classifier=sc.colregs_classifier,
+        overlap_handling=sc.overlap_handling,
+        side_slip=sc.side_slip,
+        side_slip_filter_s=sc.side_slip_filter_s,
+        k1=sc.k1,
+        k2=sc.k2,
+    )
+    islands = [
+        IslandSpec(
+            (float(i.center_m[0]), float(i.center_m[1])), i.safe_radius_m, i.mode_radius_m, i.name
         )
-        self.gp, self.gains, self.kp = GunnerusParams(), AutopilotGains(), sc.kinematic.build()
-        self.dynamic = sc.vessel_model == "gunnerus"
-        self.cur = sc.current.velocity_ne_mps
-        self.use_slip = sc.side_slip == "ground"
-        self.merge = sc.overlap_handling == "merge" and n > 1
-        self._p0l, self._vl = p0.tolist(), vel.tolist()
-        self._radii = list(zip(self.r_s.tolist(), self.r_m.tolist()))
-        self.memory = GuidanceMemory()
-        self.u_filt, self.v_filt = self.state[3], self.state[4]  # filtered u_r, v_r
-        self._active_members: tuple[int, ...] | None = None
-        self._groups: tuple[tuple[int, ...], ...] = ()
-        self._alpha_slip = min(1.0, sc.dt_s / sc.side_slip_filter_s)
-        self.k = 0
-
-    def step(self) -> bool:
-        """Advance one step and record it; returns False once the path's end is reached."""
-        k, sc, path, cur = self.k, self.scenario, self.path, self.cur
-        t = k * sc.dt_s
-        state = self.state
-        x, y, psi, u_r, v_r, r = state
-        obstacles = [
-            ObstacleState(p[0] + v[0] * t, p[1] + v[1] * t, v[0], v[1], rs, rm)
-            for p, v, (rs, rm) in zip(self._p0l, self._vl, self._radii)
-        ]
-        theta = self.theta = path.update_theta(self.theta, x, y)
-        gamma, y_e = path.cross_track_xy(theta, x, y)
-        u_des = sc.speed_mps
-        surge: float | None = None
-        v_g = 0.0
-        if self.use_slip:
-            # over-ground body-frame velocity: the water-relative part first-order filtered
-            # (feeding the raw sway back into psi_des excites a sway/yaw loop through the
-            # azimuth thruster), plus the known current seen at the present heading; guidance
-            # is then consistently in the ground frame, like the targets' velocities in V_o
-            a = self._alpha_slip
-            self.u_filt += a * (u_r - self.u_filt)
-            self.v_filt += a * (v_r - self.v_filt)
-            surge, v_g = _ground_body_velocity(psi, self.u_filt, self.v_filt, cur)
-            beta = math.atan2(v_g, surge)
-        else:
-            beta = 0.0
-        psi_pf = math.remainder(gamma - math.atan(y_e / sc.lookahead_pf_m) - beta, _TWO_PI)
-        virt = (_NAN, _NAN, _NAN)
-        considered: Sequence[ObstacleState] = obstacles
-        memory = self.memory
-        if self.merge:
-            merged = merge_engaged(x, y, obstacles, sticky=self._groups)
-            self._groups = merged.members
-            considered = merged.obstacles
-            memory = memory._replace(active=remap_active(self._active_members, merged.members))
-
-        def guide(psi_pf_rad: float, sway_mps: float, surge_mps: float | None) -> GuidanceOutput:
-            return algorithm4(
-                x_m=x,
-                y_m=y,
-                psi_rad=psi,
-                psi_pf_rad=psi_pf_rad,
-                sway_mps=sway_mps,
-                obstacles=considered,
-                memory=memory,
-                params=self.params,
-                surge_mps=surge_mps,
-            )
-
-        out = guide(psi_pf, v_g, surge)
-        if surge is not None and (cur[0] != 0.0 or cur[1] != 0.0):
-            # the current's share of beta depends on the heading: evaluate it at the heading
-            # just commanded (one fixed-point step towards the heading whose course over
-            # ground is the guidance's course)
-            surge, v_g = _ground_body_velocity(out.psi_des_rad, self.u_filt, self.v_filt, cur)
-            beta = math.atan2(v_g, surge)
-            psi_pf = math.remainder(gamma - math.atan(y_e / sc.lookahead_pf_m) - beta, _TWO_PI)
-            out = guide(psi_pf, v_g, surge)
-        active = out.active
-        if self.merge:
-            self._active_members = merged.members[active] if active >= 0 else None
-        if self.merge and active >= 0:
-            members = merged.members[active]
-            if len(members) > 1:
-                o = merged.obstacles[active]
-                virt, active = (o.x_m, o.y_m, o.safe_radius_m), -2
-            else:
-                active = members[0]
-        self.memory = out.memory
-        psi_des = out.psi_des_rad
-        if self.dynamic:
-            tau = gunnerus_control(state, u_des, psi_des, self.gp, self.gains)
-            self.state = gunnerus_step(state, tau, sc.dt_s, self.gp, cur)
-        else:
-            tau = (_NAN, _NAN, _NAN)
-            self.state = kinematic_step(state, u_des, psi_des, sc.dt_s, self.kp, cur)
-        self.rec[k] = (
-            t,
-            x,
-            y,
-            psi,
-            u_r,
-            v_r,
-            r,
-            psi_des,
-            psi_pf,
-            theta,
-            y_e,
-            out.mode,
-            active,
-            out.lam,
-            out.situation.code,
-            out.k_m,
-            out.k_feasible,
-            *tau,
-            *virt,
-        )
-        oxy, dst = self.obs_xy[k], self.dist[k]
-        for j, o in enumerate(obstacles):
-            oxy[j, 0], oxy[j, 1] = o.x_m, o.y_m
-            dst[j] = math.hypot(x - o.x_m, y - o.y_m)
-        self.k = k + 1
-        return theta < path.theta_end and self.k < self.total
-
-    def result(self) -> VesselResult:
-        """The recorded steps so far as a :class:`VesselResult` (views, no copies)."""
-        steps = self.k
-        items = self.items
-        return VesselResult(
-            scenario=self.scenario,
-            path=self.path,
-            record=self.rec[:steps],
-            obstacle_xy_m=self.obs_xy[:steps],
-            distance_m=self.dist[:steps],
-            names=tuple(i.name or f"obstacle-{j}" for j, i in enumerate(items)),
-            kinds=tuple("island" if isinstance(i, IslandConfig) else "target" for i in items),
-            safe_radius_m=self.r_s,
-            mode_radius_m=self.r_m,
-            velocity_ne_mps=self.vel,
-        )
+        for i in sc.islands
+    ]
+    targets = [TargetSpec(t.safe_radius_m, t.mode_radius_m, t.name) for t in sc.targets]
+    return VesselGuidanceController(
+        sc.path.build() if path is None else path, params=params, islands=islands, targets=targets
+    )
 
 
-def simulate(scenario: VesselScenario, *, progress: ProgressFn | None = None) -> VesselResult:
-    """Run a vessel scenario; see the module docstring for the loop.
+def check(scenario: VesselScenario) -> None:
+    """The checks :func:`build` makes before the first step, without running.
 
     Raises:
         UnsafeStartError: the vessel starts inside an obstacle's safe radius.
     """
-    loop = VesselLoop(scenario)
-    running = True
-    while running:
-        running = loop.step()
-        if progress is not None and loop.k % 500 == 0:
-            progress(loop.k, loop.total)
+    path = scenario.path.build()
+    (x0, y0, *_), _ = start_state(scenario, path)
+    pos, _ = _target_kinematics(scenario)
+    centres = [i.center_m for i in scenario.islands] + pos
+    radii = [i.safe_radius_m for i in scenario.islands] + [
+        t.safe_radius_m for t in scenario.targets
+    ]
+    for j, (c, r_s) in enumerate(zip(centres, radii)):
+        d = math.hypot(x0 - c[0], y0 - c[1])
+        if d < r_s:
+            raise UnsafeStartError(
+                "start_m", (x0, y0), f"inside the safe radius of obstacle {j} ({d:.1f} m < R_s)"
+            )
+
+
+def build(
+    scenario: VesselScenario,
+    *,
+    controller: Controller[VesselObservation, VesselCommand, Any] | None = None,
+) -> VesselAssembly:
+    """Controller, plant and initial state of a vessel scenario.
+
+    Args:
+        scenario: A validated scenario.
+        controller: The controller to run; None: the one the scenario's ``controller`` key
+            names (``"setbased"``: :func:`make_controller`; otherwise a baseline from
+            ``setbased.baselines.make_controller(scenario)``).
+
+    Raises:
+        UnsafeStartError: the vessel starts inside an obstacle's safe radius.
+    """
+    return _build(scenario, controller)[0]
+
+
+def _build(
+    scenario: VesselScenario,
+    controller: Controller[VesselObservation, VesselCommand, Any] | None,
+) -> tuple[VesselAssembly, VesselPlant]:
+    check(scenario)
+    path = scenario.path.build()
+    own, _ = start_state(scenario, path)
+    if controller is None:
+        if scenario.controller == "setbased":
+            controller = make_controller(scenario, path)
+        else:
+            # lazily: the baselines (campaign engineer's area) import this platform's records
+            baselines = importlib.import_module("setbased.baselines")
+            controller = baselines.make_controller(scenario)
+    pos, vel = _target_kinematics(scenario)
+    plant = VesselPlant(
+        model=scenario.vessel_model,
+        current_ne_mps=scenario.current.velocity_ne_mps,
+        target_positions_ne_m=pos,
+        target_velocities_ne_mps=vel,
+        gunnerus=GunnerusParams(),
+        kinematic=scenario.kinematic.build(),
+    )
+    steps = round(scenario.duration_s / scenario.dt_s) + 1
+    return Assembly(controller, plant, VesselState(0.0, own), scenario.dt_s, steps), plant
+
+
+class VesselRecorder:
+    """Preallocated recording of a vessel run (:class:`~setbased.contract.Recorder`).
+
+    Args:
+        scenario: The scenario (obstacle names, radii, islands).
+        plant: The plant (thruster forces, target motion).
+        steps: Rows to allocate.
+        path: The path (to track ``theta`` when the controller is a baseline).
+    """
+
+    def __init__(
+        self, scenario: VesselScenario, plant: VesselPlant, steps: int, path: Path
+    ) -> None:
+        self.scenario, self.plant, self.path = scenario, plant, path
+        self._islands = [(float(i.center_m[0]), float(i.center_m[1])) for i in scenario.islands]
+        self.n = n = len(self._islands) + len(scenario.targets)
+        self.rec = np.full((steps, len(SERIES)), np.nan)
+        self.obs_xy = np.empty((steps, n, 2))
+        self.dist = np.empty((steps, n))
+        self.k = 0
+        self.theta = path.theta_start
+        self._theta_own: float | None = None
+
+    def record(
+        self,
+        k: int,
+        t_s: float,
+        state: VesselState,
+        observation: VesselObservation,
+        command: VesselCommand,
+        decision: object,
+        /,
+    ) -> None:
+        """Store step ``k``."""
+        x, y, psi, u_r, v_r, r = state.own
+        tau = self.plant.forces(state, command)
+        if isinstance(decision, VesselGuidanceRecord):
+            d = decision
+            self.theta = d.theta
+            self.rec[k] = (
+                t_s, x, y, psi, u_r, v_r, r, command.surge_mps, command.heading_rad,
+                d.psi_pf_rad, d.theta, d.cross_track_m, d.mode, d.active, d.lam,
+                d.situation.code, d.k_m, d.k_feasible, *tau,
+                d.virtual_x_m, d.virtual_y_m, d.virtual_safe_radius_m,
+            )  # fmt: skip
+        else:  # a baseline: track the path here
+            path = self.path
+            theta = self._theta_own if self._theta_own is not None else path.project(x, y)
+            theta = self._theta_own = self.theta = path.update_theta(theta, x, y)
+            _, y_e = path.cross_track_xy(theta, x, y)
+            self.rec[k] = (
+                t_s, x, y, psi, u_r, v_r, r, command.surge_mps, command.heading_rad,
+                _NAN, theta, y_e, 0, -1, 0, Situation.NO_CONFLICT.code, _NAN, 1, *tau,
+                _NAN, _NAN, _NAN,
+            )  # fmt: skip
+        oxy, dst = self.obs_xy[k], self.dist[k]
+        j = 0
+        for ox, oy in self._islands:
+            oxy[j, 0], oxy[j, 1] = ox, oy
+            dst[j] = math.hypot(x - ox, y - oy)
+            j += 1
+        for ox, oy in observation.target_positions_ne_m.tolist():
+            oxy[j, 0], oxy[j, 1] = ox, oy
+            dst[j] = math.hypot(x - ox, y - oy)
+            j += 1
+        self.k = k + 1
+
+    def result(self, controller_name: str) -> VesselResult:
+        """The recorded steps as a :class:`VesselResult` (views, no copies)."""
+        sc, steps = self.scenario, self.k
+        rec = self.rec[:steps]
+        items: list[Any] = [*sc.islands, *sc.targets]
+        vel = np.zeros((self.n, 2))
+        vel[len(sc.islands) :] = self.plant.target_v_ne_mps
+        series = {name: rec[:, _COL[name]] for name in SERIES}
+        return VesselResult(
+            scenario=sc,
+            path=self.path,
+            controller=controller_name,
+            obstacle_xy_m=self.obs_xy[:steps],
+            distance_m=self.dist[:steps],
+            names=tuple(i.name or f"obstacle-{j}" for j, i in enumerate(items)),
+            kinds=tuple("island" if isinstance(i, IslandConfig) else "target" for i in items),
+            safe_radius_m=np.array([i.safe_radius_m for i in items], dtype=float),
+            mode_radius_m=np.array([i.mode_radius_m for i in items], dtype=float),
+            velocity_ne_mps=vel,
+            **series,
+        )
+
+
+def _throttled(progress: ProgressFn) -> ProgressFn:
+    def call(done: int, total: int) -> None:
+        if done % _PROGRESS_EVERY == 0:
+            progress(done, total)
+
+    return call
+
+
+def simulate(
+    scenario: VesselScenario,
+    *,
+    progress: ProgressFn | None = None,
+    controller: Controller[VesselObservation, VesselCommand, Any] | None = None,
+) -> VesselResult:
+    """Run a vessel scenario through :func:`~setbased.sim.loop.run_loop`.
+
+    Args:
+        scenario: A validated scenario.
+        progress: Called as ``progress(done, total)`` every 500 steps and at the end.
+        controller: As in :func:`build`.
+
+    Raises:
+        UnsafeStartError: the vessel starts inside an obstacle's safe radius.
+    """
+    asm, plant = _build(scenario, controller)
+    path = scenario.path.build()
+    recorder = VesselRecorder(scenario, plant, asm.steps, path)
+    theta_end = path.theta_end
+    stop: Callable[[int, VesselState, Any], bool] = lambda _k, _s, _d: recorder.theta >= theta_end  # noqa: E731
+    asm.controller.reset()
+    run_loop(
+        asm.controller,
+        asm.plant,
+        asm.state0,
+        dt_s=asm.dt_s,
+        steps=asm.steps,
+        recorder=recorder,
+        progress=None if progress is None else _throttled(progress),
+        stop=stop,
+    )
     if progress is not None:
-        progress(loop.total, loop.total)
-    return loop.result()
+        progress(asm.steps, asm.steps)
+    name = scenario.controller if controller is None else type(controller).__name__
+    return recorder.result(name)

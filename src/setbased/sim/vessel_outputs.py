@@ -12,19 +12,135 @@ the direction (lambda) of every avoidance activation of that obstacle (``situati
 
 from __future__ import annotations
 
+import importlib
 import math
+from dataclasses import dataclass
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from setbased.mobile.colregs import Situation
+from setbased.mobile.paths import Path
+from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
 
-if TYPE_CHECKING:
-    from setbased.sim.vessel import VesselResult
+__all__ = ["SERIES", "VesselResult", "compute_metrics", "save_series"]
 
-__all__ = ["compute_metrics", "save_series"]
+#: The per-step series of :class:`VesselResult`, in ``series.npz`` and ``to_dataframe()``.
+SERIES = (
+    "t_s",
+    "x_m",
+    "y_m",
+    "psi_rad",
+    "u_r_mps",
+    "v_r_mps",
+    "r_radps",
+    "surge_des_mps",
+    "psi_des_rad",
+    "psi_pf_rad",
+    "theta",
+    "cross_track_m",
+    "mode",
+    "active",
+    "lam",
+    "situation",
+    "k_m",
+    "k_feasible",
+    "tau_x_n",
+    "tau_y_n",
+    "tau_n_nm",
+    "virtual_x_m",
+    "virtual_y_m",
+    "virtual_safe_radius_m",
+)
+
+
+@dataclass(frozen=True)
+class VesselResult:
+    """A finished vessel run; every series has ``T`` (recorded steps) entries.
+
+    Attributes:
+        scenario: The scenario that was run.
+        path: The desired path.
+        controller: Name of the controller that ran (``"setbased"`` or a baseline).
+        t_s: Time [s].
+        x_m, y_m, psi_rad: Own pose (north, east, heading) [m, m, rad].
+        u_r_mps, v_r_mps, r_radps: Water-relative surge, sway [m/s] and yaw rate [rad/s].
+        surge_des_mps, psi_des_rad: The command (surge and heading references).
+        psi_pf_rad: LOS heading of eq. (28) [rad] (NaN for a baseline).
+        theta: Path parameter.
+        cross_track_m: ``y_e`` [m].
+        mode: 0 path following, 1 collision avoidance.
+        active: Active obstacle (-1 none, -2 a virtual obstacle).
+        lam: Direction lambda (meaningful in avoidance).
+        situation: COLREGs situation code (order of :class:`~setbased.mobile.Situation`).
+        k_m: ``k`` of (36)-(40) [m]; k_feasible: 1 exact, 0 saturated.
+        tau_x_n, tau_y_n, tau_n_nm: Thruster forces (NaN for the kinematic model).
+        virtual_x_m, virtual_y_m, virtual_safe_radius_m: Active virtual obstacle (or NaN).
+        obstacle_xy_m: Obstacle centres, shape (T, n, 2) [m] (islands first, then targets).
+        distance_m: ``sigma_a`` per obstacle, shape (T, n) [m].
+        names: Obstacle names, length n.
+        kinds: ``"island"`` or ``"target"`` per obstacle.
+        safe_radius_m, mode_radius_m: ``R_s`` and ``R_m`` per obstacle, shape (n,) [m].
+        velocity_ne_mps: Obstacle velocity over ground, shape (n, 2) [m/s].
+    """
+
+    scenario: VesselScenario
+    path: Path
+    controller: str
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    psi_rad: np.ndarray
+    u_r_mps: np.ndarray
+    v_r_mps: np.ndarray
+    r_radps: np.ndarray
+    surge_des_mps: np.ndarray
+    psi_des_rad: np.ndarray
+    psi_pf_rad: np.ndarray
+    theta: np.ndarray
+    cross_track_m: np.ndarray
+    mode: np.ndarray
+    active: np.ndarray
+    lam: np.ndarray
+    situation: np.ndarray
+    k_m: np.ndarray
+    k_feasible: np.ndarray
+    tau_x_n: np.ndarray
+    tau_y_n: np.ndarray
+    tau_n_nm: np.ndarray
+    virtual_x_m: np.ndarray
+    virtual_y_m: np.ndarray
+    virtual_safe_radius_m: np.ndarray
+    obstacle_xy_m: np.ndarray
+    distance_m: np.ndarray
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]
+    safe_radius_m: np.ndarray
+    mode_radius_m: np.ndarray
+    velocity_ne_mps: np.ndarray
+
+    @property
+    def steps(self) -> int:
+        """Number of recorded steps ``T``."""
+        return int(self.t_s.shape[0])
+
+    def series(self) -> dict[str, np.ndarray]:
+        """The per-step series of :data:`SERIES` by name, each shape (T,)."""
+        return {name: getattr(self, name) for name in SERIES}
+
+    def to_dataframe(self) -> Any:
+        """A ``pandas.DataFrame`` with one row per step: the :data:`SERIES` columns, then per
+        obstacle ``<name>.north_m``, ``<name>.east_m`` and ``<name>.distance_m``."""
+        pd = importlib.import_module("pandas")  # the table library, imported when used
+        cols: dict[str, np.ndarray] = self.series()
+        for j, name in enumerate(self.names):
+            cols[f"{name}.north_m"] = self.obstacle_xy_m[:, j, 0]
+            cols[f"{name}.east_m"] = self.obstacle_xy_m[:, j, 1]
+            cols[f"{name}.distance_m"] = self.distance_m[:, j]
+        return pd.DataFrame(cols)
+
 
 #: Safe-set violations count steps more than this far inside some ``R_s`` [m].
 VIOLATION_TOLERANCE_M = 1.0
@@ -75,18 +191,19 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
     """JSON-ready metrics of a vessel run (common keys first)."""
     res, sc = result, result.scenario
     dt = sc.dt_s
-    mode = res.column("mode")
-    active = res.column("active").astype(int)
-    lam = res.column("lam")
-    sit = res.column("situation").astype(int)
-    y_e = res.column("cross_track_m")
+    mode = res.mode
+    active = res.active.astype(int)
+    lam = res.lam
+    sit = res.situation.astype(int)
+    y_e = res.cross_track_m
     clearance = res.distance_m - res.safe_radius_m[None, :]
-    x, y, psi = res.column("x_m"), res.column("y_m"), res.column("psi_rad")
+    x, y, psi = res.x_m, res.y_m, res.psi_rad
     metrics: dict[str, Any] = {
         "scenario": sc.name,
         "platform": "vessel",
         "steps": res.steps,
-        "duration_s": float(res.column("t_s")[-1]),
+        "controller": res.controller,
+        "duration_s": float(res.t_s[-1]),
         "min_clearance_m": float(np.min(clearance)) if clearance.size else None,
         "safe_set_violations": count_below(clearance, -VIOLATION_TOLERANCE_M)
         if clearance.size
@@ -94,7 +211,7 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
         "mode_switches": count_mode_switches(mode),
         "time_in_avoidance_s": time_in_mode(mode == 1, dt),
     }
-    u_r, v_r = res.column("u_r_mps"), res.column("v_r_mps")
+    u_r, v_r = res.u_r_mps, res.v_r_mps
     cur = np.array(sc.current.velocity_ne_mps)
     obstacles = []
     for j, name in enumerate(res.names):
@@ -144,21 +261,19 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
     metrics["final_crosstrack_m"] = float(abs(y_e[-1]))
     metrics["rejoined_path"] = bool(abs(y_e[-1]) < REJOIN_TOLERANCE_M and mode[-1] == 0)
     travelled = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
-    theta = res.column("theta")
+    theta = res.theta
     metrics["travelled_m"] = travelled
     metrics["extra_path_length_m"] = travelled - _arc_length(res, theta[0], theta[-1])
     metrics["shortest_dwell_s"] = _shortest_dwell_s(mode, dt)
-    metrics["k_saturated_steps"] = int(np.count_nonzero(res.column("k_feasible") == 0.0))
+    metrics["k_saturated_steps"] = int(np.count_nonzero(res.k_feasible == 0.0))
     metrics["reached_path_end"] = bool(theta[-1] >= res.path.theta_end)
     return metrics
 
 
 def save_series(result: VesselResult, out_dir: FsPath) -> list[FsPath]:
     """Write ``series.npz`` (keys in ``docs/vessel.md``); returns the written paths."""
-    from setbased.sim.vessel import COLUMNS
-
     res = result
-    arrays: dict[str, Any] = {name: res.record[:, i] for i, name in enumerate(COLUMNS)}
+    arrays: dict[str, Any] = res.series()
     arrays.update(
         obstacle_xy_m=res.obstacle_xy_m,
         distance_m=res.distance_m,

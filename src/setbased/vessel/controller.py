@@ -1,0 +1,381 @@
+"""The set-based vessel guidance controller: observation in, surge and heading references out.
+
+:class:`VesselGuidanceController` is the guidance of the paper's R/V Gunnerus experiments as
+an object a user can run on a real ship (``step(observation) -> (command, record)``, see
+:mod:`setbased.contract`): the path, the target ships' radii and the islands are configured at
+construction; each step takes a :class:`~setbased.contract.VesselObservation` (own pose and
+velocity over ground, target positions and velocities over ground, the current) and returns a
+:class:`~setbased.contract.VesselCommand` (``u_des``, ``psi_des``) for the ship's own speed
+and heading autopilots, plus a :class:`VesselGuidanceRecord` explaining the decision.
+
+Per step: the path parameter is updated and LOS, eq. (28) (:func:`setbased.mobile.los_heading`,
+the one implementation), gives ``psi_pf``; Algorithm 4 (Algorithm 3 for one engaged obstacle,
+Algorithm 5 or merging (Section 8.1) for several) chooses ``psi_des``. Its memory (mode,
+latched lambda, the active obstacle, merge groups, the side-slip filter) lives inside and is
+cleared by :meth:`VesselGuidanceController.reset`.
+
+Guidance works in the ground frame, like the targets' velocities in ``V_o``: with
+``side_slip = "ground"``, ``beta = atan2(v_g, u_g)`` in (28) and (30) and
+``U = hypot(u_g, v_g)`` in (38), (42) and Algorithm 5, where ``(u_g, v_g)`` is the body-frame
+velocity over ground: the low-pass filtered water-relative ``(u_r, v_r)`` plus the current
+seen at the commanded heading (one fixed-point step: the current's share of ``beta`` depends
+on the heading). With ``side_slip = "off"``: ``u_des`` and ``v = 0``. See ``docs/vessel.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from setbased._validation import finite_float, positive_float
+from setbased.contract import VesselCommand, VesselObservation
+from setbased.errors import InvalidParameterError
+from setbased.mobile.algorithms import GuidanceMemory, GuidanceOutput, GuidanceParams, algorithm4
+from setbased.mobile.avoidance import ObstacleState
+from setbased.mobile.colregs import Situation, check_classifier
+from setbased.mobile.los import los_heading
+from setbased.mobile.merge import merge_engaged
+from setbased.mobile.paths import Path
+from setbased.mobile.records import Mode
+
+__all__ = [
+    "IslandSpec",
+    "TargetSpec",
+    "VesselGuidanceController",
+    "VesselGuidanceParams",
+    "VesselGuidanceRecord",
+    "remap_active",
+]
+
+_NAN = math.nan
+
+
+@dataclass(frozen=True)
+class IslandSpec:
+    """A stationary circular obstacle known to the controller.
+
+    Attributes:
+        center_ne_m: Centre (north, east) [m].
+        safe_radius_m: ``R_s`` [m].
+        mode_radius_m: ``R_m > R_s`` [m].
+        name: For records and figures.
+    """
+
+    center_ne_m: tuple[float, float]
+    safe_radius_m: float
+    mode_radius_m: float
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        _check_radii(f"island {self.name!r}", self.safe_radius_m, self.mode_radius_m)
+        for v in self.center_ne_m:
+            finite_float(f"island {self.name!r}.center_ne_m", v)
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    """The radii kept about one target ship (its position and velocity come observed).
+
+    Attributes:
+        safe_radius_m: ``R_s`` [m].
+        mode_radius_m: ``R_m > R_s`` [m].
+        name: For records and figures.
+    """
+
+    safe_radius_m: float
+    mode_radius_m: float
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        _check_radii(f"target {self.name!r}", self.safe_radius_m, self.mode_radius_m)
+
+
+def _check_radii(field: str, r_s: float, r_m: float) -> None:
+    positive_float(f"{field}.safe_radius_m", r_s)
+    positive_float(f"{field}.mode_radius_m", r_m)
+    if r_m <= r_s:
+        raise InvalidParameterError(f"{field}.mode_radius_m", r_m, f"must exceed R_s = {r_s}")
+
+
+@dataclass(frozen=True)
+class VesselGuidanceParams:
+    """Options of :class:`VesselGuidanceController`.
+
+    Attributes:
+        surge_des_mps: Desired surge speed ``u_des`` (water-relative) [m/s].
+        dt_s: Control period [s] (for the side-slip filter).
+        lookahead_pf_m: ``Delta_pf`` of eq. (28) [m].
+        lookahead_oa_m: ``Delta_oa`` of eq. (30) [m].
+        classifier: COLREGs classifier, ``"omega"`` (paper) or ``"bearing"``.
+        overlap_handling: ``"cost"`` (Algorithm 5) or ``"merge"`` (Section 8.1).
+        side_slip: ``"ground"`` or ``"off"`` (module docstring).
+        side_slip_filter_s: Time constant of the low-pass filter on ``(u_r, v_r)`` [s].
+        k1: Algorithm 5 heading-change weight [1/rad].
+        k2: Algorithm 5 distance-rate weight [s/m].
+    """
+
+    surge_des_mps: float
+    dt_s: float = 0.1
+    lookahead_pf_m: float = 150.0
+    lookahead_oa_m: float = 100.0
+    classifier: str = "omega"
+    overlap_handling: str = "cost"
+    side_slip: str = "ground"
+    side_slip_filter_s: float = 20.0
+    k1: float = 0.03
+    k2: float = 1.0
+
+    def __post_init__(self) -> None:
+        positive_float("surge_des_mps", self.surge_des_mps)
+        positive_float("dt_s", self.dt_s)
+        positive_float("lookahead_pf_m", self.lookahead_pf_m)
+        positive_float("side_slip_filter_s", self.side_slip_filter_s)
+        check_classifier(self.classifier)
+        if self.overlap_handling not in ("cost", "merge"):
+            raise InvalidParameterError(
+                "overlap_handling", self.overlap_handling, "must be 'cost' or 'merge'"
+            )
+        if self.side_slip not in ("ground", "off"):
+            raise InvalidParameterError("side_slip", self.side_slip, "must be 'ground' or 'off'")
+
+
+class VesselGuidanceRecord(NamedTuple):
+    """What the controller decided in one step and why (recorded every step).
+
+    Attributes:
+        psi_des_rad: Heading reference [rad] (``psi_pf`` or ``psi_oa``).
+        surge_des_mps: Surge reference [m/s].
+        psi_pf_rad: LOS heading of eq. (28) [rad].
+        theta: Path parameter.
+        cross_track_m: ``y_e`` [m].
+        mode: 0 path following, 1 collision avoidance.
+        active: Active obstacle (islands first, then targets; -1 none, -2 a virtual one).
+        lam: Direction lambda (+1 clockwise, -1 counter-clockwise in NED).
+        situation: COLREGs situation latched for the active obstacle.
+        k_m: ``k`` of (36)-(40) [m].
+        k_feasible: False if ``|V_o| >= U`` (k saturated).
+        virtual_x_m, virtual_y_m, virtual_safe_radius_m: The active virtual obstacle in merge
+            mode (NaN otherwise) [m].
+    """
+
+    psi_des_rad: float
+    surge_des_mps: float
+    psi_pf_rad: float
+    theta: float
+    cross_track_m: float
+    mode: int
+    active: int
+    lam: int
+    situation: Situation
+    k_m: float
+    k_feasible: bool
+    virtual_x_m: float
+    virtual_y_m: float
+    virtual_safe_radius_m: float
+
+
+def remap_active(active_members: tuple[int, ...] | None, members: Sequence[tuple[int, ...]]) -> int:
+    """Index of the previously active (merged) obstacle in this step's effective list.
+
+    In merge mode the effective obstacle list is rebuilt every step, so an index kept in
+    :class:`~setbased.mobile.GuidanceMemory` may point at another obstacle once groups form
+    or break. The active obstacle is identified by its member tuple instead.
+
+    Args:
+        active_members: Member indices of the obstacle active in the previous step (None:
+            none was active).
+        members: This step's member groups (:attr:`MergedObstacles.members`).
+
+    Returns:
+        Its index in this step's list, or -1 if that group no longer exists (then
+        Algorithm 4 re-latches lambda, line 21).
+    """
+    if active_members is None:
+        return -1
+    try:
+        return list(members).index(active_members)
+    except ValueError:
+        return -1
+
+
+def _ground_body_velocity(
+    psi: float, u_r: float, v_r: float, cur_n: float, cur_e: float
+) -> tuple[float, float]:
+    """Body-frame velocity over ground ``(u_g, v_g)`` [m/s]: ``nu_r + R(psi)^T v_c``."""
+    c, s = math.cos(psi), math.sin(psi)
+    return u_r + c * cur_n + s * cur_e, v_r - s * cur_n + c * cur_e
+
+
+class VesselGuidanceController:
+    """Set-based LOS path following with COLREGs collision avoidance (Sections 5-8).
+
+    Args:
+        path: The desired path (NED).
+        params: Options.
+        islands: Stationary obstacles.
+        targets: One :class:`TargetSpec` per target ship, in the order of the observation's
+            ``target_positions_ne_m`` rows.
+
+    The obstacle index used in records is islands first, then targets.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        *,
+        params: VesselGuidanceParams,
+        islands: Sequence[IslandSpec] = (),
+        targets: Sequence[TargetSpec] = (),
+    ) -> None:
+        self.path = path
+        self.params = params
+        self.islands = tuple(islands)
+        self.targets = tuple(targets)
+        self._algo = GuidanceParams(
+            lookahead_oa_m=params.lookahead_oa_m,
+            surge_des_mps=params.surge_des_mps,
+            classifier=params.classifier,
+            single_rule="colregs",
+            k1=params.k1,
+            k2=params.k2,
+        )
+        self._islands = [
+            ObstacleState(
+                i.center_ne_m[0], i.center_ne_m[1], 0.0, 0.0, i.safe_radius_m, i.mode_radius_m
+            )
+            for i in self.islands
+        ]
+        self._target_radii = [(t.safe_radius_m, t.mode_radius_m) for t in self.targets]
+        self._merge = (
+            params.overlap_handling == "merge" and len(self._islands) + len(self._target_radii) > 1
+        )
+        self._use_slip = params.side_slip == "ground"
+        self._alpha_slip = min(1.0, params.dt_s / params.side_slip_filter_s)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the memory: mode, lambda, active obstacle, merge groups, filter, theta."""
+        self.memory = GuidanceMemory()
+        self._theta: float | None = None
+        self._u_filt = _NAN
+        self._v_filt = _NAN
+        self._active_members: tuple[int, ...] | None = None
+        self._groups: tuple[tuple[int, ...], ...] = ()
+
+    @property
+    def theta(self) -> float | None:
+        """The path parameter of the last step (None before the first)."""
+        return self._theta
+
+    def obstacles(self, observation: VesselObservation) -> list[ObstacleState]:
+        """The obstacle list of this observation (islands first, then targets)."""
+        pos = observation.target_positions_ne_m.tolist()
+        vel = observation.target_velocities_ne_mps.tolist()
+        if len(pos) != len(self._target_radii):
+            raise InvalidParameterError(
+                "observation.target_positions_ne_m",
+                len(pos),
+                f"rows must match the {len(self._target_radii)} configured targets",
+            )
+        out = list(self._islands)
+        out += [
+            ObstacleState(p[0], p[1], v[0], v[1], rs, rm)
+            for p, v, (rs, rm) in zip(pos, vel, self._target_radii)
+        ]
+        return out
+
+    def step(self, observation: VesselObservation, /) -> tuple[VesselCommand, VesselGuidanceRecord]:
+        """One guidance period: the surge and heading references and the decision record."""
+        p, path = self.params, self.path
+        x, y, psi = observation.eta.tolist()
+        u_g, v_g, _ = observation.nu.tolist()
+        cur_n, cur_e = observation.current_ne_mps.tolist()
+        obstacles = self.obstacles(observation)
+        theta = self._theta if self._theta is not None else path.project(x, y)
+        theta = self._theta = path.update_theta(theta, x, y)
+        gamma, y_e = path.cross_track_xy(theta, x, y)
+        u_des = p.surge_des_mps
+        surge = u_des
+        sway = 0.0
+        if self._use_slip:
+            # the water-relative part first-order filtered (feeding the raw sway back into
+            # psi_des excites a sway/yaw loop through an azimuth thruster), plus the current
+            # seen at the present heading
+            c, s = math.cos(psi), math.sin(psi)
+            u_r = u_g - (c * cur_n + s * cur_e)
+            v_r = v_g - (-s * cur_n + c * cur_e)
+            if self._u_filt != self._u_filt:  # first step: start the filter at the state
+                self._u_filt, self._v_filt = u_r, v_r
+            else:
+                a = self._alpha_slip
+                self._u_filt += a * (u_r - self._u_filt)
+                self._v_filt += a * (v_r - self._v_filt)
+            surge, sway = _ground_body_velocity(psi, self._u_filt, self._v_filt, cur_n, cur_e)
+        psi_pf = los_heading(
+            gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
+        )  # eq. (28)
+        considered: Sequence[ObstacleState] = obstacles
+        memory = self.memory
+        merged = None
+        if self._merge:
+            merged = merge_engaged(x, y, obstacles, sticky=self._groups)
+            self._groups = merged.members
+            considered = merged.obstacles
+            memory = memory._replace(active=remap_active(self._active_members, merged.members))
+        slip = self._use_slip
+
+        def guide(psi_pf_rad: float, sway_mps: float, surge_mps: float) -> GuidanceOutput:
+            return algorithm4(
+                x_m=x,
+                y_m=y,
+                psi_rad=psi,
+                psi_pf_rad=psi_pf_rad,
+                sway_mps=sway_mps,
+                obstacles=considered,
+                memory=memory,
+                params=self._algo,
+                surge_mps=surge_mps if slip else None,
+            )
+
+        out = guide(psi_pf, sway, surge)
+        if slip and (cur_n != 0.0 or cur_e != 0.0):
+            # the current's share of beta depends on the heading: evaluate it at the heading
+            # just commanded (one fixed-point step)
+            surge, sway = _ground_body_velocity(
+                out.psi_des_rad, self._u_filt, self._v_filt, cur_n, cur_e
+            )
+            psi_pf = los_heading(
+                gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
+            )
+            out = guide(psi_pf, sway, surge)
+        active = out.active
+        vx = vy = vr = _NAN
+        if merged is not None:
+            self._active_members = merged.members[active] if active >= 0 else None
+            if active >= 0:
+                members = merged.members[active]
+                if len(members) > 1:
+                    o = merged.obstacles[active]
+                    vx, vy, vr, active = o.x_m, o.y_m, o.safe_radius_m, -2
+                else:
+                    active = members[0]
+        self.memory = out.memory
+        record = VesselGuidanceRecord(
+            out.psi_des_rad,
+            u_des,
+            psi_pf,
+            theta,
+            y_e,
+            int(out.mode is Mode.OBSTACLE_AVOIDANCE),
+            active,
+            out.lam,
+            out.situation,
+            out.k_m,
+            out.k_feasible,
+            vx,
+            vy,
+            vr,
+        )
+        return VesselCommand(u_des, out.psi_des_rad), record
