@@ -10,6 +10,7 @@ BASE: dict[str, Any] = {
     "name": "test",
     "description": "test scenario",
     "vessel_model": "kinematic",
+    "rules": "paper",
     "speed_mps": 3.0,
     "duration_s": 900.0,
     "lookahead_pf_m": 100.0,

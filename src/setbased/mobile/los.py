@@ -49,8 +49,9 @@ def los_heading(
     """
     if not lookahead_m > 0.0:
         raise InvalidParameterError("lookahead_m", lookahead_m, "must be positive")
-    beta = math.atan2(sway_mps, surge_des_mps)
-    return wrap_to_pi(gamma_p_rad - math.atan(cross_track_m / lookahead_m) - beta)
+    return wrap_to_pi(
+        gamma_p_rad - math.atan(cross_track_m / lookahead_m) - side_slip(sway_mps, surge_des_mps)
+    )
 
 
 @dataclass(frozen=True)
@@ -97,8 +98,7 @@ def los_guidance(
     """
     theta = path.update_theta(theta, x_m, y_m)
     gamma, y_e = path.cross_track_xy(theta, x_m, y_m)
-    beta = math.atan2(sway_mps, surge_des_mps)
-    if not lookahead_m > 0.0:
-        raise InvalidParameterError("lookahead_m", lookahead_m, "must be positive")
-    psi = wrap_to_pi(gamma - math.atan(y_e / lookahead_m) - beta)
-    return LosOutput(psi, theta, gamma, y_e, beta)
+    psi = los_heading(
+        gamma, y_e, lookahead_m=lookahead_m, sway_mps=sway_mps, surge_des_mps=surge_des_mps
+    )
+    return LosOutput(psi, theta, gamma, y_e, side_slip(sway_mps, surge_des_mps))

@@ -18,8 +18,9 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from setbased.mobile.paths import Path, PolylinePath, SinePath, StraightPath
-from setbased.platforms.vessel import KinematicVesselParams
+from setbased.platforms.vessel import AutopilotGains, KinematicVesselParams, steady_top_speed_mps
 from setbased.scenarios.base import StrictModel
+from setbased.vessel.derived import TurningAbility, derive, min_mode_margin_m
 
 __all__ = [
     "MAX_STEPS",
@@ -44,6 +45,8 @@ MAX_TARGET_RATIO = 0.95
 #: Smallest ``side_slip_filter_s`` [s]: with shorter filters the Gunnerus sway/yaw loop
 #: oscillates and the built-in encounters enter R_s (measured: 10 s gives 1-2 m, 5 s 5-19 m).
 MIN_SIDE_SLIP_FILTER_S = 15.0
+#: ``min_dwell_s`` with ``rules = "colregs"`` [s].
+DEFAULT_MIN_DWELL_S = 10.0
 
 
 class StraightPathConfig(StrictModel):
@@ -224,8 +227,11 @@ class VesselScenario(StrictModel):
     speed_mps: PositiveFloat = 4.0
     dt_s: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1
     duration_s: PositiveFloat = 1800.0
-    lookahead_pf_m: PositiveFloat = 150.0
-    lookahead_oa_m: PositiveFloat = 100.0
+    lookahead_pf_m: PositiveFloat | None = None
+    lookahead_oa_m: PositiveFloat | None = None
+    rules: Literal["paper", "colregs"] = "colregs"
+    approach: Literal["paper", "hold-distance"] = "hold-distance"
+    min_dwell_s: Annotated[float, Field(ge=0.0)] = DEFAULT_MIN_DWELL_S
     colregs_classifier: Literal["omega", "bearing"] = "omega"
     overlap_handling: Literal["cost", "merge"] = "cost"
     side_slip: Literal["ground", "off"] = "ground"
@@ -238,6 +244,93 @@ class VesselScenario(StrictModel):
     current: CurrentConfig = CurrentConfig()
     islands: list[IslandConfig] = []
     targets: list[TargetConfig] = []
+
+    @model_validator(mode="before")
+    @classmethod
+    def _rule_defaults(cls, data: Any) -> Any:
+        """Defaults that depend on each other: the COLREGs extension (``rules = "colregs"``,
+        ``approach = "hold-distance"``, ``min_dwell_s = 10``) unless ``overlap_handling =
+        "merge"`` or ``rules = "paper"`` (then the paper's law, no dwell)."""
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        merge = data.get("overlap_handling") == "merge"
+        data.setdefault("rules", "paper" if merge else "colregs")
+        colregs = data["rules"] == "colregs"
+        data.setdefault("approach", "hold-distance" if colregs else "paper")
+        data.setdefault("min_dwell_s", DEFAULT_MIN_DWELL_S if colregs else 0.0)
+        return data
+
+    def turning(self) -> TurningAbility:
+        """The own ship's turning ability: the heading autopilot's yaw-rate limit and lag
+        (Gunnerus: ``1 / heading_gain + 1 / yaw_rate_gain``), or the kinematic model's."""
+        if self.vessel_model == "gunnerus":
+            g = AutopilotGains()
+            return TurningAbility(
+                g.max_yaw_rate_radps, 1.0 / g.heading_gain_radps + 1.0 / g.yaw_rate_gain_radps
+            )
+        k = self.kinematic
+        return TurningAbility(math.radians(k.max_yaw_rate_deg_s), k.heading_time_constant_s)
+
+    @property
+    def lookahead_oa(self) -> float:
+        """``Delta_oa`` [m]: the field, or derived from speed and turning (extension)."""
+        if self.lookahead_oa_m is not None:
+            return self.lookahead_oa_m
+        return derive(self.speed_mps, self.turning()).lookahead_oa_m
+
+    @property
+    def lookahead_pf(self) -> float:
+        """``Delta_pf`` [m]: the field, or derived from speed and turning (extension)."""
+        if self.lookahead_pf_m is not None:
+            return self.lookahead_pf_m
+        return derive(self.speed_mps, self.turning()).lookahead_pf_m
+
+    @model_validator(mode="after")
+    def _can_keep_safe_radius(self) -> VesselScenario:
+        if self.vessel_model == "gunnerus":
+            top = steady_top_speed_mps()
+            if self.speed_mps >= top:
+                raise ValueError(
+                    f"speed_mps = {self.speed_mps:g} m/s: the Gunnerus model cannot hold it "
+                    f"(steady top speed {top:.2f} m/s from its thrust and damping)"
+                )
+        if self.rules == "colregs" and self.overlap_handling != "cost":
+            raise ValueError("rules = 'colregs' needs overlap_handling = 'cost'")
+        if self.approach == "hold-distance" and self.rules != "colregs":
+            raise ValueError("approach = 'hold-distance' needs rules = 'colregs'")
+        turning = self.turning()
+        ground = self.speed_mps + self.current.speed_mps  # fastest over ground
+        rho = self.speed_mps / turning.max_yaw_rate_radps
+        if self.lookahead_oa < rho:
+            raise ValueError(
+                f"lookahead_oa_m = {self.lookahead_oa:g} m is below the turning radius "
+                f"U / r_max = {rho:.0f} m: eq. (30) would ask for turns the ship cannot make "
+                f"(leave it out for the derived {derive(self.speed_mps, turning)[1]:.0f} m)"
+            )
+        items: list[Any] = [*self.islands, *self.targets]
+        for i, item in enumerate(items):
+            u_o = item.speed_mps if isinstance(item, TargetConfig) else 0.0
+            need = min_mode_margin_m(
+                speed_mps=ground,
+                target_speed_mps=u_o,
+                turning=turning,
+                lookahead_oa_m=self.lookahead_oa,
+            )
+            have = item.mode_radius_m - item.safe_radius_m
+            if have < need:
+                field = (
+                    f"islands[{i}]"
+                    if i < len(self.islands)
+                    else f"targets[{i - len(self.islands)}]"
+                )
+                raise ValueError(
+                    f"{field}.mode_radius_m = {item.mode_radius_m:g} m leaves "
+                    f"R_m - R_s = {have:.0f} m, below the {need:.0f} m this ship needs to "
+                    f"turn onto R_s = {item.safe_radius_m:g} m (closing at "
+                    f"{ground + u_o:.1f} m/s; docs/vessel.md, derived parameters)"
+                )
+        return self
 
     @field_validator("duration_s")
     @classmethod

@@ -95,14 +95,18 @@ def make_controller(sc: VesselScenario, path: Path | None = None) -> VesselGuida
     params = VesselGuidanceParams(
         surge_des_mps=sc.speed_mps,
         dt_s=sc.dt_s,
-        lookahead_pf_m=sc.lookahead_pf_m,
-        lookahead_oa_m=sc.lookahead_oa_m,
+        lookahead_pf_m=sc.lookahead_pf,
+        lookahead_oa_m=sc.lookahead_oa,
         classifier=sc.colregs_classifier,
         overlap_handling=sc.overlap_handling,
         side_slip=sc.side_slip,
         side_slip_filter_s=sc.side_slip_filter_s,
         k1=sc.k1,
         k2=sc.k2,
+        rules=sc.rules,
+        approach=sc.approach,
+        min_dwell_s=sc.min_dwell_s,
+        turning=sc.turning(),
     )
     islands = [
         IslandSpec(

@@ -24,8 +24,10 @@ from setbased.mobile.colregs import Situation
 from setbased.mobile.paths import Path
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
+from setbased.vessel.derived import min_mode_margin_m
+from setbased.vessel.evaluation import TargetJudgement, judge_target
 
-__all__ = ["SERIES", "VesselResult", "compute_metrics", "save_series"]
+__all__ = ["SERIES", "VesselResult", "compute_metrics", "judge_colregs", "save_series"]
 
 #: The per-step series of :class:`VesselResult`, in ``series.npz`` and ``to_dataframe()``.
 SERIES = (
@@ -187,6 +189,47 @@ def _rms_after_rejoin(mode: np.ndarray, y_e: np.ndarray) -> float | None:
     return float(np.sqrt(np.mean(tail**2)))
 
 
+def judge_colregs(result: VesselResult) -> list[TargetJudgement]:
+    """COLREGs verdict per target ship (:mod:`setbased.vessel.evaluation`)."""
+    res, sc = result, result.scenario
+    own = np.stack((res.x_m, res.y_m), axis=1)
+    if res.steps > 1:
+        speed = np.hypot(*np.gradient(own, res.t_s, axis=0).T)
+    else:
+        speed = np.full(res.steps, sc.speed_mps)
+    turning = sc.turning()
+    out = []
+    is_target = np.array([k == "target" for k in res.kinds], dtype=bool)
+    engaged = (res.distance_m <= res.mode_radius_m[None, :]) & is_target[None, :]
+    for j, kind in enumerate(res.kinds):
+        if kind != "target":
+            continue
+        u_o = float(np.hypot(*res.velocity_ne_mps[j]))
+        margin = min_mode_margin_m(
+            speed_mps=sc.speed_mps,
+            target_speed_mps=u_o,
+            turning=turning,
+            lookahead_oa_m=sc.lookahead_oa,
+        )
+        r_s, r_m = float(res.safe_radius_m[j]), float(res.mode_radius_m[j])
+        out.append(
+            judge_target(
+                name=res.names[j],
+                t_s=res.t_s,
+                own_xy_m=own,
+                psi_rad=res.psi_rad,
+                speed_mps=speed,
+                target_xy_m=res.obstacle_xy_m[:, j],
+                target_velocity_ne_mps=res.velocity_ne_mps[j],
+                safe_radius_m=r_s,
+                mode_radius_m=r_m,
+                action_radius_m=min(r_m, r_s + margin),
+                others_engaged=np.delete(engaged, j, axis=1).any(axis=1),
+            )
+        )
+    return out
+
+
 def compute_metrics(result: VesselResult) -> dict[str, Any]:
     """JSON-ready metrics of a vessel run (common keys first)."""
     res, sc = result, result.scenario
@@ -267,6 +310,10 @@ def compute_metrics(result: VesselResult) -> dict[str, Any]:
     metrics["shortest_dwell_s"] = _shortest_dwell_s(mode, dt)
     metrics["k_saturated_steps"] = int(np.count_nonzero(res.k_feasible == 0.0))
     metrics["reached_path_end"] = bool(theta[-1] >= res.path.theta_end)
+    judged = judge_colregs(res)
+    metrics["colregs"] = [j.as_dict() for j in judged]
+    metrics["colregs_passed"] = sum(j.passed for j in judged)
+    metrics["colregs_failed"] = sum(not j.passed for j in judged)
     return metrics
 
 

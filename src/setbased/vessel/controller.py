@@ -39,6 +39,8 @@ from setbased.mobile.los import los_heading
 from setbased.mobile.merge import merge_engaged
 from setbased.mobile.paths import Path
 from setbased.mobile.records import Mode
+from setbased.vessel.derived import TurningAbility
+from setbased.vessel.rules import ColregsGuidance
 
 __all__ = [
     "IslandSpec",
@@ -114,6 +116,13 @@ class VesselGuidanceParams:
         side_slip_filter_s: Time constant of the low-pass filter on ``(u_r, v_r)`` [s].
         k1: Algorithm 5 heading-change weight [1/rad].
         k2: Algorithm 5 distance-rate weight [s/m].
+        rules: ``"paper"`` (Algorithms 3-5 as published) or ``"colregs"`` (extension:
+            :mod:`setbased.vessel.rules`, per-target decisions, COLREGs constraints on the
+            choice, stand-on behaviour; needs ``overlap_handling = "cost"``).
+        approach: ``"paper"`` (eq. (30) steers onto ``R_s``) or ``"hold-distance"``
+            (extension, with ``rules = "colregs"``: track the current distance above ``R_s``).
+        min_dwell_s: Shortest stay in avoidance with ``rules = "colregs"`` [s].
+        turning: The ship's turning ability (stand-on action radius; None: act at ``R_m``).
     """
 
     surge_des_mps: float
@@ -126,6 +135,10 @@ class VesselGuidanceParams:
     side_slip_filter_s: float = 20.0
     k1: float = 0.03
     k2: float = 1.0
+    rules: str = "paper"
+    approach: str = "paper"
+    min_dwell_s: float = 0.0
+    turning: TurningAbility | None = None
 
     def __post_init__(self) -> None:
         positive_float("surge_des_mps", self.surge_des_mps)
@@ -139,6 +152,22 @@ class VesselGuidanceParams:
             )
         if self.side_slip not in ("ground", "off"):
             raise InvalidParameterError("side_slip", self.side_slip, "must be 'ground' or 'off'")
+        if self.rules not in ("paper", "colregs"):
+            raise InvalidParameterError("rules", self.rules, "must be 'paper' or 'colregs'")
+        if self.approach not in ("paper", "hold-distance"):
+            raise InvalidParameterError(
+                "approach", self.approach, "must be 'paper' or 'hold-distance'"
+            )
+        if self.rules == "colregs" and self.overlap_handling != "cost":
+            raise InvalidParameterError(
+                "overlap_handling", self.overlap_handling, "rules = 'colregs' needs 'cost'"
+            )
+        if self.approach == "hold-distance" and self.rules != "colregs":
+            raise InvalidParameterError(
+                "approach", self.approach, "'hold-distance' needs rules = 'colregs'"
+            )
+        if not self.min_dwell_s >= 0.0:
+            raise InvalidParameterError("min_dwell_s", self.min_dwell_s, "must be >= 0")
 
 
 class VesselGuidanceRecord(NamedTuple):
@@ -252,6 +281,17 @@ class VesselGuidanceController:
             params.overlap_handling == "merge" and len(self._islands) + len(self._target_radii) > 1
         )
         self._use_slip = params.side_slip == "ground"
+        self._rules = (
+            ColregsGuidance(
+                self._algo,
+                approach=params.approach,
+                min_dwell_s=params.min_dwell_s,
+                dt_s=params.dt_s,
+                turning=params.turning,
+            )
+            if params.rules == "colregs"
+            else None
+        )
         self._alpha_slip = min(1.0, params.dt_s / params.side_slip_filter_s)
         self.reset()
 
@@ -263,6 +303,8 @@ class VesselGuidanceController:
         self._v_filt = _NAN
         self._active_members: tuple[int, ...] | None = None
         self._groups: tuple[tuple[int, ...], ...] = ()
+        if self._rules is not None:
+            self._rules.reset()
 
     @property
     def theta(self) -> float | None:
@@ -325,8 +367,20 @@ class VesselGuidanceController:
             considered = merged.obstacles
             memory = memory._replace(active=remap_active(self._active_members, merged.members))
         slip = self._use_slip
+        rules = self._rules
 
         def guide(psi_pf_rad: float, sway_mps: float, surge_mps: float) -> GuidanceOutput:
+            if rules is not None:
+                u = surge_mps if slip else u_des
+                return rules.step(
+                    x_m=x,
+                    y_m=y,
+                    psi_rad=psi,
+                    psi_pf_rad=psi_pf_rad,
+                    speed_mps=math.hypot(u, sway_mps),
+                    beta_rad=math.atan2(sway_mps, u),
+                    obstacles=considered,
+                )
             return algorithm4(
                 x_m=x,
                 y_m=y,
@@ -339,8 +393,12 @@ class VesselGuidanceController:
                 surge_mps=surge_mps if slip else None,
             )
 
+        trial = slip and (cur_n != 0.0 or cur_e != 0.0)
+        saved = rules.snapshot() if rules is not None and trial else None
         out = guide(psi_pf, sway, surge)
-        if slip and (cur_n != 0.0 or cur_e != 0.0):
+        if trial:
+            if rules is not None and saved is not None:
+                rules.restore(saved)
             # the current's share of beta depends on the heading: evaluate it at the heading
             # just commanded (one fixed-point step)
             surge, sway = _ground_body_velocity(

@@ -1,0 +1,245 @@
+"""COLREGs compliance of a finished encounter, per target ship (rules 8 and 13-17).
+
+In the spirit of Woerner's rule-based scoring (Woerner 2016; ``reference/baselines.md``), but
+pass/fail with reasons instead of a score. Per target ship (islands are not judged):
+
+* **Encounter type** at first engagement (the first step inside the target's ``R_m``):
+  Woerner's bearing/aspect sectors (:func:`setbased.vessel.rules.encounter_type`: head-on both
+  within 13 deg; give-way crossing ``beta in (0, 112.5)``, ``alpha in (-112.5, 10)``; stand-on
+  crossing ``alpha in (0, 112.5)``, ``beta in (-112.5, 10)``; overtaking / overtaken by the
+  stern sector and speeds), the paper's contact-angle sectors where those leave a gap. Never
+  engaged: ``"not-engaged"``, passed.
+* **Course changes** are measured from the heading at engagement; a *manoeuvre* is the first
+  change larger than :data:`DETECTABLE_DEG` (positive: to starboard); *apparent* means a
+  change of at least :data:`APPARENT_DEG` (Woerner's 30 deg).
+* **Safety** (every type): the range stays above ``R_s`` less :data:`RANGE_TOLERANCE_M`.
+* **Rule 14, head-on**: the first manoeuvre is to starboard, and at the CPA the target is on
+  the own port side (port-to-port).
+* **Rules 15-16, give-way crossing**: the own ship does not cross the target's track ahead of
+  it (while the target is abaft its crossing point, or never crossing); the action is
+  apparent and starts no later than halfway from ``R_m`` to ``R_s`` (rule 8, early).
+* **Rule 17, stand-on** (crossing from port, or overtaken): no manoeuvre while the range is
+  above the action radius ``R_act`` (the give-way ship's action alone could still avoid
+  collision), and for a crossing ship on the own port side no turn to port.
+* **Rule 13, overtaking**: keep clear (safety).
+
+Several ships: the own ship's duties to one ship can require a manoeuvre that another ship's
+rule 16 or 17 would not ask for. Rules 16 and 17 (apparent and early action; keep course,
+no port turn) are therefore judged only for a target whose encounter (engagement to CPA) had
+no other target inside its ``R_m``; otherwise the verdict lists them under ``relieved``.
+Safety and the passing rules 14 (port-to-port) and 15 (not ahead) are always judged.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from setbased.mobile.avoidance import ObstacleState
+from setbased.mobile.colregs import Situation
+from setbased.vessel.rules import encounter_type
+
+__all__ = [
+    "APPARENT_DEG",
+    "DETECTABLE_DEG",
+    "RANGE_TOLERANCE_M",
+    "TargetJudgement",
+    "judge_target",
+]
+
+#: Smallest course change counted as a manoeuvre [deg] (Woerner: detectable 2-4 deg; LOS
+#: corrections stay below this).
+DETECTABLE_DEG = 5.0
+#: A course change at least this large is apparent to the other ship [deg] (rule 8).
+APPARENT_DEG = 30.0
+#: Tolerance on the safe radius [m] (as ``safe_set_violations``).
+RANGE_TOLERANCE_M = 1.0
+
+
+@dataclass(frozen=True)
+class TargetJudgement:
+    """The verdict on one target ship.
+
+    Attributes:
+        name: Target name.
+        encounter: Encounter type at first engagement (a :class:`Situation` value or
+            ``"not-engaged"``).
+        engaged_at_s: Time of first engagement [s] (None: never).
+        passed: All rules that apply passed.
+        reasons: One line per failed rule (empty when passed).
+        rules: The rules judged (e.g. ``["safety", "14"]``).
+        relieved: Rules not judged because another ship was engaged (module docstring).
+        first_turn: ``"starboard"``, ``"port"`` or None (no manoeuvre).
+        first_turn_range_m: Range when the first manoeuvre began [m] (None).
+        max_course_change_deg: Largest course change before the CPA [deg] (signed).
+        cpa_distance_m: Smallest range after engagement [m].
+        cpa_time_s: Its time [s].
+        passed_on: Side of the own ship the target was on at the CPA (``"port"`` /
+            ``"starboard"``).
+    """
+
+    name: str
+    encounter: str
+    engaged_at_s: float | None
+    passed: bool
+    reasons: tuple[str, ...]
+    rules: tuple[str, ...]
+    relieved: tuple[str, ...]
+    first_turn: str | None
+    first_turn_range_m: float | None
+    max_course_change_deg: float
+    cpa_distance_m: float
+    cpa_time_s: float
+    passed_on: str
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        out = asdict(self)
+        out["reasons"] = list(self.reasons)
+        out["rules"] = list(self.rules)
+        out["relieved"] = list(self.relieved)
+        return out
+
+
+def _wrap_deg(a: np.ndarray) -> np.ndarray:
+    return np.degrees(np.remainder(a + np.pi, 2.0 * np.pi) - np.pi)
+
+
+def judge_target(
+    *,
+    name: str,
+    t_s: np.ndarray,
+    own_xy_m: np.ndarray,
+    psi_rad: np.ndarray,
+    speed_mps: np.ndarray,
+    target_xy_m: np.ndarray,
+    target_velocity_ne_mps: Sequence[float],
+    safe_radius_m: float,
+    mode_radius_m: float,
+    action_radius_m: float,
+    others_engaged: np.ndarray | None = None,
+) -> TargetJudgement:
+    """Judge one target over a run (module docstring).
+
+    Args:
+        name: Target name.
+        t_s: Time, shape (T,) [s].
+        own_xy_m: Own position (north, east), shape (T, 2) [m].
+        psi_rad: Own heading, shape (T,) [rad].
+        speed_mps: Own speed over ground, shape (T,) [m/s].
+        target_xy_m: Target position, shape (T, 2) [m].
+        target_velocity_ne_mps: Target velocity over ground (north, east) [m/s].
+        safe_radius_m, mode_radius_m: ``R_s``, ``R_m`` [m].
+        action_radius_m: ``R_act`` [m] for the stand-on rule.
+        others_engaged: Per step, whether another target was inside its ``R_m``, shape (T,)
+            (None: none was).
+    """
+    rel = own_xy_m - target_xy_m
+    rng = np.hypot(rel[:, 0], rel[:, 1])
+    inside = np.flatnonzero(rng <= mode_radius_m)
+    i_min_all = int(np.argmin(rng))
+    side_at = _side(own_xy_m[i_min_all], psi_rad[i_min_all], target_xy_m[i_min_all])
+    if not len(inside):
+        return TargetJudgement(
+            name, "not-engaged", None, True, (), (), (), None, None, 0.0,
+            float(rng[i_min_all]), float(t_s[i_min_all]), side_at,
+        )  # fmt: skip
+    i0 = int(inside[0])
+    vn, ve = float(target_velocity_ne_mps[0]), float(target_velocity_ne_mps[1])
+    obstacle = ObstacleState(
+        float(target_xy_m[i0, 0]), float(target_xy_m[i0, 1]), vn, ve, safe_radius_m, mode_radius_m
+    )
+    sit = encounter_type(
+        x_m=float(own_xy_m[i0, 0]),
+        y_m=float(own_xy_m[i0, 1]),
+        psi_rad=float(psi_rad[i0]),
+        speed_mps=float(speed_mps[i0]),
+        obstacle=obstacle,
+    )
+    i_cpa = i0 + int(np.argmin(rng[i0:]))
+    dpsi = _wrap_deg(psi_rad[i0 : i_cpa + 1] - psi_rad[i0])
+    turned = np.flatnonzero(np.abs(dpsi) > DETECTABLE_DEG)
+    first = int(turned[0]) if len(turned) else None
+    first_turn = None if first is None else ("starboard" if dpsi[first] > 0 else "port")
+    first_range = None if first is None else float(rng[i0 + first])
+    i_big = int(np.argmax(np.abs(dpsi))) if len(dpsi) else 0
+    max_change = float(dpsi[i_big]) if len(dpsi) else 0.0
+    passed_on = _side(own_xy_m[i_cpa], psi_rad[i_cpa], target_xy_m[i_cpa])
+    reasons: list[str] = []
+    rules = ["safety"]
+    relieved: list[str] = []
+    alone = others_engaged is None or not bool(np.any(others_engaged[i0 : i_cpa + 1]))
+    depth = safe_radius_m - float(np.min(rng[i0:]))
+    if depth > RANGE_TOLERANCE_M:
+        reasons.append(f"safety: {depth:.0f} m inside R_s")
+    if sit is Situation.HEAD_ON:
+        rules.append("14")
+        if first_turn != "starboard":
+            reasons.append(f"14: first manoeuvre {first_turn or 'none'}, not to starboard")
+        if passed_on != "port":
+            reasons.append("14: passed starboard-to-starboard")
+    elif sit is Situation.CROSSING_FROM_RIGHT:
+        rules.append("15")
+        ahead = _crossed_ahead(own_xy_m[i0:], target_xy_m[i0:], vn, ve)
+        if ahead is not None:
+            reasons.append(f"15: crossed {ahead:.0f} m ahead of the target")
+        if not alone:
+            relieved.append("16")
+        elif abs(max_change) < APPARENT_DEG:
+            reasons.append(f"16: largest course change {abs(max_change):.0f} deg, not apparent")
+        if alone:
+            rules.append("16")
+        if alone and (first_range is None or first_range < 0.5 * (safe_radius_m + mode_radius_m)):
+            reasons.append("16: action not early (after halfway from R_m to R_s)")
+    elif sit in (Situation.CROSSING_FROM_LEFT, Situation.OVERTAKEN):
+        (rules if alone else relieved).append("17")
+        early = first_range is not None and first_range > action_radius_m + RANGE_TOLERANCE_M
+        if alone and early:
+            reasons.append(
+                f"17: manoeuvred at {first_range:.0f} m, before action was required "
+                f"({action_radius_m:.0f} m)"
+            )
+        if alone and sit is Situation.CROSSING_FROM_LEFT and first_turn == "port":
+            reasons.append("17: turned to port for a ship on the own port side")
+    elif sit is Situation.OVERTAKING:
+        rules.append("13")
+    return TargetJudgement(
+        name,
+        sit.value,
+        float(t_s[i0]),
+        not reasons,
+        tuple(reasons),
+        tuple(rules),
+        tuple(relieved),
+        first_turn,
+        first_range,
+        max_change,
+        float(rng[i_cpa]),
+        float(t_s[i_cpa]),
+        passed_on,
+    )
+
+
+def _side(own_xy: np.ndarray, psi: float, target_xy: np.ndarray) -> str:
+    d = target_xy - own_xy
+    bearing = math.remainder(math.atan2(float(d[1]), float(d[0])) - float(psi), 2.0 * math.pi)
+    return "starboard" if bearing > 0.0 else "port"
+
+
+def _crossed_ahead(own_xy: np.ndarray, target_xy: np.ndarray, vn: float, ve: float) -> float | None:
+    """Distance ahead of the target [m] at which the own ship crossed its track (None: not
+    ahead, or never crossed)."""
+    speed = math.hypot(vn, ve)
+    if speed == 0.0:
+        return None
+    cn, ce = vn / speed, ve / speed
+    rel = own_xy - target_xy
+    across = rel[:, 0] * ce - rel[:, 1] * cn
+    along = rel[:, 0] * cn + rel[:, 1] * ce
+    flips = np.flatnonzero(np.sign(across[1:]) != np.sign(across[:-1]))
+    ahead = [float(along[i]) for i in flips if along[i] > 0.0]
+    return max(ahead) if ahead else None

@@ -1,0 +1,298 @@
+"""COLREGs-constrained multi-ship guidance (extension of Algorithms 3-5; ``rules = "colregs"``).
+
+The paper's Algorithm 4 re-chooses lambda whenever the active obstacle changes, and its cost
+function (Algorithm 5) ignores COLREGs; eq. (30) engaged at ``R_m`` steers towards ``R_s``,
+i.e. it starts by closing on the ship it avoids. This module keeps the paper's tangent-cone
+switching and eq. (30), and changes the decisions around them (``docs/vessel.md``, "COLREGs
+rules extension"):
+
+1. **One decision per target per encounter.** At a target's first engagement (inside its
+   ``R_m``) its encounter is classified (:func:`encounter_type`) and its direction latched:
+   lambda = -1 (starboard, pass it on the own port side) for head-on, give-way crossing and
+   stand-on crossing; the less sharp turn otherwise. The decision is kept until the CPA is
+   passed and the ship is clear (outside ``R_m`` and opening), then forgotten.
+2. **COLREGs as constraints on Algorithm 5's choice.** A candidate (active target j,
+   lambda_j) violates another engaged rule-bound target i if, under the candidate heading,
+   the own ship closes on i while circling it against lambda_i (sign of the relative angular
+   momentum). The choice minimises (number of violations, the paper's cost), so when no
+   direction satisfies every engaged ship it takes the one that violates the fewest, and
+   among them the paper's cheapest.
+3. **Stand-on.** For a stand-on target (crossing from the own port side, or overtaken) the
+   own ship keeps course and speed (path following) until the target is within its action
+   radius ``R_act = min(R_m, R_s + m)`` (``m``: the smallest safe mode margin,
+   :func:`~setbased.vessel.derived.min_mode_margin_m`), and then never turns to port of the
+   heading it had when action started.
+4. **No manoeuvre begins by closing.** With ``approach = "hold-distance"`` eq. (30) uses, for
+   a moving target, the tracked radius ``R_t = max(R_s, min over the encounter of sigma)``
+   instead of ``R_s``, so the ship circles at the distance it has (never closer than it
+   already is, never inside ``R_s``); islands keep ``R_s``; ``approach = "paper"`` keeps
+   ``R_s`` for all.
+5. **No chattering.** Avoidance is left only after ``min_dwell_s`` in it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from setbased.core.tangent_cone import in_tangent_cone
+from setbased.mobile.angles import angle_diff
+from setbased.mobile.avoidance import ObstacleGeometry, ObstacleState, obstacle_geometry
+from setbased.mobile.colregs import (
+    Situation,
+    classify_bearing,
+    classify_omega,
+    contact_angle,
+    less_sharp_lambda,
+)
+from setbased.mobile.records import GuidanceMemory, GuidanceOutput, GuidanceParams, Mode, oa_heading
+from setbased.vessel.derived import TurningAbility, min_mode_margin_m
+
+__all__ = ["RULE_BOUND", "STAND_ON", "ColregsGuidance", "Encounter", "encounter_type"]
+
+_INF = math.inf
+
+#: Situations whose direction binds every candidate heading (lambda = -1, starboard).
+RULE_BOUND = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT)
+#: Situations in which the own ship stands on.
+STAND_ON = (Situation.CROSSING_FROM_LEFT, Situation.OVERTAKEN)
+
+
+def encounter_type(
+    *, x_m: float, y_m: float, psi_rad: float, speed_mps: float, obstacle: ObstacleState
+) -> Situation:
+    """Woerner's bearing/aspect sectors (:func:`~setbased.mobile.classify_bearing`), with the
+    paper's contact-angle sectors where Woerner's leave a gap; ``STATIONARY`` for islands."""
+    if obstacle.vx_mps == 0.0 and obstacle.vy_mps == 0.0:
+        return Situation.STATIONARY
+    sit = classify_bearing(
+        x_m=x_m, y_m=y_m, psi_rad=psi_rad, speed_mps=speed_mps, obstacle=obstacle
+    )
+    if sit is Situation.NO_CONFLICT:
+        sit = classify_omega(contact_angle(x_m, y_m, obstacle))
+    return sit
+
+
+@dataclass
+class Encounter:
+    """What is latched about one target for one encounter.
+
+    Attributes:
+        situation: Encounter type at first engagement.
+        lam: Latched direction.
+        tracked_radius_m: ``R_t`` of the hold-distance law [m].
+        action_radius_m: ``R_act`` [m] (``R_m`` unless the own ship stands on).
+        heading_at_action_rad: Own heading when avoidance of this target started (NaN before).
+    """
+
+    situation: Situation
+    lam: int
+    tracked_radius_m: float
+    action_radius_m: float
+    heading_at_action_rad: float = math.nan
+
+
+class ColregsGuidance:
+    """The extension's decision logic (module docstring); one object per own ship.
+
+    Args:
+        params: The paper's options (look-ahead, weights, ``u_des``).
+        approach: ``"hold-distance"`` or ``"paper"``.
+        min_dwell_s: Shortest stay in avoidance [s].
+        dt_s: Control period [s].
+        turning: The own ship's turning ability, for the stand-on action radius
+            ``R_act = min(R_m, R_s + min_mode_margin_m(...))`` (None: ``R_act = R_m``).
+    """
+
+    def __init__(
+        self,
+        params: GuidanceParams,
+        *,
+        approach: str,
+        min_dwell_s: float,
+        dt_s: float,
+        turning: TurningAbility | None,
+    ) -> None:
+        self.params = params
+        self.hold = approach == "hold-distance"
+        self.min_dwell_s = min_dwell_s
+        self.dt_s = dt_s
+        self.turning = turning
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every encounter and the mode."""
+        self.encounters: dict[int, Encounter] = {}
+        self.mode = Mode.PATH_FOLLOWING
+        self.active = -1
+        self.dwell_s = 0.0
+
+    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float]:
+        """The memory, to :meth:`restore` after a trial :meth:`step`."""
+        enc = {i: dataclasses.replace(e) for i, e in self.encounters.items()}
+        return enc, self.mode, self.active, self.dwell_s
+
+    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float]) -> None:
+        """Put back a :meth:`snapshot`."""
+        self.encounters, self.mode, self.active, self.dwell_s = saved
+
+    def _update_encounters(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        obstacles: Sequence[ObstacleState],
+        geos: Sequence[ObstacleGeometry],
+        beta: float,
+    ) -> None:
+        for i, (o, g) in enumerate(zip(obstacles, geos)):
+            enc = self.encounters.get(i)
+            if enc is None:
+                if g.distance_m <= o.mode_radius_m:
+                    sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
+                    if sit in RULE_BOUND:
+                        lam = -1
+                    else:
+                        cw = oa_heading(g, 1, speed, beta, self.params)[0]
+                        ccw = oa_heading(g, -1, speed, beta, self.params)[0]
+                        lam = less_sharp_lambda(psi, cw, ccw)
+                    act = o.mode_radius_m
+                    if sit in STAND_ON and self.turning is not None:
+                        margin = min_mode_margin_m(
+                            speed_mps=speed,
+                            target_speed_mps=g.speed_mps,
+                            turning=self.turning,
+                            lookahead_oa_m=self.params.lookahead_oa_m,
+                        )
+                        act = min(act, o.safe_radius_m + margin)
+                    self.encounters[i] = Encounter(
+                        sit, lam, max(o.safe_radius_m, g.distance_m), act
+                    )
+                continue
+            enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
+            if g.distance_m > o.mode_radius_m and _opening(x, y, psi, speed, beta, o) >= 0.0:
+                del self.encounters[i]  # CPA passed and clear
+
+    def _geometry(self, i: int, x: float, y: float, o: ObstacleState) -> ObstacleGeometry:
+        enc = self.encounters.get(i)
+        if self.hold and enc is not None and enc.situation is not Situation.STATIONARY:
+            o = o._replace(safe_radius_m=enc.tracked_radius_m)
+        return obstacle_geometry(x, y, o)
+
+    def step(
+        self,
+        *,
+        x_m: float,
+        y_m: float,
+        psi_rad: float,
+        psi_pf_rad: float,
+        speed_mps: float,
+        beta_rad: float,
+        obstacles: Sequence[ObstacleState],
+    ) -> GuidanceOutput:
+        """One decision: path following or avoidance of one obstacle with its latched lambda."""
+        x, y, psi, speed, beta = x_m, y_m, psi_rad, speed_mps, beta_rad
+        geos = [obstacle_geometry(x, y, o) for o in obstacles]
+        self._update_encounters(x, y, psi, speed, obstacles, geos, beta)
+        rates = tuple(
+            speed * math.cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps for g in geos
+        )  # eq. (42) under path following
+        sigmas = tuple(g.distance_m for g in geos)
+        engaged = tuple(g.distance_m <= o.mode_radius_m for g, o in zip(geos, obstacles))
+        acting = [
+            i
+            for i, g in enumerate(geos)
+            if i in self.encounters and g.distance_m <= self.encounters[i].action_radius_m
+        ]
+        ok = all(
+            in_tangent_cone(geos[i].distance_m, rates[i], self.encounters[i].action_radius_m, _INF)
+            for i in acting
+        )  # Algorithm 1 on sigma_a with C = [R_act, inf)
+        if self.mode is Mode.OBSTACLE_AVOIDANCE:
+            self.dwell_s += self.dt_s
+            if ok and acting and self.dwell_s < self.min_dwell_s:
+                ok = False  # minimum dwell in avoidance (no chattering)
+        if ok or not acting:
+            self.mode, self.active, self.dwell_s = Mode.PATH_FOLLOWING, -1, 0.0
+            return GuidanceOutput(
+                psi_pf_rad,
+                Mode.PATH_FOLLOWING,
+                -1,
+                -1,
+                Situation.NO_CONFLICT,
+                sigmas,
+                rates,
+                engaged,
+                0.0,
+                True,
+                GuidanceMemory(),
+            )
+        if self.mode is Mode.PATH_FOLLOWING:
+            self.dwell_s = 0.0
+        best: tuple[int, float, int, float, float, bool] | None = None
+        for j in acting:
+            enc = self.encounters[j]
+            geo_j = self._geometry(j, x, y, obstacles[j])
+            psi_j, k_j, feas = oa_heading(geo_j, enc.lam, speed, beta, self.params)
+            if enc.situation in STAND_ON:
+                ref = enc.heading_at_action_rad
+                ref = psi if ref != ref else ref
+                if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
+                    psi_j = ref
+            violations = 0
+            cost = self.params.k1 * abs(angle_diff(psi, psi_j))
+            for i in range(len(obstacles)):
+                if i == j or not engaged[i]:
+                    continue
+                g = geos[i]
+                rate = speed * math.cos(g.phi_rad - psi_j - beta) - g.radial_speed_mps
+                if i in acting:
+                    cost -= self.params.k2 * rate  # Algorithm 5 line 15
+                enc_i = self.encounters.get(i)
+                if (
+                    enc_i is not None
+                    and enc_i.situation in RULE_BOUND
+                    and rate < 0.0
+                    and enc_i.lam * _circling(x, y, psi_j, speed, beta, obstacles[i]) < 0.0
+                ):
+                    violations += 1
+            if best is None or (violations, cost) < (best[0], best[1]):
+                best = (violations, cost, j, psi_j, k_j, feas)
+        assert best is not None  # acting is not empty
+        _, _, j, psi_des, k, feasible = best
+        enc = self.encounters[j]
+        if enc.heading_at_action_rad != enc.heading_at_action_rad:
+            enc.heading_at_action_rad = psi
+        self.mode, self.active = Mode.OBSTACLE_AVOIDANCE, j
+        return GuidanceOutput(
+            psi_des,
+            Mode.OBSTACLE_AVOIDANCE,
+            j,
+            enc.lam,
+            enc.situation,
+            sigmas,
+            rates,
+            engaged,
+            k,
+            feasible,
+            GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, enc.lam, j, enc.situation),
+        )
+
+
+def _rel_velocity(psi: float, speed: float, beta: float, o: ObstacleState) -> tuple[float, float]:
+    return speed * math.cos(psi + beta) - o.vx_mps, speed * math.sin(psi + beta) - o.vy_mps
+
+
+def _circling(x: float, y: float, psi: float, speed: float, beta: float, o: ObstacleState) -> float:
+    """Sign of ``phi_dot`` about ``o`` under heading ``psi`` (+: clockwise in NED)."""
+    wx, wy = _rel_velocity(psi, speed, beta, o)
+    return (x - o.x_m) * wy - (y - o.y_m) * wx
+
+
+def _opening(x: float, y: float, psi: float, speed: float, beta: float, o: ObstacleState) -> float:
+    """``d sigma / dt`` sign at the present heading (>= 0: past the CPA)."""
+    wx, wy = _rel_velocity(psi, speed, beta, o)
+    return (x - o.x_m) * wx + (y - o.y_m) * wy
