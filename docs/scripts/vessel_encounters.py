@@ -40,8 +40,16 @@ def one_run(args: tuple[int, float, str, bool]) -> dict[str, Any]:
         sc = sc.model_copy(update={"rules": "paper", "approach": "paper", "min_dwell_s": 0.0})
     m = compute_metrics(simulate(sc))
     out: dict[str, Any] = {"seed": seed, **row}
-    for key in ("safe_set_violations", "min_clearance_m", "mode_switches", "shortest_dwell_s",
-                "extra_path_length_m", "rejoined_path", "colregs_passed", "colregs_failed"):
+    for key in (
+        "safe_set_violations",
+        "min_clearance_m",
+        "mode_switches",
+        "shortest_dwell_s",
+        "extra_path_length_m",
+        "rejoined_path",
+        "colregs_passed",
+        "colregs_failed",
+    ):
         out[key] = m[key]
     for i, j in enumerate(m["colregs"]):
         out[f"t{i}_encounter"] = j["encounter"]
@@ -87,8 +95,15 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def figures(rows: list[dict[str, Any]], summary: dict[str, Any], out: Path, tag: str,
-            speed: float, model: str, paper: bool) -> None:
+def figures(
+    rows: list[dict[str, Any]],
+    summary: dict[str, Any],
+    out: Path,
+    tag: str,
+    speed: float,
+    model: str,
+    paper: bool,
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -119,13 +134,18 @@ def figures(rows: list[dict[str, Any]], summary: dict[str, Any], out: Path, tag:
     fig.savefig(out / f"{tag}_summary.png", dpi=110, bbox_inches="tight")
     plt.close(fig)
     worst = min(rows, key=lambda r: r["min_clearance_m"])
-    sc, _ = random_encounter(np.random.default_rng(worst["seed"]),
-                             n_targets=worst["n_targets"], speed_mps=speed, model=model)
+    sc, _ = random_encounter(
+        np.random.default_rng(worst["seed"]),
+        n_targets=worst["n_targets"],
+        speed_mps=speed,
+        model=model,
+    )
     if paper:
         sc = sc.model_copy(update={"rules": "paper", "approach": "paper", "min_dwell_s": 0.0})
     ax = plot_map(simulate(sc))
-    ax.set_title(f"{tag}: seed {worst['seed']} (smallest clearance "
-                 f"{worst['min_clearance_m']:.1f} m)")
+    ax.set_title(
+        f"{tag}: seed {worst['seed']} (smallest clearance {worst['min_clearance_m']:.1f} m)"
+    )
     ax.figure.savefig(out / f"{tag}_worst.png", dpi=110, bbox_inches="tight")
     plt.close(ax.figure)
 
@@ -156,7 +176,7 @@ def main() -> None:
         w.writerows(rows)
     (a.out / f"{tag}.json").write_text(json.dumps(summary, indent=1))
     figures(rows, summary, a.out, tag, a.speed, a.model, a.paper)
-    print(json.dumps(summary, indent=1))
+    print(json.dumps(summary, indent=1))  # noqa: T201 (a script)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,242 @@
+"""Issue 9: regression tests built from the issue's reproducers (small and fast)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from setbased.contract import VesselCommand, VesselObservation
+from setbased.errors import ScenarioError
+from setbased.mobile import GuidanceParams, ObstacleState, Situation
+from setbased.platforms.vessel import steady_top_speed_mps
+from setbased.scenarios import parse_scenario
+from setbased.sim.vessel import compute_metrics, simulate
+from setbased.vessel.derived import TurningAbility, derive, min_mode_margin_m
+from setbased.vessel.encounters import random_encounter
+from setbased.vessel.rules import ColregsGuidance
+
+R_S = 500.0
+
+
+def _fast(ships: list[dict], /, **changes) -> dict:
+    """Own ship north at 10 m/s (kinematic, defaults for its turning), derived defaults."""
+    data = {
+        "platform": "vessel",
+        "name": "issue-9",
+        "vessel_model": "kinematic",
+        "speed_mps": 10.0,
+        "dt_s": 0.2,
+        "duration_s": 1500.0,
+        "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [11000.0, 0.0]},
+        "targets": ships,
+    }
+    data.update(changes)
+    return data
+
+
+def _r_m(target_speed_mps: float) -> float:
+    turning = TurningAbility(math.radians(3.0), 10.0)  # the kinematic defaults
+    oa = derive(10.0, turning).lookahead_oa_m
+    m = min_mode_margin_m(
+        speed_mps=10.0, target_speed_mps=target_speed_mps, turning=turning, lookahead_oa_m=oa
+    )
+    return R_S + math.ceil(1.25 * m)
+
+
+def _target(north: float, east: float, course_deg: float, speed: float, name: str) -> dict:
+    return {
+        "name": name,
+        "position_m": [north, east],
+        "course_deg": course_deg,
+        "speed_mps": speed,
+        "safe_radius_m": R_S,
+        "mode_radius_m": _r_m(speed),
+    }
+
+
+def _towards(conflict_north: float, t_c: float, course_deg: float, speed: float) -> tuple:
+    c = math.radians(course_deg)
+    return conflict_north - speed * math.cos(c) * t_c, -speed * math.sin(c) * t_c
+
+
+def test_stand_on_crossing_does_not_start_with_a_port_turn():
+    # item 2: own ship north at 10 m/s, target from port on course 040 at 9 m/s, conflict
+    # about 5 km ahead: the paper's law turned 23 deg to port first
+    n, e = _towards(5000.0, 500.0, 40.0, 9.0)
+    data = _fast([_target(n, e, 40.0, 9.0, "crosser")])
+    paper = compute_metrics(simulate(parse_scenario({**data, "rules": "paper"})))
+    (j,) = paper["colregs"]
+    assert j["encounter"] == "crossing-from-left"
+    assert j["first_turn"] == "port"  # the reproducer
+    assert not j["passed"]
+    m = compute_metrics(simulate(parse_scenario(data)))
+    (j,) = m["colregs"]
+    assert j["encounter"] == "crossing-from-left"
+    assert j["first_turn"] != "port"
+    assert j["passed"], j["reasons"]
+    assert m["safe_set_violations"] == 0
+
+
+def test_head_on_plus_crossing_respects_colregs_for_both():
+    # item 1: a head-on ship and a give-way crosser engaged together; Algorithm 5's cost alone
+    # picked lambda = +1 and passed close to the head-on ship
+    hn, he = _towards(5000.0, 500.0, 180.0, 6.0)
+    cn, ce = _towards(5600.0, 560.0, 270.0, 7.0)
+    data = _fast([_target(hn, he, 180.0, 6.0, "head-on"), _target(cn, ce, 270.0, 7.0, "crosser")])
+    m = compute_metrics(simulate(parse_scenario(data)))
+    verdicts = {j["name"]: j for j in m["colregs"]}
+    assert verdicts["head-on"]["encounter"] == "head-on"
+    assert verdicts["crosser"]["encounter"] == "crossing-from-right"
+    assert m["safe_set_violations"] == 0
+    assert verdicts["head-on"]["passed_on"] == "port"
+    for j in verdicts.values():
+        assert not any(r.startswith(("14", "15", "safety")) for r in j["reasons"]), j
+
+
+def _geo_obs(x: float, y: float, vx: float, vy: float, r_m: float) -> ObstacleState:
+    return ObstacleState(x, y, vx, vy, R_S, r_m)
+
+
+def test_decision_is_kept_for_the_encounter_and_forgotten_once_clear():
+    # item 3: re-classifying at each re-activation flipped lambda; one decision per target
+    g = ColregsGuidance(
+        GuidanceParams(lookahead_oa_m=400.0, surge_des_mps=10.0),
+        approach="hold-distance",
+        min_dwell_s=10.0,
+        dt_s=0.2,
+        turning=None,
+    )
+    crosser = _geo_obs(1500.0, 1500.0, 0.0, -6.0, 2200.0)  # from starboard: give way
+    kw = dict(psi_pf_rad=0.0, speed_mps=10.0, beta_rad=0.0)
+    out = g.step(x_m=0.0, y_m=0.0, psi_rad=0.0, obstacles=[crosser], **kw)
+    assert out.situation is Situation.CROSSING_FROM_RIGHT
+    assert out.lam == -1
+    # later the same ship looks like one being overtaken (own ship behind it, faster)
+    later = _geo_obs(1500.0, -300.0, 0.0, -6.0, 2200.0)
+    out = g.step(x_m=0.0, y_m=-900.0, psi_rad=-1.2, obstacles=[later], **kw)
+    assert g.encounters[0].situation is Situation.CROSSING_FROM_RIGHT
+    assert g.encounters[0].lam == -1
+    # far and opening: the encounter is over and forgotten
+    gone = _geo_obs(-5000.0, -5000.0, 0.0, -6.0, 2200.0)
+    g.step(x_m=0.0, y_m=0.0, psi_rad=0.0, obstacles=[gone], **kw)
+    assert g.encounters == {}
+
+
+def test_no_chattering_minimum_dwell_in_avoidance():
+    # item 3: up to 150 mode switches and 0.3 s dwell in one run before
+    hn, he = _towards(5000.0, 500.0, 180.0, 6.0)
+    cn, ce = _towards(5600.0, 560.0, 270.0, 7.0)
+    data = _fast([_target(hn, he, 180.0, 6.0, "a"), _target(cn, ce, 270.0, 7.0, "b")])
+    res = simulate(parse_scenario(data))
+    mode = res.mode
+    change = np.flatnonzero(mode[1:] != mode[:-1]) + 1
+    starts = [c for c in change if mode[c] == 1]
+    assert len(starts) >= 1
+    for s in starts:
+        ends = change[change > s]
+        if len(ends):
+            assert (ends[0] - s) * 0.2 >= 10.0 - 1e-9
+
+
+@pytest.mark.parametrize(
+    ("changes", "text"),
+    [
+        ({"lookahead_oa_m": 100.0}, "lookahead_oa_m = 100 m is below the turning radius"),
+        (
+            {"targets": [{**_target(0.0, 6000.0, 270.0, 1.0, "x"), "mode_radius_m": 1500.0}]},
+            "targets[0].mode_radius_m = 1500 m",
+        ),
+    ],
+)
+def test_parameters_that_cannot_keep_r_s_are_refused(changes, text):
+    # item 4: at 10 m/s the paper's 100 m look-ahead let a head-on ship 39 m inside R_s
+    data = _fast([_target(0.0, 6000.0, 270.0, 1.0, "x")], **changes)
+    with pytest.raises(ScenarioError, match=re_escape(text)):
+        parse_scenario(data)
+
+
+def re_escape(text: str) -> str:
+    import re
+
+    return re.escape(text)
+
+
+def test_gunnerus_refuses_speeds_it_cannot_hold(tmp_path, capsys):
+    from setbased.cli.main import main
+
+    top = steady_top_speed_mps()
+    data = _fast([], vessel_model="gunnerus", speed_mps=10.0)
+    with pytest.raises(ScenarioError, match=r"steady top speed 9\.28 m/s"):
+        parse_scenario(data)
+    parse_scenario({**data, "speed_mps": 0.95 * top})  # a speed it holds
+    f = tmp_path / "fast.toml"
+    f.write_text(
+        'platform = "vessel"\nname = "fast"\nspeed_mps = 10.0\n'
+        '[path]\nkind = "straight"\nstart_m = [0.0, 0.0]\nend_m = [5000.0, 0.0]\n'
+    )
+    assert main(["validate", str(f)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "speed_mps" in err
+
+
+def test_derived_defaults_keep_a_fast_head_on_outside_r_s():
+    # item 4: the head-on target at 10 m/s entered R_s with the default look-aheads
+    data = _fast([_target(0.0, 0.0, 0.0, 0.0, "x")])
+    data["targets"] = [_target(6000.0, 0.0, 180.0, 5.0, "head-on")]
+    m = compute_metrics(simulate(parse_scenario(data)))
+    assert m["safe_set_violations"] == 0
+    (j,) = m["colregs"]
+    assert j["encounter"] == "head-on"
+    assert j["passed"], j["reasons"]
+
+
+class _PathOnly:
+    def reset(self) -> None:
+        pass
+
+    def step(self, observation: VesselObservation, /) -> tuple[VesselCommand, None]:
+        return VesselCommand(10.0, 0.0), None
+
+
+def test_evaluator_fails_a_ship_that_does_nothing_and_names_the_rules():
+    # item 6: head-on ship, the own ship keeps course: safety and rule 14 fail
+    data = _fast([_target(6000.0, 0.0, 180.0, 5.0, "head-on")], duration_s=700.0)
+    m = compute_metrics(simulate(parse_scenario(data), controller=_PathOnly()))
+    (j,) = m["colregs"]
+    assert j["encounter"] == "head-on"
+    assert not j["passed"]
+    assert any(r.startswith("safety") for r in j["reasons"])
+    assert any(r.startswith("14: first manoeuvre none") for r in j["reasons"])
+    assert m["colregs_failed"] == 1
+
+
+def test_evaluator_catches_a_give_way_ship_passing_ahead():
+    # the own ship crosses a slow crosser from starboard ahead of it (no manoeuvre)
+    n, e = _towards(4000.0, 400.0, 270.0, 3.0)
+    data = _fast([_target(n - 1500.0, e, 270.0, 3.0, "crosser")], duration_s=900.0)
+    m = compute_metrics(simulate(parse_scenario(data), controller=_PathOnly()))
+    (j,) = m["colregs"]
+    assert j["encounter"] == "crossing-from-right"
+    assert any(r.startswith("15: crossed") for r in j["reasons"]), j
+
+
+def test_random_encounter_is_seeded_and_reports_every_parameter():
+    a, row_a = random_encounter(
+        np.random.default_rng(7), n_targets=3, speed_mps=10.0, model="kinematic"
+    )
+    b, row_b = random_encounter(
+        np.random.default_rng(7), n_targets=3, speed_mps=10.0, model="kinematic"
+    )
+    assert a == b
+    assert row_a == row_b
+    assert len(a.targets) == 3
+    for i, t in enumerate(a.targets):
+        assert row_a[f"t{i}_course_deg"] == t.course_deg
+        assert row_a[f"t{i}_mode_radius_m"] == t.mode_radius_m
+        assert all(isinstance(v, (int, float, str)) for v in row_a.values())
+    c, _ = random_encounter(np.random.default_rng(8), n_targets=1, speed_mps=4.0, model="gunnerus")
+    assert c != a
+    assert c.rules == "colregs"
