@@ -158,16 +158,29 @@ def main() -> None:
     p.add_argument("--first-seed", type=int, default=0)
     p.add_argument("--paper", action="store_true", help="the paper's law on the same encounters")
     p.add_argument("--workers", type=int, default=1)
+    p.add_argument(
+        "--summarise-only",
+        action="store_true",
+        help="summarise the runs already in <tag>.jsonl (written as the runs finish)",
+    )
     p.add_argument("--out", type=Path, default=Path("docs/figures"))
     a = p.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     tag = f"encounters_{a.model}_{a.speed:g}mps" + ("_paper" if a.paper else "")
-    jobs = [(s, a.speed, a.model, a.paper) for s in range(a.first_seed, a.first_seed + a.runs)]
-    if a.workers > 1:
-        with multiprocessing.Pool(a.workers) as pool:
-            rows = pool.map(one_run, jobs, chunksize=4)
-    else:
-        rows = [one_run(j) for j in jobs]
+    log = a.out / f"{tag}.jsonl"
+    if not a.summarise_only:
+        jobs = [(s, a.speed, a.model, a.paper) for s in range(a.first_seed, a.first_seed + a.runs)]
+        with open(log, "w") as f:
+            if a.workers > 1:
+                with multiprocessing.Pool(a.workers) as pool:
+                    for row in pool.imap(one_run, jobs, chunksize=4):
+                        f.write(json.dumps(row) + "\n")
+                        f.flush()
+            else:
+                for job in jobs:
+                    f.write(json.dumps(one_run(job)) + "\n")
+                    f.flush()
+    rows = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     summary = summarise(rows)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k[0] == "t", k))
     with open(a.out / f"{tag}.csv", "w", newline="") as f:

@@ -79,12 +79,44 @@ def _new_ax(ax: Any, figsize: tuple[float, float]) -> Any:
     return new_figure(figsize=figsize)[1] if ax is None else ax
 
 
-def plot_map(res: VesselResult, *, ax: Any = None) -> Any:
+def _mark_colregs(ax: Any, res: VesselResult) -> None:
+    """Mark each judged target at the own ship's CPA: green circle passed, red cross failed."""
+    from setbased.sim.vessel_outputs import judge_colregs
+
+    for j in judge_colregs(res):
+        if j.engaged_at_s is None:
+            continue
+        k = min(res.steps - 1, round(j.cpa_time_s / res.scenario.dt_s))
+        ok = j.passed
+        ax.plot(
+            res.y_m[k],
+            res.x_m[k],
+            "o" if ok else "X",
+            ms=9,
+            mfc="none" if ok else "tab:red",
+            mec="tab:green" if ok else "tab:red",
+            mew=2,
+            zorder=5,
+        )
+        rules = ",".join(j.rules[1:]) or "safety"
+        ax.annotate(
+            f"{j.name}: {j.encounter}\nrules {rules} {'passed' if ok else 'FAILED'}",
+            (res.y_m[k], res.x_m[k]),
+            fontsize=7,
+            color="tab:green" if ok else "tab:red",
+            xytext=(8, -14),
+            textcoords="offset points",
+        )
+
+
+def plot_map(res: VesselResult, *, ax: Any = None, colregs: bool = True) -> Any:
     """Trajectory on a north-east map with R_s / R_m circles at a few instants.
 
     Args:
         res: The run.
         ax: Matplotlib axes to draw into (None: a new figure).
+        colregs: Mark each target's COLREGs verdict at the CPA
+            (:func:`setbased.sim.vessel_outputs.judge_colregs`).
 
     Returns:
         The axes.
@@ -112,6 +144,10 @@ def plot_map(res: VesselResult, *, ax: Any = None) -> Any:
     ax.plot([], [], color="k", ls="--", label="$R_m$")
     if np.isfinite(res.virtual_safe_radius_m).any():
         ax.plot([], [], color="tab:purple", ls="-.", label="virtual obstacle $R_s$ (merged)")
+    if colregs and "target" in res.kinds:
+        _mark_colregs(ax, res)
+        ax.plot([], [], "o", mfc="none", mec="tab:green", mew=2, label="COLREGs passed (CPA)")
+        ax.plot([], [], "X", color="tab:red", label="COLREGs failed (CPA)")
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"{res.scenario.name}: trajectory (east-north)")
     return ax

@@ -132,7 +132,7 @@ def random_encounter(
                 f"t{i}_mode_radius_m": float(r_m),
             }
         )
-    length = speed_mps * latest + 4.0 * max(radii) + 2000.0
+    length = speed_mps * latest + 2.0 * max(radii) + 1000.0
     duration = round(2.5 * length / speed_mps)
     base.update(
         path={"kind": "straight", "start_m": [0.0, 0.0], "end_m": [length, 0.0]},
