@@ -355,21 +355,26 @@ class VesselPlant:
         self._v_array.setflags(write=False)
         self._current = np.array(self.current_ne_mps)
         self._current.setflags(write=False)
+        # memo of the last forces(): step() of the same (state, command) reuses them
+        self._memo: tuple[object, object, tuple[float, float, float]] = (None, None, _NO_TAU)
 
     def forces(self, state: VesselState, command: VesselCommand) -> tuple[float, float, float]:
         """``tau = (X [N], Y [N], N [N m])`` the autopilot applies (NaN for the kinematic)."""
         if not self.dynamic:
             return _NO_TAU
-        return gunnerus_control(
+        memo = self._memo
+        if memo[0] is state and memo[1] is command:
+            return memo[2]
+        tau = gunnerus_control(
             state.own, command.surge_mps, command.heading_rad, self.gunnerus, self.gains
         )
+        self._memo = (state, command, tau)
+        return tau
 
     def step(self, state: VesselState, command: VesselCommand, dt_s: float, /) -> VesselState:
         """The state ``dt_s`` later: autopilot forces held over one RK4 step."""
         if self.dynamic:
-            tau = gunnerus_control(
-                state.own, command.surge_mps, command.heading_rad, self.gunnerus, self.gains
-            )
+            tau = self.forces(state, command)
             own = gunnerus_step(state.own, tau, dt_s, self.gunnerus, self.current_ne_mps)
         else:
             own = kinematic_step(
