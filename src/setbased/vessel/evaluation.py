@@ -15,9 +15,10 @@ pass/fail with reasons instead of a score. Per target ship (islands are not judg
 * **Safety** (every type): the range stays above ``R_s`` less :data:`RANGE_TOLERANCE_M`.
 * **Rule 14, head-on**: the first manoeuvre is to starboard, and at the CPA the target is on
   the own port side (port-to-port).
-* **Rules 15-16, give-way crossing**: the own ship does not cross the target's track ahead of
-  it (while the target is abaft its crossing point, or never crossing); the action is
-  apparent and starts no later than halfway from ``R_m`` to ``R_s`` (rule 8, early).
+* **Rules 15-16, give-way crossing**: the own ship does not cross the target's track less
+  than ``R_m`` ahead of it (crossing farther ahead, or astern, or not at all passes); the
+  action is apparent and starts no later than halfway from ``R_m`` to ``R_s`` (rule 8,
+  early).
 * **Rule 17, stand-on** (crossing from port, or overtaken): no manoeuvre while the range is
   above the action radius ``R_act`` (the give-way ship's action alone could still avoid
   collision), and for a crossing ship on the own port side no turn to port.
@@ -184,7 +185,7 @@ def judge_target(
             reasons.append("14: passed starboard-to-starboard")
     elif sit is Situation.CROSSING_FROM_RIGHT:
         rules.append("15")
-        ahead = _crossed_ahead(own_xy_m[i0:], target_xy_m[i0:], vn, ve)
+        ahead = _crossed_ahead(own_xy_m[i0:], target_xy_m[i0:], vn, ve, mode_radius_m)
         if ahead is not None:
             reasons.append(f"15: crossed {ahead:.0f} m ahead of the target")
         if not alone:
@@ -230,9 +231,11 @@ def _side(own_xy: np.ndarray, psi: float, target_xy: np.ndarray) -> str:
     return "starboard" if bearing > 0.0 else "port"
 
 
-def _crossed_ahead(own_xy: np.ndarray, target_xy: np.ndarray, vn: float, ve: float) -> float | None:
+def _crossed_ahead(
+    own_xy: np.ndarray, target_xy: np.ndarray, vn: float, ve: float, within_m: float
+) -> float | None:
     """Distance ahead of the target [m] at which the own ship crossed its track (None: not
-    ahead, or never crossed)."""
+    less than ``within_m`` ahead, or never crossed)."""
     speed = math.hypot(vn, ve)
     if speed == 0.0:
         return None
@@ -241,5 +244,5 @@ def _crossed_ahead(own_xy: np.ndarray, target_xy: np.ndarray, vn: float, ve: flo
     across = rel[:, 0] * ce - rel[:, 1] * cn
     along = rel[:, 0] * cn + rel[:, 1] * ce
     flips = np.flatnonzero(np.sign(across[1:]) != np.sign(across[:-1]))
-    ahead = [float(along[i]) for i in flips if along[i] > 0.0]
-    return max(ahead) if ahead else None
+    ahead = [float(along[i]) for i in flips if 0.0 < along[i] < within_m]
+    return min(ahead) if ahead else None

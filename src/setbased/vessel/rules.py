@@ -7,10 +7,12 @@ switching and eq. (30), and changes the decisions around them (``docs/vessel.md`
 rules extension"):
 
 1. **One decision per target per encounter.** At a target's first engagement (inside its
-   ``R_m``) its encounter is classified (:func:`encounter_type`) and its direction latched:
-   lambda = -1 (starboard, pass it on the own port side) for head-on, give-way crossing and
-   stand-on crossing; the less sharp turn otherwise. The decision is kept until the CPA is
-   passed and the ship is clear (outside ``R_m`` and opening), then forgotten.
+   ``R_m``) its encounter is classified (:func:`encounter_type`) and kept until the CPA is
+   passed and the ship is clear (outside ``R_m`` and opening), then forgotten. Head-on,
+   give-way and stand-on crossings bind lambda = -1 (starboard, pass it on the own port side)
+   for the whole encounter; for the others (overtaking, islands), where COLREGs allow either
+   side, lambda is the less sharp turn chosen when the target becomes the active one, kept
+   while it stays active.
 2. **COLREGs as constraints on Algorithm 5's choice.** A candidate (active target j,
    lambda_j) violates another engaged rule-bound target i if, under the candidate heading,
    the own ship closes on i while circling it against lambda_i (sign of the relative angular
@@ -27,7 +29,17 @@ rules extension"):
    instead of ``R_s``, so the ship circles at the distance it has (never closer than it
    already is, never inside ``R_s``); islands keep ``R_s``; ``approach = "paper"`` keeps
    ``R_s`` for all.
-5. **No chattering.** Avoidance is left only after ``min_dwell_s`` in it.
+5. **No chattering.** Avoidance is left only after ``min_dwell_s`` in it, and only when the
+   path-following rate opens every acting target by at least :data:`EXIT_RATE_FRACTION` of
+   the own speed (hysteresis).
+6. **Safety first.** Before COLREGs and cost, a candidate is ranked by how many *other*
+   acting obstacles it would bring inside ``R_s`` within the horizon
+   ``T_h = T + pi / (2 r_max) + Delta_oa / U`` (straight-line ``sigma + sigma_dot T_h <
+   R_s``): Algorithm 5 follows one obstacle, and its cost alone let a second one close in.
+
+The choice is therefore lexicographic: (safety conflicts, COLREGs conflicts, the paper's
+cost). When no candidate satisfies every engaged ship, the one with the fewest safety
+conflicts wins, then the fewest COLREGs conflicts, then the paper's cheapest.
 """
 
 from __future__ import annotations
@@ -53,6 +65,10 @@ from setbased.vessel.derived import TurningAbility, min_mode_margin_m
 __all__ = ["RULE_BOUND", "STAND_ON", "ColregsGuidance", "Encounter", "encounter_type"]
 
 _INF = math.inf
+#: Leaving avoidance needs a path-following opening rate of this fraction of ``U``.
+EXIT_RATE_FRACTION = 0.05
+#: Horizon [s] of the safety ranking when the turning ability is unknown.
+DEFAULT_HORIZON_S = 60.0
 
 #: Situations whose direction binds every candidate heading (lambda = -1, starboard).
 RULE_BOUND = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT)
@@ -215,6 +231,13 @@ class ColregsGuidance:
             self.dwell_s += self.dt_s
             if ok and acting and self.dwell_s < self.min_dwell_s:
                 ok = False  # minimum dwell in avoidance (no chattering)
+            if ok and any(
+                rates[i] < EXIT_RATE_FRACTION * speed
+                or speed * math.cos(geos[i].phi_rad - psi - beta) - geos[i].radial_speed_mps < 0.0
+                for i in acting
+            ):
+                ok = False  # hysteresis: leave only when clearly opening, also at the heading
+                # the ship has now (it turns slowly back to psi_pf)
         if ok or not acting:
             self.mode, self.active, self.dwell_s = Mode.PATH_FOLLOWING, -1, 0.0
             return GuidanceOutput(
@@ -232,17 +255,33 @@ class ColregsGuidance:
             )
         if self.mode is Mode.PATH_FOLLOWING:
             self.dwell_s = 0.0
-        best: tuple[int, float, int, float, float, bool] | None = None
+        if self.turning is not None:
+            horizon = (
+                self.turning.lag_s
+                + 0.5 * math.pi / self.turning.max_yaw_rate_radps
+                + self.params.lookahead_oa_m / max(speed, 1e-6)
+            )
+        else:
+            horizon = DEFAULT_HORIZON_S
+        best: tuple[int, int, float, int, float, float, bool, int] | None = None
         for j in acting:
             enc = self.encounters[j]
             geo_j = self._geometry(j, x, y, obstacles[j])
-            psi_j, k_j, feas = oa_heading(geo_j, enc.lam, speed, beta, self.params)
+            if enc.situation not in RULE_BOUND and j != self.active:
+                # either side is allowed: the less sharp turn, chosen when it becomes active
+                cw = oa_heading(geo_j, 1, speed, beta, self.params)[0]
+                ccw = oa_heading(geo_j, -1, speed, beta, self.params)[0]
+                lam_j = less_sharp_lambda(psi, cw, ccw)
+            else:
+                lam_j = enc.lam
+            psi_j, k_j, feas = oa_heading(geo_j, lam_j, speed, beta, self.params)
             if enc.situation in STAND_ON:
                 ref = enc.heading_at_action_rad
                 ref = psi if ref != ref else ref
                 if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
                     psi_j = ref
             violations = 0
+            unsafe = 0
             cost = self.params.k1 * abs(angle_diff(psi, psi_j))
             for i in range(len(obstacles)):
                 if i == j or not engaged[i]:
@@ -251,6 +290,8 @@ class ColregsGuidance:
                 rate = speed * math.cos(g.phi_rad - psi_j - beta) - g.radial_speed_mps
                 if i in acting:
                     cost -= self.params.k2 * rate  # Algorithm 5 line 15
+                    if g.distance_m + rate * horizon < obstacles[i].safe_radius_m:
+                        unsafe += 1
                 enc_i = self.encounters.get(i)
                 if (
                     enc_i is not None
@@ -259,11 +300,12 @@ class ColregsGuidance:
                     and enc_i.lam * _circling(x, y, psi_j, speed, beta, obstacles[i]) < 0.0
                 ):
                     violations += 1
-            if best is None or (violations, cost) < (best[0], best[1]):
-                best = (violations, cost, j, psi_j, k_j, feas)
+            if best is None or (unsafe, violations, cost) < best[:3]:
+                best = (unsafe, violations, cost, j, psi_j, k_j, feas, lam_j)
         assert best is not None  # acting is not empty
-        _, _, j, psi_des, k, feasible = best
+        _, _, _, j, psi_des, k, feasible, lam = best
         enc = self.encounters[j]
+        enc.lam = lam
         if enc.heading_at_action_rad != enc.heading_at_action_rad:
             enc.heading_at_action_rad = psi
         self.mode, self.active = Mode.OBSTACLE_AVOIDANCE, j
