@@ -37,6 +37,8 @@ def _instants(res: VesselResult) -> list[int]:
 def _draw_circles(ax: Any, res: VesselResult, k: int, alpha: float) -> list[Any]:
     artists = []
     for j in range(len(res.names)):
+        if res.kinds[j] == "land":
+            continue
         ox, oy = res.obstacle_xy_m[k, j]
         for radius, style in (
             (res.safe_radius_m[j], dict(ec="tab:red", ls="-")),
@@ -57,7 +59,14 @@ def _base_map(res: VesselResult, ax: Any) -> None:
     x, y = res.x_m, res.y_m
     pts = res.path.points(np.linspace(res.path.theta_start, res.path.theta_end, 800))
     ax.plot(pts[:, 1], pts[:, 0], color=MODE_COLORS["path"], lw=1.5, label="desired path")
+    for area in res.scenario.land:
+        for ring in area.rings():
+            east = [v[1] for v in ring]
+            north = [v[0] for v in ring]
+            ax.fill(east, north, color="tan", alpha=0.7, ec="saddlebrown", lw=1.0)
     for j, _name in enumerate(res.names):
+        if res.kinds[j] == "land":
+            continue
         track = res.obstacle_xy_m[:, j]
         ax.plot(track[:, 1], track[:, 0], color="tab:orange", lw=1.0, ls=":")
         ax.plot(

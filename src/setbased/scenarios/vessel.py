@@ -21,12 +21,14 @@ from setbased.mobile.paths import Path, PolylinePath, SinePath, StraightPath
 from setbased.platforms.vessel import AutopilotGains, KinematicVesselParams, steady_top_speed_mps
 from setbased.scenarios.base import StrictModel
 from setbased.vessel.derived import TurningAbility, derive, min_mode_margin_m
+from setbased.vessel.land import LandSpec, polygons_from_geojson
 
 __all__ = [
     "MAX_STEPS",
     "CurrentConfig",
     "IslandConfig",
     "KinematicConfig",
+    "LandConfig",
     "PolylinePathConfig",
     "SinePathConfig",
     "StraightPathConfig",
@@ -176,6 +178,47 @@ class IslandConfig(_Circle):
     center_m: Vec2
 
 
+class LandConfig(StrictModel):
+    """Land as a polygon (extension): ``polygon_m`` (vertices north, east [m]) or ``geojson``
+    (a file of Polygon / MultiPolygon features, coordinates ``[east, north]`` in metres; one
+    land area per polygon). ``safe_radius_m`` / ``mode_radius_m`` are distances from the
+    nearest edge (``R_s`` and ``R_m``)."""
+
+    name: str = ""
+    polygon_m: list[Vec2] | None = None
+    geojson: str | None = None
+    safe_radius_m: PositiveFloat
+    mode_radius_m: PositiveFloat
+
+    def rings(self) -> list[list[tuple[float, float]]]:
+        """The polygons' exterior rings (north, east) [m]."""
+        if self.polygon_m is not None:
+            return [[(float(v[0]), float(v[1])) for v in self.polygon_m]]
+        assert self.geojson is not None  # checked by the validator
+        return polygons_from_geojson(self.geojson)
+
+    def specs(self) -> list[LandSpec]:
+        """The controller's land records (one per polygon)."""
+        rings = self.rings()
+        names = [self.name] if len(rings) == 1 else [f"{self.name}#{i}" for i in range(len(rings))]
+        return [
+            LandSpec(tuple(r), self.safe_radius_m, self.mode_radius_m, n)
+            for r, n in zip(rings, names)
+        ]
+
+    @model_validator(mode="after")
+    def _one_source(self) -> LandConfig:
+        if (self.polygon_m is None) == (self.geojson is None):
+            raise ValueError("give exactly one of polygon_m and geojson")
+        if self.mode_radius_m <= self.safe_radius_m:
+            raise ValueError(
+                f"mode_radius_m ({self.mode_radius_m}) must exceed safe_radius_m "
+                f"({self.safe_radius_m})"
+            )
+        self.specs()  # a simple polygon, a readable file
+        return self
+
+
 class TargetConfig(_Circle):
     """A target ship moving at constant course and speed over ground (it does not react)."""
 
@@ -244,6 +287,7 @@ class VesselScenario(StrictModel):
     current: CurrentConfig = CurrentConfig()
     islands: list[IslandConfig] = []
     targets: list[TargetConfig] = []
+    land: list[LandConfig] = []
 
     @model_validator(mode="before")
     @classmethod
@@ -308,7 +352,17 @@ class VesselScenario(StrictModel):
                 f"U / r_max = {rho:.0f} m: eq. (30) would ask for turns the ship cannot make "
                 f"(leave it out for the derived {derive(self.speed_mps, turning)[1]:.0f} m)"
             )
-        items: list[Any] = [*self.islands, *self.targets]
+        path = self.path.build()
+        x0, y0 = self.start_m if self.start_m is not None else path.point_xy(path.theta_start)
+        for i, area in enumerate(self.land):
+            for spec in area.specs():
+                d = spec.signed_distance_m(x0, y0)
+                if d < area.safe_radius_m:
+                    raise ValueError(
+                        f"the vessel starts {d:.0f} m from land[{i}] ({area.name or 'unnamed'}), "
+                        f"inside its safe_radius_m = {area.safe_radius_m:g} m"
+                    )
+        items: list[Any] = [*self.islands, *self.targets, *self.land]
         for i, item in enumerate(items):
             u_o = item.speed_mps if isinstance(item, TargetConfig) else 0.0
             need = min_mode_margin_m(

@@ -115,8 +115,13 @@ def make_controller(sc: VesselScenario, path: Path | None = None) -> VesselGuida
         for i in sc.islands
     ]
     targets = [TargetSpec(t.safe_radius_m, t.mode_radius_m, t.name) for t in sc.targets]
+    land = [spec for area in sc.land for spec in area.specs()]
     return VesselGuidanceController(
-        sc.path.build() if path is None else path, params=params, islands=islands, targets=targets
+        sc.path.build() if path is None else path,
+        params=params,
+        islands=islands,
+        targets=targets,
+        land=land,
     )
 
 
@@ -202,7 +207,8 @@ class VesselRecorder:
     ) -> None:
         self.scenario, self.plant, self.path = scenario, plant, path
         self._islands = [(float(i.center_m[0]), float(i.center_m[1])) for i in scenario.islands]
-        self.n = n = len(self._islands) + len(scenario.targets)
+        self._land = [spec for area in scenario.land for spec in area.specs()]
+        self.n = n = len(self._islands) + len(scenario.targets) + len(self._land)
         self.rec = np.full((steps, len(SERIES)), np.nan)
         self.obs_xy = np.empty((steps, n, 2))
         self.dist = np.empty((steps, n))
@@ -252,6 +258,9 @@ class VesselRecorder:
             oxy[j, 0], oxy[j, 1] = ox, oy
             dst[j] = math.hypot(x - ox, y - oy)
             j += 1
+        for area in self._land:  # the nearest point of the edge, the signed distance
+            oxy[j, 0], oxy[j, 1], dst[j] = area.nearest_point(x, y)
+            j += 1
         self.k = k + 1
 
     def result(self, controller_name: str) -> VesselResult:
@@ -260,7 +269,8 @@ class VesselRecorder:
         rec = self.rec[:steps]
         items: list[Any] = [*sc.islands, *sc.targets]
         vel = np.zeros((self.n, 2))
-        vel[len(sc.islands) :] = self.plant.target_v_ne_mps
+        vel[len(sc.islands) : len(items)] = self.plant.target_v_ne_mps
+        land_names = tuple(a.name or f"land-{i}" for i, a in enumerate(self._land))
         series = {name: rec[:, _COL[name]] for name in SERIES}
         return VesselResult(
             scenario=sc,
@@ -268,10 +278,17 @@ class VesselRecorder:
             controller=controller_name,
             obstacle_xy_m=self.obs_xy[:steps],
             distance_m=self.dist[:steps],
-            names=tuple(i.name or f"obstacle-{j}" for j, i in enumerate(items)),
-            kinds=tuple("island" if isinstance(i, IslandConfig) else "target" for i in items),
-            safe_radius_m=np.array([i.safe_radius_m for i in items], dtype=float),
-            mode_radius_m=np.array([i.mode_radius_m for i in items], dtype=float),
+            names=tuple(i.name or f"obstacle-{j}" for j, i in enumerate(items)) + land_names,
+            kinds=tuple("island" if isinstance(i, IslandConfig) else "target" for i in items)
+            + ("land",) * len(self._land),
+            safe_radius_m=np.array(
+                [i.safe_radius_m for i in items] + [a.safe_distance_m for a in self._land],
+                dtype=float,
+            ),
+            mode_radius_m=np.array(
+                [i.mode_radius_m for i in items] + [a.mode_distance_m for a in self._land],
+                dtype=float,
+            ),
             velocity_ne_mps=vel,
             **series,
         )

@@ -40,6 +40,7 @@ from setbased.mobile.merge import merge_engaged
 from setbased.mobile.paths import Path
 from setbased.mobile.records import Mode
 from setbased.vessel.derived import TurningAbility
+from setbased.vessel.land import LandSpec, land_obstacle
 from setbased.vessel.rules import ColregsGuidance
 
 __all__ = [
@@ -246,8 +247,9 @@ class VesselGuidanceController:
         islands: Stationary obstacles.
         targets: One :class:`TargetSpec` per target ship, in the order of the observation's
             ``target_positions_ne_m`` rows.
+        land: Land polygons (extension, :mod:`setbased.vessel.land`).
 
-    The obstacle index used in records is islands first, then targets.
+    The obstacle index used in records is islands first, then targets, then land.
     """
 
     def __init__(
@@ -257,8 +259,10 @@ class VesselGuidanceController:
         params: VesselGuidanceParams,
         islands: Sequence[IslandSpec] = (),
         targets: Sequence[TargetSpec] = (),
+        land: Sequence[LandSpec] = (),
     ) -> None:
         self.path = path
+        self.land = tuple(land)
         self.params = params
         self.islands = tuple(islands)
         self.targets = tuple(targets)
@@ -326,6 +330,9 @@ class VesselGuidanceController:
             ObstacleState(p[0], p[1], v[0], v[1], rs, rm)
             for p, v, (rs, rm) in zip(pos, vel, self._target_radii)
         ]
+        if self.land:
+            x, y = float(observation.eta[0]), float(observation.eta[1])
+            out += [land_obstacle(a, x, y) for a in self.land]
         return out
 
     def step(self, observation: VesselObservation, /) -> tuple[VesselCommand, VesselGuidanceRecord]:
