@@ -37,6 +37,7 @@ def test_every_example_is_checked() -> None:
         "arm_custom_stack",
         "arm_own_robot",
         "core_point_robot",
+        "vessel_controller_loop",
         "vessel_guidance_loop",
     }
 

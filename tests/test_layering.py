@@ -75,6 +75,7 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
                 "setbased.multiagent",
                 "setbased.multiagent.setup",
                 "setbased.arm.random_family",
+                "setbased.vessel.encounters",
             }
         ),
         ("setbased.baselines",),

@@ -35,8 +35,6 @@ if TYPE_CHECKING:
         FleetCommand,
         FleetObservation,
         ProgressFn,
-        VesselCommand,
-        VesselObservation,
     )
     from setbased.scenarios.arm import ArmScenario
     from setbased.scenarios.arm_model import ArmModelScenario
@@ -240,8 +238,8 @@ if TYPE_CHECKING:
     # Each platform's Assembly until its ``build`` is wired; at merge the owner's concrete
     # Assembly type (its own plant state and controller record) replaces ``object``.
     from setbased.sim.arm import ArmAssembly
+    from setbased.sim.vessel import VesselAssembly
 
-    VesselAssembly = Assembly[object, VesselObservation, VesselCommand, object]
     FleetAssembly = Assembly[object, FleetObservation, FleetCommand, object]
 
 
@@ -319,10 +317,6 @@ def _bench_vessel(*, steps: int | None, agents: int | None) -> dict[str, JsonVal
     return run(steps=steps, agents=agents)
 
 
-def _vessel_check(scenario: VesselScenario) -> None:
-    """The vessel's start checks are the schema's (a start inside a safe radius is refused)."""
-
-
 @cache
 def vessel_platform() -> Platform[VesselScenario, VesselResult, VesselAssembly]:
     """The surface vessel (Sections 5-7)."""
@@ -333,11 +327,12 @@ def vessel_platform() -> Platform[VesselScenario, VesselResult, VesselAssembly]:
         name="vessel",
         schema=VesselScenario,
         simulate=vessel.simulate,
-        check=_vessel_check,
+        check=vessel.check,
         compute_metrics=vessel.compute_metrics,
         save_series=vessel.save_series,
         write_figures=_vessel_figures,
         benchmarks={"vessel": _bench_vessel},
+        build=vessel.build,
     )
 
 

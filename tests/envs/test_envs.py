@@ -23,7 +23,8 @@ from setbased.sim.arm import build as build_arm
 from setbased.sim.arm import simulate as simulate_arm
 from setbased.sim.loop import run_loop
 from setbased.sim.multiagent import simulate_setup
-from tests.envs.assemblies import build_fleet, build_vessel
+from setbased.sim.vessel import build as build_vessel
+from tests.envs.assemblies import build_fleet
 
 
 def _arm(duration_s: float = 0.4) -> ArmScenario:

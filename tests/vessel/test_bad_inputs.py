@@ -55,7 +55,7 @@ ISLAND = {"center_m": [0.0, 1000.0], "safe_radius_m": 100.0, "mode_radius_m": 20
             "cannot keep the safe radius",
         ),
         ({"overlap_handling": "union"}, "overlap_handling", "cost"),
-        ({"duration_s": 1e12}, "duration_s", "between 1 and 2000000"),  # was a MemoryError
+        ({"duration_s": 1e12}, "duration_s", r"exceeds 1e\+07"),  # was a MemoryError
         ({"duration_s": 0.01}, "duration_s", "between 1 and"),  # not even one step
         ({"current": {"speed_mps": 2.5}}, "current", r"current.speed_mps .* below 0.8"),
         ({"current": {"speed_mps": 3.5}}, "current", "current.speed_mps"),  # was silent

@@ -132,6 +132,9 @@ def validate_scenario(
     try:
         scenario = validate(data)
     except PydanticValidationError as exc:
+        # a number beyond its unit's physical bound is named first: a cross-field check
+        # (turning radius, top speed, ...) fed with it would blame another field
+        check_magnitudes(dict(data), source=source)
         raise scenario_error(source, exc) from None
     except (ArithmeticError, RecursionError, MemoryError) as exc:  # a validator overflowed
         check_magnitudes(dict(data), source=source)  # names the huge value if there is one

@@ -18,14 +18,17 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from setbased.mobile.paths import Path, PolylinePath, SinePath, StraightPath
-from setbased.platforms.vessel import KinematicVesselParams
+from setbased.platforms.vessel import AutopilotGains, KinematicVesselParams, steady_top_speed_mps
 from setbased.scenarios.base import StrictModel
+from setbased.vessel.derived import TurningAbility, derive, min_mode_margin_m
+from setbased.vessel.land import LandSpec, polygons_from_geojson
 
 __all__ = [
     "MAX_STEPS",
     "CurrentConfig",
     "IslandConfig",
     "KinematicConfig",
+    "LandConfig",
     "PolylinePathConfig",
     "SinePathConfig",
     "StraightPathConfig",
@@ -44,6 +47,8 @@ MAX_TARGET_RATIO = 0.95
 #: Smallest ``side_slip_filter_s`` [s]: with shorter filters the Gunnerus sway/yaw loop
 #: oscillates and the built-in encounters enter R_s (measured: 10 s gives 1-2 m, 5 s 5-19 m).
 MIN_SIDE_SLIP_FILTER_S = 15.0
+#: ``min_dwell_s`` with ``rules = "colregs"`` [s].
+DEFAULT_MIN_DWELL_S = 10.0
 
 
 class StraightPathConfig(StrictModel):
@@ -173,6 +178,47 @@ class IslandConfig(_Circle):
     center_m: Vec2
 
 
+class LandConfig(StrictModel):
+    """Land as a polygon (extension): ``polygon_m`` (vertices north, east [m]) or ``geojson``
+    (a file of Polygon / MultiPolygon features, coordinates ``[east, north]`` in metres; one
+    land area per polygon). ``safe_radius_m`` / ``mode_radius_m`` are distances from the
+    nearest edge (``R_s`` and ``R_m``)."""
+
+    name: str = ""
+    polygon_m: list[Vec2] | None = None
+    geojson: str | None = None
+    safe_radius_m: PositiveFloat
+    mode_radius_m: PositiveFloat
+
+    def rings(self) -> list[list[tuple[float, float]]]:
+        """The polygons' exterior rings (north, east) [m]."""
+        if self.polygon_m is not None:
+            return [[(float(v[0]), float(v[1])) for v in self.polygon_m]]
+        assert self.geojson is not None  # checked by the validator
+        return polygons_from_geojson(self.geojson)
+
+    def specs(self) -> list[LandSpec]:
+        """The controller's land records (one per polygon)."""
+        rings = self.rings()
+        names = [self.name] if len(rings) == 1 else [f"{self.name}#{i}" for i in range(len(rings))]
+        return [
+            LandSpec(tuple(r), self.safe_radius_m, self.mode_radius_m, n)
+            for r, n in zip(rings, names)
+        ]
+
+    @model_validator(mode="after")
+    def _one_source(self) -> LandConfig:
+        if (self.polygon_m is None) == (self.geojson is None):
+            raise ValueError("give exactly one of polygon_m and geojson")
+        if self.mode_radius_m <= self.safe_radius_m:
+            raise ValueError(
+                f"mode_radius_m ({self.mode_radius_m}) must exceed safe_radius_m "
+                f"({self.safe_radius_m})"
+            )
+        self.specs()  # a simple polygon, a readable file
+        return self
+
+
 class TargetConfig(_Circle):
     """A target ship moving at constant course and speed over ground (it does not react)."""
 
@@ -218,13 +264,17 @@ class VesselScenario(StrictModel):
     platform: Literal["vessel"]
     name: str
     description: str = ""
+    controller: Literal["setbased", "none", "vo", "sbmpc"] = "setbased"
     vessel_model: Literal["gunnerus", "kinematic"] = "gunnerus"
     kinematic: KinematicConfig = KinematicConfig()
     speed_mps: PositiveFloat = 4.0
     dt_s: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1
     duration_s: PositiveFloat = 1800.0
-    lookahead_pf_m: PositiveFloat = 150.0
-    lookahead_oa_m: PositiveFloat = 100.0
+    lookahead_pf_m: PositiveFloat | None = None
+    lookahead_oa_m: PositiveFloat | None = None
+    rules: Literal["paper", "colregs"] = "colregs"
+    approach: Literal["paper", "hold-distance"] = "hold-distance"
+    min_dwell_s: Annotated[float, Field(ge=0.0)] = DEFAULT_MIN_DWELL_S
     colregs_classifier: Literal["omega", "bearing"] = "omega"
     overlap_handling: Literal["cost", "merge"] = "cost"
     side_slip: Literal["ground", "off"] = "ground"
@@ -237,6 +287,104 @@ class VesselScenario(StrictModel):
     current: CurrentConfig = CurrentConfig()
     islands: list[IslandConfig] = []
     targets: list[TargetConfig] = []
+    land: list[LandConfig] = []
+
+    @model_validator(mode="before")
+    @classmethod
+    def _rule_defaults(cls, data: Any) -> Any:
+        """Defaults that depend on each other: the COLREGs extension (``rules = "colregs"``,
+        ``approach = "hold-distance"``, ``min_dwell_s = 10``) unless ``overlap_handling =
+        "merge"`` or ``rules = "paper"`` (then the paper's law, no dwell)."""
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        merge = data.get("overlap_handling") == "merge"
+        data.setdefault("rules", "paper" if merge else "colregs")
+        colregs = data["rules"] == "colregs"
+        data.setdefault("approach", "hold-distance" if colregs else "paper")
+        data.setdefault("min_dwell_s", DEFAULT_MIN_DWELL_S if colregs else 0.0)
+        return data
+
+    def turning(self) -> TurningAbility:
+        """The own ship's turning ability: the heading autopilot's yaw-rate limit and lag
+        (Gunnerus: ``1 / heading_gain + 1 / yaw_rate_gain``), or the kinematic model's."""
+        if self.vessel_model == "gunnerus":
+            g = AutopilotGains()
+            return TurningAbility(
+                g.max_yaw_rate_radps, 1.0 / g.heading_gain_radps + 1.0 / g.yaw_rate_gain_radps
+            )
+        k = self.kinematic
+        return TurningAbility(math.radians(k.max_yaw_rate_deg_s), k.heading_time_constant_s)
+
+    @property
+    def lookahead_oa(self) -> float:
+        """``Delta_oa`` [m]: the field, or derived from speed and turning (extension)."""
+        if self.lookahead_oa_m is not None:
+            return self.lookahead_oa_m
+        return derive(self.speed_mps, self.turning()).lookahead_oa_m
+
+    @property
+    def lookahead_pf(self) -> float:
+        """``Delta_pf`` [m]: the field, or derived from speed and turning (extension)."""
+        if self.lookahead_pf_m is not None:
+            return self.lookahead_pf_m
+        return derive(self.speed_mps, self.turning()).lookahead_pf_m
+
+    @model_validator(mode="after")
+    def _can_keep_safe_radius(self) -> VesselScenario:
+        if self.vessel_model == "gunnerus":
+            top = steady_top_speed_mps()
+            if self.speed_mps >= top:
+                raise ValueError(
+                    f"speed_mps = {self.speed_mps:g} m/s: the Gunnerus model cannot hold it "
+                    f"(steady top speed {top:.2f} m/s from its thrust and damping)"
+                )
+        if self.rules == "colregs" and self.overlap_handling != "cost":
+            raise ValueError("rules = 'colregs' needs overlap_handling = 'cost'")
+        if self.approach == "hold-distance" and self.rules != "colregs":
+            raise ValueError("approach = 'hold-distance' needs rules = 'colregs'")
+        turning = self.turning()
+        ground = self.speed_mps + self.current.speed_mps  # fastest over ground
+        rho = self.speed_mps / turning.max_yaw_rate_radps
+        if self.lookahead_oa < rho:
+            raise ValueError(
+                f"lookahead_oa_m = {self.lookahead_oa:g} m is below the turning radius "
+                f"U / r_max = {rho:.0f} m: eq. (30) would ask for turns the ship cannot make "
+                f"(leave it out for the derived {derive(self.speed_mps, turning)[1]:.0f} m)"
+            )
+        path = self.path.build()
+        x0, y0 = self.start_m if self.start_m is not None else path.point_xy(path.theta_start)
+        for i, area in enumerate(self.land):
+            for spec in area.specs():
+                d = spec.signed_distance_m(x0, y0)
+                if d < area.safe_radius_m:
+                    raise ValueError(
+                        f"the vessel starts {d:.0f} m from land[{i}] ({area.name or 'unnamed'}), "
+                        f"inside its safe_radius_m = {area.safe_radius_m:g} m"
+                    )
+        items: list[Any] = [*self.islands, *self.targets, *self.land]
+        for i, item in enumerate(items):
+            u_o = item.speed_mps if isinstance(item, TargetConfig) else 0.0
+            need = min_mode_margin_m(
+                speed_mps=ground,
+                target_speed_mps=u_o,
+                turning=turning,
+                lookahead_oa_m=self.lookahead_oa,
+            )
+            have = item.mode_radius_m - item.safe_radius_m
+            if have < need:
+                field = (
+                    f"islands[{i}]"
+                    if i < len(self.islands)
+                    else f"targets[{i - len(self.islands)}]"
+                )
+                raise ValueError(
+                    f"{field}.mode_radius_m = {item.mode_radius_m:g} m leaves "
+                    f"R_m - R_s = {have:.0f} m, below the {need:.0f} m this ship needs to "
+                    f"turn onto R_s = {item.safe_radius_m:g} m (closing at "
+                    f"{ground + u_o:.1f} m/s; docs/vessel.md, derived parameters)"
+                )
+        return self
 
     @field_validator("duration_s")
     @classmethod
