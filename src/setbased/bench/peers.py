@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import importlib.util
 import math
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from setbased.bench.timing import TimingStats, measure
 
-__all__ = ["peer_available", "run_peer", "ur5_mjcf"]
+__all__ = ["dh_mjcf", "peer_available", "run_peer", "ur5_mjcf"]
 
 # The paper's Table 1 (a_i [m], alpha_i [rad], d_i [m]).
 _UR5_DH = (
@@ -38,35 +39,77 @@ def peer_available(target: str) -> bool:
     return bool(names) and all(importlib.util.find_spec(n) is not None for n in names)
 
 
-def ur5_mjcf() -> str:
-    """An MJCF string of the UR5 built from the DH table (standard convention).
+def dh_mjcf(
+    rows: Sequence[tuple[float, float, float, float]],
+    *,
+    world: str = "",
+    ee: str = "",
+    link_geoms: Mapping[int, str] | None = None,
+    ranges_rad: Sequence[tuple[float, float]] | None = None,
+    name: str = "dh",
+) -> str:
+    """An MJCF string of a serial revolute chain in standard DH convention.
 
-    Body i carries hinge i about its local z axis; the next body sits at (a_i, 0, d_i) in
-    body i's frame, rotated by alpha_i about x (Rz(q) Tz(d) Tx(a) Rx(alpha)).
+    ``rows`` are ``(a_m, alpha_rad, d_m, offset_rad)`` per joint. Body ``link{i}`` carries hinge
+    ``j{i}`` about its local z axis; frame i of the chain (``Rz(q + offset) Tz(d) Tx(a)
+    Rx(alpha)``) is rigid with body ``link{i}``: the next body sits at ``Rz(offset) (a, 0, d)``
+    with orientation ``Rz(offset) Rx(alpha)``; the end-effector body ``ee`` (site ``ee_site``)
+    is frame n.
+
+    Args:
+        rows: The DH table.
+        world: Extra MJCF elements in the worldbody (obstacles).
+        ee: Extra elements in the end-effector body.
+        link_geoms: Extra elements per frame index 1..n-1, placed in body ``link{k}``
+            (positions there must already be expressed in that body's frame).
+        ranges_rad: Joint ranges; default +-2 pi.
+        name: Model name.
     """
-    parts = ['<mujoco model="ur5-dh"><compiler angle="radian"/><worldbody>']
-    parts.append('<geom name="column" type="capsule" fromto="0.52 0 -1 0.52 0 1.3" size="0.02"/>')
+    extra = dict(link_geoms or {})
+    parts = [f'<mujoco model="{name}"><compiler angle="radian"/><worldbody>']
+    parts.append(world)
     closing = []
     pos = "0 0 0"
     quat = "1 0 0 0"
-    for i, (a, alpha, d) in enumerate(_UR5_DH):
+    for i, (a, alpha, d, offset) in enumerate(rows):
+        lo, hi = ranges_rad[i] if ranges_rad is not None else (-6.28, 6.28)
         parts.append(f'<body name="link{i + 1}" pos="{pos}" quat="{quat}">')
         parts.append(
-            f'<joint name="j{i + 1}" type="hinge" axis="0 0 1" range="-6.28 6.28" limited="true"/>'
+            f'<joint name="j{i + 1}" type="hinge" axis="0 0 1" range="{lo} {hi}" limited="true"/>'
         )
+        co, so = math.cos(offset), math.sin(offset)
+        end = f"{a * co} {a * so} {d}" if offset else f"{a} 0 {d}"
         parts.append(
-            f'<geom type="capsule" fromto="0 0 0 {a} 0 {d}" size="0.03" mass="1" '
+            f'<geom type="capsule" fromto="0 0 0 {end}" size="0.03" mass="1" '
             f'contype="0" conaffinity="0"/>'
         )
-        pos = f"{a} 0 {d}"
-        quat = f"{math.cos(alpha / 2)} {math.sin(alpha / 2)} 0 0"
+        parts.append(extra.get(i + 1, ""))
+        pos = end
+        ca, sa = math.cos(alpha / 2), math.sin(alpha / 2)
+        if offset:  # q(Rz(offset)) * q(Rx(alpha))
+            cz, sz = math.cos(offset / 2), math.sin(offset / 2)
+            quat = f"{cz * ca} {cz * sa} {sz * sa} {sz * ca}"
+        else:
+            quat = f"{ca} {sa} 0 0"
         closing.append("</body>")
     parts.append(f'<body name="ee" pos="{pos}" quat="{quat}">')
     parts.append('<site name="ee_site" pos="0 0 0"/>')
-    parts.append('<geom name="ee_geom" type="sphere" size="0.08" mass="0.1"/></body>')
+    parts.append(ee)
+    parts.append("</body>")
     parts.extend(closing)
     parts.append("</worldbody></mujoco>")
     return "".join(parts)
+
+
+def ur5_mjcf() -> str:
+    """An MJCF string of the UR5 built from the DH table (standard convention), with the
+    column of ``ur5-column`` and an 0.08 m end-effector sphere (see :func:`dh_mjcf`)."""
+    return dh_mjcf(
+        [(a, alpha, d, 0.0) for a, alpha, d in _UR5_DH],
+        world='<geom name="column" type="capsule" fromto="0.52 0 -1 0.52 0 1.3" size="0.02"/>',
+        ee='<geom name="ee_geom" type="sphere" size="0.08" mass="0.1"/>',
+        name="ur5-dh",
+    )
 
 
 def _figures(peer: str, stats: TimingStats) -> dict[str, Any]:

@@ -78,6 +78,30 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from setbased.campaign import load_campaign, run_campaign, write_report
+    from setbased.cli.progress import ProgressBar
+
+    spec = load_campaign(args.spec)
+    if args.workers is not None and args.workers < 1:
+        raise ScenarioError(args.spec, "--workers", f"must be at least 1, got {args.workers}")
+    out_dir = Path(args.out)
+    bar = ProgressBar(spec.name)
+    try:
+        run = run_campaign(
+            spec, out_dir, workers=args.workers, scheduler=args.scheduler, progress=bar
+        )
+    finally:
+        bar.close()
+    files = write_report(out_dir)
+    print(
+        f"{spec.name}: {run.ran} runs ({run.skipped} already in the table, "
+        f"{run.errors} errors); {run.rows} rows in {run.table_path}"
+    )
+    print(f"wrote {files[0]} and {len(files) - 1} figures")
+    return 0
+
+
 def _cmd_export_robotarium(args: argparse.Namespace) -> int:
     from setbased.multiagent.export import export_robotarium
     from setbased.scenarios import load_scenario
@@ -143,6 +167,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--peer", action="store_true", help="also time the peer (mink / ORCA) if installed"
     )
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("campaign", help="run a campaign: many scenarios, a table, a report")
+    p.add_argument("spec", help="campaign file (.toml) or built-in campaign name")
+    p.add_argument("--out", required=True, help="output directory (resumed if it has a table)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
+    p.set_defaults(func=_cmd_campaign)
 
     p = sub.add_parser("export-robotarium", help="write an uploadable Robotarium script")
     p.add_argument("scenario")

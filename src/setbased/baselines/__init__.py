@@ -1,0 +1,73 @@
+"""The methods people use instead, as controllers of the platform contract.
+
+Every baseline implements :class:`setbased.contract.Controller` with the platform's
+observation and command records, so a simulator, a campaign or a user's own loop runs it
+exactly like the set-based controller. Names (a scenario's top-level ``controller`` key, a
+campaign's ``controllers`` list):
+
+* arm: ``"mink"`` (:class:`~setbased.baselines.arm.MinkController`);
+* vessel: ``"none"`` (LOS path following, no avoidance), ``"vo"`` (Kuwata et al. 2014),
+  ``"sbmpc"`` (Johansen et al. 2016) (:mod:`setbased.baselines.vessel`);
+* unicycle: ``"barrier"`` (the Robotarium's barrier certificates with the arena boundary),
+  ``"orca"`` (ORCA through pyrvo) (:mod:`setbased.baselines.unicycle`).
+
+``"setbased"`` is the paper's method and is built by the platform itself. Sources and
+parameters: ``docs/baselines.md`` and each module's docstring.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from setbased.errors import InvalidParameterError
+
+__all__ = ["BASELINES", "make_controller"]
+
+#: Baseline names per platform.
+BASELINES: dict[str, tuple[str, ...]] = {
+    "arm": ("mink",),
+    "vessel": ("none", "vo", "sbmpc"),
+    "unicycle": ("barrier", "orca"),
+}
+
+
+def make_controller(scenario: Any, *, name: str | None = None, **options: Any) -> Any:
+    """The baseline controller ``name`` (default: the scenario's top-level ``controller``
+    string) for a validated scenario.
+
+    Args:
+        scenario: An arm, vessel or unicycle scenario model.
+        name: Baseline name (see :data:`BASELINES`); None reads ``scenario.controller``.
+        options: Keyword options of the baseline's constructor.
+
+    Raises:
+        InvalidParameterError: unknown platform or name, or ``"setbased"`` (the platform
+            builds the set-based controller itself).
+    """
+    platform = getattr(scenario, "platform", None)
+    if platform not in BASELINES:
+        raise InvalidParameterError("scenario.platform", platform, "is not a known platform")
+    if name is None:
+        key = getattr(scenario, "controller", "setbased")
+        name = key if isinstance(key, str) else "setbased"
+    if name not in BASELINES[platform]:
+        known = ", ".join(BASELINES[platform])
+        raise InvalidParameterError(
+            "controller", name, f"is not a {platform} baseline (baselines: {known})"
+        )
+    if platform == "arm":
+        from setbased.baselines.arm import MinkController
+
+        return MinkController(scenario, **options)
+    if platform == "vessel":
+        from setbased.baselines.vessel import (
+            LosController,
+            SbMpcController,
+            VelocityObstacleController,
+        )
+
+        cls = {"none": LosController, "vo": VelocityObstacleController, "sbmpc": SbMpcController}
+        return cls[name](scenario, **options)
+    from setbased.baselines.unicycle import BarrierController, OrcaController
+
+    return (BarrierController if name == "barrier" else OrcaController)(scenario, **options)

@@ -1,0 +1,335 @@
+"""Running a campaign: one task per (run, controller), on any executor, into one table.
+
+Run ``i`` draws everything (its parameters, then its scenario) from
+``numpy.random.default_rng(SeedSequence([seed, i]))``, so a row depends only on the campaign
+file, the run index and the controller, never on which worker or executor computed it:
+the serial loop, the local process pool and a Dask cluster write the same table (only the
+``wall_time_s`` column differs). Rows are sorted by (index, controller) before every write.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import logging
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from setbased.campaign.families import FAMILIES, Family
+from setbased.campaign.spec import CampaignError, CampaignSpec
+from setbased.campaign.table import KEY, read_table, write_table
+from setbased.errors import SetbasedError
+
+__all__ = [
+    "CampaignRun",
+    "Task",
+    "flatten_metrics",
+    "run_campaign",
+    "run_task",
+    "scenario_for",
+]
+
+log = logging.getLogger(__name__)
+
+#: platform -> simulation module (the platforms' ``simulate`` and ``compute_metrics``).
+_SIM_MODULES = {
+    "arm": "setbased.sim.arm",
+    "vessel": "setbased.sim.vessel",
+    "unicycle": "setbased.sim.multiagent",
+}
+
+ProgressFn = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One (run, controller) of a campaign."""
+
+    spec: CampaignSpec
+    index: int
+    controller: str
+
+
+@dataclass(frozen=True)
+class CampaignRun:
+    """What :func:`run_campaign` did.
+
+    Attributes:
+        table_path: The Parquet table.
+        rows: Rows in the table now.
+        ran: Tasks run by this call.
+        skipped: Tasks found in the table already (resumed).
+        errors: Rows of this call whose scenario could not be built or run.
+    """
+
+    table_path: Path
+    rows: int
+    ran: int
+    skipped: int
+    errors: int
+
+
+def _rng(seed: int, index: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence([seed, index]))
+
+
+def scenario_for(spec: CampaignSpec, index: int) -> tuple[Any, dict[str, Any]]:
+    """The scenario of run ``index`` and all its parameters (drawn and derived).
+
+    Raises:
+        SetbasedError: the family could not build a scenario from this draw.
+    """
+    from setbased.campaign.params import draw
+
+    fam = FAMILIES[spec.family]
+    rng = _rng(spec.seed, index)
+    params = draw(fam.params, spec.parameters, rng)
+    scenario, derived = fam.generate(rng, params, f"{spec.name}-{index}")
+    return scenario, {**params, **derived}
+
+
+def _summary(values: list[Any]) -> dict[str, Any]:
+    nums = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    if values and len(nums) == len(values):
+        if not nums:
+            return {}
+        arr = np.array(nums)
+        return {"min": float(arr.min()), "mean": float(arr.mean()), "max": float(arr.max())}
+    if all(isinstance(v, bool) for v in values) and values:
+        return {"all": all(values), "count": sum(values)}
+    if all(v is None or isinstance(v, (int, float)) for v in values):
+        present = [float(v) for v in values if v is not None]
+        out: dict[str, Any] = {"missing": len(values) - len(present)}
+        if present:
+            out.update(min=min(present), max=max(present))
+        return out
+    return {"all": "|".join("" if v is None else str(v) for v in values)}
+
+
+def flatten_metrics(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested metrics as flat columns: ``a.b`` for dicts; lists summarised.
+
+    A list of numbers becomes ``name.min``, ``name.mean``, ``name.max``; a list of numbers
+    with None gaps ``name.min``, ``name.max``, ``name.missing``; a list of flags ``name.all``
+    and ``name.count``; a list of strings ``name.all`` (joined with ``|``); a list of dicts
+    (e.g. per-target records) is summarised key by key as ``name.key.*``.
+    """
+    out: dict[str, Any] = {}
+    for key, value in metrics.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten_metrics(value, f"{name}."))
+        elif isinstance(value, (list, tuple)):
+            if value and all(isinstance(v, dict) for v in value):
+                keys = list(dict.fromkeys(k for v in value for k in v))
+                for k in keys:
+                    column = [v.get(k) for v in value]
+                    if all(isinstance(c, (list, tuple)) for c in column):
+                        column = ["/".join(str(x) for x in c) if c else "" for c in column]
+                    for stat, s in _summary(column).items():
+                        out[f"{name}.{k}.{stat}"] = s
+            else:
+                for stat, s in _summary(list(value)).items():
+                    out[f"{name}.{stat}"] = s
+        elif isinstance(value, (np.floating, np.integer, np.bool_)):
+            out[name] = value.item()
+        else:
+            out[name] = value
+    return out
+
+
+def _simulate(fam: Family, scenario: Any, controller: str) -> Any:
+    sim = importlib.import_module(_SIM_MODULES[fam.platform])
+    if controller == "setbased":
+        return sim.simulate(scenario)
+    if "controller" not in inspect.signature(sim.simulate).parameters:
+        raise CampaignError(  # checked by run_campaign before any task starts
+            fam.name, "controllers", f"{sim.__name__}.simulate has no controller= hook yet"
+        )
+    from setbased.baselines import make_controller
+
+    return sim.simulate(scenario, controller=make_controller(scenario, name=controller))
+
+
+def run_task(task: Task) -> dict[str, Any]:
+    """Build, run and measure one (run, controller); returns its table row.
+
+    A scenario the family cannot build or the platform rejects (a :class:`SetbasedError`)
+    gives a row with ``status = "error"`` and the message, so a campaign records it.
+    """
+    spec = task.spec
+    fam = FAMILIES[spec.family]
+    row: dict[str, Any] = {
+        "family": spec.family,
+        "seed": spec.seed,
+        "index": task.index,
+        "controller": task.controller,
+    }
+    start = time.perf_counter()
+    try:
+        scenario, params = scenario_for(spec, task.index)
+    except SetbasedError as exc:
+        row.update(status="error", error=f"generate: {exc}", wall_time_s=0.0)
+        return row
+    row.update({f"param.{k}": v for k, v in flatten_metrics(params).items()})
+    try:
+        result = _simulate(fam, scenario, task.controller)
+        sim = importlib.import_module(_SIM_MODULES[fam.platform])
+        metrics = dict(sim.compute_metrics(result))
+        metrics.update(fam.measure(result, params))
+    except CampaignError:
+        raise
+    except SetbasedError as exc:
+        row.update(status="error", error=str(exc), wall_time_s=time.perf_counter() - start)
+        return row
+    wall = time.perf_counter() - start
+    metrics.pop("scenario", None)
+    flat = flatten_metrics(metrics)
+    if spec.metrics:
+        flat = {k: v for k, v in flat.items() if any(_matches(k, m) for m in spec.metrics)}
+    row.update(status="ok", error="", wall_time_s=wall)
+    row.update(flat)
+    return row
+
+
+def _matches(column: str, wanted: str) -> bool:
+    return column == wanted or column.startswith(f"{wanted}.")
+
+
+def check_runnable(spec: CampaignSpec) -> None:
+    """What a campaign needs from other areas is there (before any task starts).
+
+    Raises:
+        CampaignError: the family's generator or a controller hook is missing.
+    """
+    fam = FAMILIES[spec.family]
+    if fam.requires:
+        module, func = fam.requires.split(":")
+        try:
+            found = hasattr(importlib.import_module(module), func)
+        except ImportError:
+            found = False
+        if not found:
+            raise CampaignError(
+                spec.name, "family", f"{spec.family} needs {module}.{func}, not installed"
+            )
+    baselines = [c for c in spec.controllers if c != "setbased"]
+    if baselines:
+        sim = importlib.import_module(_SIM_MODULES[fam.platform])
+        if "controller" not in inspect.signature(sim.simulate).parameters:
+            raise CampaignError(
+                spec.name,
+                "controllers",
+                f"{', '.join(baselines)}: this {fam.platform} simulator cannot run a "
+                "baseline yet (no controller= in simulate)",
+            )
+
+
+def _serial(tasks: list[Task]) -> Iterator[dict[str, Any]]:
+    for task in tasks:
+        yield run_task(task)
+
+
+def _pool(tasks: list[Task], workers: int) -> Iterator[dict[str, Any]]:
+    # spawn: no fork of a process that may hold threads (numba, BLAS)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(run_task, t) for t in tasks]
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+
+def _dask(tasks: list[Task], address: str, timeout_s: float) -> Iterator[dict[str, Any]]:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    try:
+        client = Client(address, timeout=timeout_s)
+    except (OSError, TimeoutError) as exc:
+        raise CampaignError(
+            address, "scheduler", f"cannot reach the Dask scheduler: {exc}"
+        ) from None
+    try:
+        futures = client.map(run_task, tasks, pure=False)
+        for fut in dask_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+
+
+def run_campaign(
+    spec: CampaignSpec,
+    out_dir: Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: ProgressFn | None = None,
+    flush_every_s: float = 30.0,
+    scheduler_timeout_s: float = 10.0,
+) -> CampaignRun:
+    """Run every (run, controller) of ``spec`` not yet in ``out_dir/runs.parquet``.
+
+    Args:
+        spec: A validated campaign.
+        out_dir: Output directory (created); the table is ``runs.parquet``.
+        workers: Local worker processes (None: one per CPU; 1: in this process).
+        scheduler: Address of a Dask scheduler (``tcp://host:8786``); overrides ``workers``.
+        progress: Called as ``progress(done, total)`` after each task.
+        flush_every_s: The table is rewritten at least this often while running (so an
+            interrupted campaign keeps its finished rows).
+        scheduler_timeout_s: How long to try to reach the scheduler [s].
+
+    Raises:
+        CampaignError: the table in ``out_dir`` belongs to another campaign, a controller or
+            generator is missing, the scheduler cannot be reached.
+    """
+    check_runnable(spec)
+    table_path = Path(out_dir) / "runs.parquet"
+    existing = read_table(table_path, spec)
+    done = (
+        {tuple(r) for r in existing[list(KEY)].itertuples(index=False)} if len(existing) else set()
+    )
+    tasks = [
+        Task(spec, i, c)
+        for i in range(spec.count)
+        for c in spec.controllers
+        if (spec.family, spec.seed, i, c) not in done
+    ]
+    skipped = spec.count * len(spec.controllers) - len(tasks)
+    rows: list[dict[str, Any]] = []
+    if not tasks:
+        return CampaignRun(table_path, len(existing), 0, skipped, 0)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    stream: Iterable[dict[str, Any]]
+    if scheduler is not None:
+        stream = _dask(tasks, scheduler, scheduler_timeout_s)
+    elif n_workers <= 1 or len(tasks) == 1:
+        stream = _serial(tasks)
+    else:
+        stream = _pool(tasks, min(n_workers, len(tasks)))
+    last = time.monotonic()
+    try:
+        for row in stream:
+            rows.append(row)
+            if progress is not None:
+                progress(len(rows), len(tasks))
+            if time.monotonic() - last >= flush_every_s:
+                write_table(table_path, existing, rows, spec)
+                last = time.monotonic()
+    finally:
+        if rows:
+            write_table(table_path, existing, rows, spec)
+    errors = sum(1 for r in rows if r["status"] != "ok")
+    return CampaignRun(table_path, len(existing) + len(rows), len(rows), skipped, errors)

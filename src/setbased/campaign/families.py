@@ -1,0 +1,314 @@
+"""Scenario families: what a campaign draws, builds, runs and measures.
+
+A family declares its parameters (:class:`~setbased.campaign.params.Param`), builds one
+scenario from a run's generator and drawn parameters, and may add metrics of its own to the
+platform's ``compute_metrics`` (e.g. COLREGs compliance of a generated encounter). The
+families are listed in ``docs/campaign.md``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from setbased.campaign.params import Param, check_values
+
+__all__ = ["FAMILIES", "Family", "colregs_compliance"]
+
+#: Controller names per platform (``docs/baselines.md``); "setbased" is the paper's method.
+PLATFORM_CONTROLLERS: dict[str, tuple[str, ...]] = {
+    "arm": ("setbased", "mink"),
+    "vessel": ("setbased", "none", "vo", "sbmpc"),
+    "unicycle": ("setbased", "barrier", "orca"),
+}
+
+Generate = Callable[[np.random.Generator, dict[str, Any], str], tuple[Any, dict[str, Any]]]
+Measure = Callable[[Any, dict[str, Any]], dict[str, Any]]
+
+
+def _no_metrics(_result: Any, _params: dict[str, Any]) -> dict[str, Any]:
+    return {}
+
+
+@dataclass(frozen=True)
+class Family:
+    """One scenario family.
+
+    Attributes:
+        name: Family name (the campaign file's ``family``).
+        platform: ``"arm"``, ``"vessel"`` or ``"unicycle"``.
+        description: One line.
+        params: Declared parameters, in draw order.
+        generate: ``generate(rng, params, name) -> (scenario, derived_params)``.
+        measure: ``measure(result, params) -> extra metrics``.
+        requires: ``"module:function"`` another area provides (checked before a campaign
+            starts), or "".
+    """
+
+    name: str
+    platform: str
+    description: str
+    params: tuple[Param, ...]
+    generate: Generate
+    measure: Measure = _no_metrics
+    requires: str = ""
+    controllers: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if not self.controllers:
+            object.__setattr__(self, "controllers", PLATFORM_CONTROLLERS[self.platform])
+
+    def check_parameters(self, values: Mapping[str, Any]) -> None:
+        """Raise ``ValueError("parameters.NAME: ...")`` for an unknown or bad parameter."""
+        check_values(self.params, values)
+
+
+# --- unicycle crowds ------------------------------------------------------------------------
+
+_UNI_COMMON = (
+    Param("preset", "choice", ["paper", "gternal"], ("paper", "gternal"), doc="robot preset"),
+    Param(
+        "velocities",
+        "choice",
+        ["planned", "measured"],
+        ("planned", "measured"),
+        doc="obstacle-velocity option of the set-based method",
+    ),
+)
+
+
+def _arena(rng: np.random.Generator, p: dict[str, Any], name: str) -> tuple[Any, dict[str, Any]]:
+    from setbased.campaign.crowds import arena_crowd
+
+    return arena_crowd(rng, p, name=name), {}
+
+
+def _open(rng: np.random.Generator, p: dict[str, Any], name: str) -> tuple[Any, dict[str, Any]]:
+    from setbased.campaign.crowds import open_crowd
+
+    return open_crowd(rng, p, name=name), {}
+
+
+def _unicycle_measure(result: Any, _params: dict[str, Any]) -> dict[str, Any]:
+    """Arrival time and path length per agent (from the recorded poses)."""
+    poses = result.poses  # (T + 1, 3, N)
+    dt = float(result.t_s[1] - result.t_s[0]) if len(result.t_s) > 1 else 0.0
+    steps = np.hypot(np.diff(poses[:, 0, :], axis=0), np.diff(poses[:, 1, :], axis=0))
+    arrived = result.arrived  # (T, N)
+    first = np.where(arrived.any(axis=0), np.argmax(arrived, axis=0) + 1, -1)
+    times = [float(k * dt) if k >= 0 else None for k in first.tolist()]
+    return {
+        "path_length_m": np.sum(steps, axis=0).tolist(),
+        "arrival_time_s": times,
+        "all_arrived": bool(arrived[-1].all()) if arrived.size else False,
+    }
+
+
+_ARENA = Family(
+    name="unicycle-arena",
+    platform="unicycle",
+    description="random unicycle crowds crossing the Robotarium arena (straight and sine paths)",
+    params=(
+        Param("agents", "int", (2, 12), low=1, high=20, doc="number of robots"),
+        *_UNI_COMMON,
+        Param(
+            "paths",
+            "choice",
+            ["straight", "sine"],
+            ("straight", "sine", "mixed"),
+            doc="path shape (mixed: drawn per agent)",
+        ),
+        Param("duration_s", "float", 60.0, low=0.1, high=3600.0, doc="simulated time [s]"),
+        Param(
+            "margin_m",
+            "float",
+            0.15,
+            low=0.15,
+            high=0.6,
+            doc="every path point at least this far inside the arena edge [m]",
+        ),
+        Param(
+            "start_separation_m",
+            "float",
+            0.5,
+            low=0.0,
+            high=2.0,
+            doc="starts and goals at least this far apart [m]",
+        ),
+        Param(
+            "sine_amplitude_m", "float", 0.2, low=0.0, high=0.5, doc="largest sine amplitude [m]"
+        ),
+    ),
+    generate=_arena,
+    measure=_unicycle_measure,
+)
+
+_OPEN = Family(
+    name="unicycle-open",
+    platform="unicycle",
+    description="dense unicycle crowds in the open plane swapping sides through the centre",
+    params=(
+        Param("agents", "int", (20, 50), low=1, high=100_000, doc="number of robots"),
+        *_UNI_COMMON,
+        Param("duration_s", "float", 60.0, low=0.1, high=36_000.0, doc="simulated time [s]"),
+        Param("density_per_m2", "float", 1.0, low=1e-3, high=50.0, doc="agents per square metre"),
+        Param("start_separation_m", "float", 0.45, low=0.0, high=5.0, doc="start separation [m]"),
+    ),
+    generate=_open,
+    measure=_unicycle_measure,
+)
+
+
+# --- vessel encounters ----------------------------------------------------------------------
+
+
+def _wrap_deg(a: float) -> float:
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def colregs_compliance(result: Any, encounter: str) -> dict[str, Any]:
+    """Passing-side COLREGs check of a one-target encounter from the recorded trajectory.
+
+    An extension (a simple evaluator of ours, not Woerner's scores): at the closest point of
+    approach, head-on (rule 14) is compliant when the target is on the own port side
+    (port-to-port pass); crossing give-way (rules 15/16) when the own ship passes astern of the
+    target (the own ship's bearing from the target more than 90 deg off the target's bow);
+    crossing stand-on (rule 17(c)) when the own heading never turned more than 10 deg to port
+    of the path course before the CPA; overtaking (rule 13) when R_s was kept.
+    """
+    d = result.distance_m[:, 0]
+    i = int(np.argmin(d))
+    x, y = result.column("x_m"), result.column("y_m")
+    psi = result.column("psi_rad")
+    tx, ty = result.obstacle_xy_m[i, 0]
+    target = result.scenario.targets[0]
+    beta = _wrap_deg(math.degrees(math.atan2(ty - y[i], tx - x[i]) - psi[i]))
+    alpha = _wrap_deg(math.degrees(math.atan2(y[i] - ty, x[i] - tx)) - target.course_deg)
+    port_turn = float(np.min(np.degrees(np.remainder(psi[: i + 1] + np.pi, 2 * np.pi) - np.pi)))
+    if encounter == "head-on":
+        ok = beta < 0.0
+    elif encounter == "crossing-give-way":
+        ok = abs(alpha) > 90.0
+    elif encounter == "crossing-stand-on":
+        ok = port_turn > -10.0
+    else:
+        ok = bool(d[i] >= result.safe_radius_m[0])
+    return {
+        "colregs_compliant": bool(ok),
+        "cpa_m": float(d[i]),
+        "cpa_time_s": float(result.column("t_s")[i]),
+        "cpa_target_bearing_deg": beta,
+        "cpa_own_aspect_deg": alpha,
+        "largest_port_turn_deg": -port_turn if port_turn < 0 else 0.0,
+    }
+
+
+def _encounter(
+    rng: np.random.Generator, p: dict[str, Any], name: str
+) -> tuple[Any, dict[str, Any]]:
+    from setbased.campaign.encounters import standard_encounter
+
+    return standard_encounter(rng, p, name=name)
+
+
+def _encounter_measure(result: Any, params: dict[str, Any]) -> dict[str, Any]:
+    return colregs_compliance(result, str(params["encounter"]))
+
+
+_ENCOUNTERS = Family(
+    name="vessel-encounters",
+    platform="vessel",
+    description="the standard COLREGs encounter types, one target (our own generator)",
+    params=(
+        Param(
+            "encounter",
+            "choice",
+            ["head-on", "crossing-give-way", "crossing-stand-on", "overtaking"],
+            ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking", "overtaken"),
+            doc="encounter type",
+        ),
+        Param("speed_mps", "float", (3.0, 5.0), low=0.5, high=6.5, doc="own speed [m/s]"),
+        Param(
+            "target_speed_ratio",
+            "float",
+            (0.3, 0.9),
+            low=0.0,
+            high=0.94,
+            doc="target speed / own speed (head-on, crossing)",
+        ),
+        Param("dcpa_m", "float", (-50.0, 50.0), low=-5000.0, high=5000.0, doc="signed DCPA [m]"),
+        Param("tcpa_s", "float", (300.0, 600.0), low=10.0, high=20_000.0, doc="time to CPA [s]"),
+        Param("course_jitter_deg", "float", 5.0, low=0.0, high=5.0, doc="head-on course spread"),
+        Param("current_speed_mps", "float", 0.0, low=0.0, high=2.0, doc="current speed [m/s]"),
+        Param("current_direction_deg", "float", (0.0, 360.0), doc="current towards [deg]"),
+        Param(
+            "vessel_model",
+            "choice",
+            "kinematic",
+            ("kinematic", "gunnerus"),
+            doc="vessel model",
+        ),
+        Param("safe_radius_m", "float", 200.0, low=1.0, high=5000.0, doc="R_s [m]"),
+        Param("mode_radius_m", "float", 800.0, low=1.0, high=20_000.0, doc="R_m [m]"),
+        Param("dt_s", "float", 0.5, low=0.01, high=1.0, doc="time step [s]"),
+    ),
+    generate=_encounter,
+    measure=_encounter_measure,
+)
+
+
+def _random_vessel(
+    rng: np.random.Generator, p: dict[str, Any], name: str
+) -> tuple[Any, dict[str, Any]]:
+    module = importlib.import_module("setbased.vessel.encounters")
+    scenario, derived = module.random_encounter(
+        rng, n_targets=int(p["n_targets"]), speed_mps=float(p["speed_mps"]), model=p["model"]
+    )
+    scenario = scenario.model_copy(update={"name": name})
+    return scenario, dict(derived)
+
+
+_RANDOM_VESSEL = Family(
+    name="vessel-random",
+    platform="vessel",
+    description="random single- and multi-target encounters with currents (vessel area)",
+    params=(
+        Param("n_targets", "int", (1, 3), low=1, high=50, doc="target ships"),
+        Param("speed_mps", "float", (3.0, 5.0), low=0.5, high=6.5, doc="own speed [m/s]"),
+        Param("model", "choice", "kinematic", ("kinematic", "gunnerus"), doc="vessel model"),
+    ),
+    generate=_random_vessel,
+    requires="setbased.vessel.encounters:random_encounter",
+)
+
+
+# --- arm ------------------------------------------------------------------------------------
+
+
+def _random_arm(
+    rng: np.random.Generator, _p: dict[str, Any], name: str
+) -> tuple[Any, dict[str, Any]]:
+    module = importlib.import_module("setbased.arm.random_family")
+    scenario, derived = module.random_arm_scenario(rng)
+    scenario = scenario.model_copy(update={"name": name})
+    return scenario, dict(derived)
+
+
+_ARM = Family(
+    name="arm-obstacles",
+    platform="arm",
+    description="random arm obstacles on the start-goal segment (arm area's generator)",
+    params=(),
+    generate=_random_arm,
+    requires="setbased.arm.random_family:random_arm_scenario",
+)
+
+#: Every family by name.
+FAMILIES: dict[str, Family] = {
+    f.name: f for f in (_ARENA, _OPEN, _ENCOUNTERS, _RANDOM_VESSEL, _ARM)
+}

@@ -1,0 +1,164 @@
+"""Campaign files: TOML, validated like scenario files (see ``docs/campaign.md``).
+
+A campaign names a family of scenarios, the family's parameters as fixed values, lists
+(``[a, b, c]``: one drawn per run) or ranges (``{ min = 2, max = 12 }``: drawn uniformly per
+run; integers for integer parameters), a seed, a count, the controllers to run on every
+generated scenario, and optionally the metrics to keep (every metric when the list is empty).
+Unknown keys are rejected; every problem is a :class:`CampaignError` naming the file and the
+dotted field.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import Field, model_validator
+from pydantic import ValidationError as PydanticValidationError
+
+from setbased.errors import ScenarioError
+from setbased.scenarios.base import StrictModel, _scenario_error
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "CampaignError",
+    "CampaignSpec",
+    "RangeSpec",
+    "builtin_campaigns",
+    "load_campaign",
+    "parse_campaign",
+]
+
+#: Largest ``count`` of a campaign.
+MAX_COUNT = 10_000_000
+
+
+class CampaignError(ScenarioError):
+    """A campaign file (or its output directory) is unusable; names the file and field."""
+
+
+class RangeSpec(StrictModel):
+    """A closed range ``[min, max]`` a parameter is drawn from uniformly."""
+
+    min: float
+    max: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RangeSpec:
+        if self.max < self.min:
+            raise ValueError(f"max ({self.max}) must not be below min ({self.min})")
+        return self
+
+
+Scalar = bool | int | float | str
+ParamValue = RangeSpec | list[Scalar] | Scalar
+
+
+class CampaignSpec(StrictModel):
+    """One campaign (see the module docstring).
+
+    Attributes:
+        name: Campaign name (used in the report).
+        description: Free text.
+        family: Scenario family (``setbased.campaign.families.FAMILIES``).
+        seed: Campaign seed; run ``i`` draws from ``SeedSequence([seed, i])``.
+        count: Number of generated scenarios (runs); each runs once per controller.
+        controllers: Controllers run on every scenario (platform names, ``docs/baselines.md``).
+        metrics: Metric columns to keep (flattened names); empty keeps all.
+        parameters: The family's parameters: fixed values, lists or ranges.
+    """
+
+    name: str = Field(min_length=1)
+    description: str = ""
+    family: str
+    seed: Annotated[int, Field(ge=0, lt=2**63)]
+    count: Annotated[int, Field(ge=1, le=MAX_COUNT)]
+    controllers: Annotated[list[str], Field(min_length=1)] = ["setbased"]
+    metrics: list[str] = []
+    parameters: dict[str, ParamValue] = {}
+
+    @model_validator(mode="after")
+    def _family(self) -> CampaignSpec:
+        from setbased.campaign.families import FAMILIES
+
+        if self.family not in FAMILIES:
+            known = ", ".join(sorted(FAMILIES))
+            raise ValueError(f"family: unknown family {self.family!r} (known: {known})")
+        fam = FAMILIES[self.family]
+        for name in self.controllers:
+            if name not in fam.controllers:
+                raise ValueError(
+                    f"controllers: {name!r} is not a {fam.platform} controller "
+                    f"(known: {', '.join(fam.controllers)})"
+                )
+        if len(set(self.controllers)) != len(self.controllers):
+            raise ValueError("controllers: a controller is listed twice")
+        fam.check_parameters(self.parameters)
+        return self
+
+    def identity(self) -> str:
+        """Hash of everything that determines a run's result (not ``count`` or ``metrics``:
+        a campaign may grow, and its table may be filtered)."""
+        data = self.model_dump(mode="json", exclude={"count", "metrics", "description", "name"})
+        data.pop("controllers")
+        blob = json.dumps(data, sort_keys=True).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>") -> CampaignSpec:
+    """Validate an already-parsed campaign mapping.
+
+    Raises:
+        CampaignError: schema violation, unknown family, parameter or controller.
+    """
+    try:
+        return CampaignSpec.model_validate(data)
+    except PydanticValidationError as exc:
+        err = _scenario_error(source, exc)
+        field, problem = err.field, err.problem
+        if ": " in problem and field == "":  # a model-level check names its own field
+            field, problem = problem.split(": ", 1)
+        raise CampaignError(source, field, problem) from None
+
+
+def _builtin_dir() -> Path:
+    return Path(__file__).resolve().parent.parent / "campaigns" / "builtin"
+
+
+def builtin_campaigns() -> list[Path]:
+    """The built-in campaign files, sorted by name."""
+    return sorted(_builtin_dir().glob("*.toml"))
+
+
+def load_campaign(name_or_path: str | Path) -> CampaignSpec:
+    """Read and validate a campaign file (a path, or the name of a built-in campaign).
+
+    Raises:
+        CampaignError: missing or unreadable file, TOML syntax error, schema violation.
+    """
+    path = Path(name_or_path)
+    if not path.is_file():
+        builtin = _builtin_dir() / f"{path.name}.toml"
+        if path.suffix != ".toml" and str(name_or_path) == path.name and builtin.is_file():
+            path = builtin
+        else:
+            names = ", ".join(p.stem for p in builtin_campaigns())
+            raise CampaignError(
+                str(name_or_path), "", f"no such campaign file (built-in campaigns: {names})"
+            )
+    source = str(name_or_path)
+    try:
+        with path.open("rb") as handle:
+            data = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as exc:
+        raise CampaignError(source, "", f"TOML syntax error: {exc}") from None
+    except OSError as exc:
+        raise CampaignError(source, "", f"cannot read file: {exc.strerror}") from None
+    return parse_campaign(data, source=source)
