@@ -3,12 +3,13 @@
 Both build :class:`~setbased.scenarios.unicycle.UnicycleScenario` objects with listed agents
 (``[[agents]]``), so a generated run can be written out and rerun with ``setbased run``.
 
-Arena crowds: every agent crosses the arena between two points of the arena rectangle shrunk
-by ``margin_m`` (at least 0.15 m) on opposite sides of the centre, on a straight line or on a
+Arena crowds: every agent crosses the arena between two points on opposite sides of the centre,
+each on the arena rectangle shrunk by ``margin_m`` (at least 0.15 m) and then by a factor
+drawn in [0.5, 1] (so that twelve robots fit), on a straight line or on a
 sine about that line (eq. (45)-(46) through :meth:`SinePath.from_heading` parameters, written
 as the general eq. (59)-(60)); every sampled point of every path lies at least ``margin_m``
-inside the arena edge (checked on 200 points per path), starts and goals are at least
-``start_separation_m`` apart.
+inside the arena edge (checked on 200 points per path); starts are at least
+``start_separation_m`` apart from each other, and so are goals.
 
 Open-plane crowds: starts drawn uniformly in a disk whose area gives ``density_per_m2``
 agents per square metre, at least ``start_separation_m`` apart; every goal is the start
@@ -111,9 +112,12 @@ def arena_crowd(rng: np.random.Generator, p: dict[str, Any], *, name: str) -> Un
     for k in range(n):
         for _ in range(_TRIES):
             phi = float(rng.uniform(-math.pi, math.pi))
-            start = _box_point(phi, half_x, half_y)
-            end = _box_point(phi + math.pi + float(rng.uniform(-0.6, 0.6)), half_x, half_y)
-            if _far_enough(start, starts + ends, sep) and _far_enough(end, starts + ends, sep):
+            inset = float(rng.uniform(0.5, 1.0))
+            start = _box_point(phi, inset * half_x, inset * half_y)
+            back = phi + math.pi + float(rng.uniform(-0.6, 0.6))
+            inset = float(rng.uniform(0.5, 1.0))
+            end = _box_point(back, inset * half_x, inset * half_y)
+            if _far_enough(start, starts, sep) and _far_enough(end, ends, sep):
                 break
         else:
             raise InvalidParameterError(

@@ -10,10 +10,12 @@ type's sector:
 
 | encounter | target course (deg, own course 0) | target speed |
 | --- | --- | --- |
-| head-on | 180 +- ``course_jitter_deg`` (at most 5) | ``target_speed_ratio`` x own |
+| head-on | 180 +- ``course_jitter_deg`` (at most 5) | ``target_speed_ratio`` x own (*) |
 | crossing-give-way | 270 +- 40 (target from starboard, heading west) | ratio x own |
 | crossing-stand-on | 90 +- 40 (target from port, heading east) | ratio x own |
 | overtaking | 0 +- 10 (the own ship catches up) | 0.3-0.6 x own |
+
+(*) capped at 94 % of the own worst-case ground speed ``speed_mps - current_speed_mps``.
 
 ``overtaken`` (a faster target from astern) is not generated: a vessel scenario rejects targets
 faster than 95 % of the own ship's worst-case ground speed, since the avoidance law (37) cannot
@@ -110,6 +112,8 @@ def standard_encounter(
             "rejects (targets below 95 % of the own ground speed)",
         )
     u = float(p["speed_mps"])
+    # the scenario schema's limit: targets below 95 % of the own worst-case ground speed
+    top = 0.94 * (u - float(p["current_speed_mps"]))
     tcpa, dcpa = float(p["tcpa_s"]), float(p["dcpa_m"])
     jitter = min(float(p["course_jitter_deg"]), 5.0)
     for _ in range(50):
@@ -125,6 +129,7 @@ def standard_encounter(
         else:
             course = float(rng.uniform(-10.0, 10.0))
             speed = float(rng.uniform(0.3, 0.6)) * u
+        speed = min(speed, top)
         c = math.radians(course)
         vt = np.array([speed * math.cos(c), speed * math.sin(c)])
         vo = np.array([u, 0.0])

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError as PydanticValidationError
 
 from setbased.campaign.families import FAMILIES, Family
 from setbased.campaign.spec import CampaignError, CampaignSpec
@@ -176,8 +177,9 @@ def run_task(task: Task) -> dict[str, Any]:
     start = time.perf_counter()
     try:
         scenario, params = scenario_for(spec, task.index)
-    except SetbasedError as exc:
-        row.update(status="error", error=f"generate: {exc}", wall_time_s=0.0)
+    except (SetbasedError, PydanticValidationError) as exc:  # a draw the schema rejects
+        message = str(exc).splitlines()[0] if isinstance(exc, SetbasedError) else _first(exc)
+        row.update(status="error", error=f"generate: {message}", wall_time_s=0.0)
         return row
     row.update({f"param.{k}": v for k, v in flatten_metrics(params).items()})
     try:
@@ -198,6 +200,11 @@ def run_task(task: Task) -> dict[str, Any]:
     row.update(status="ok", error="", wall_time_s=wall)
     row.update(flat)
     return row
+
+
+def _first(exc: PydanticValidationError) -> str:
+    first = exc.errors()[0]
+    return f"{'.'.join(str(p) for p in first['loc'])}: {first['msg']}"
 
 
 def _matches(column: str, wanted: str) -> bool:

@@ -135,10 +135,10 @@ _ARENA = Family(
         Param(
             "start_separation_m",
             "float",
-            0.5,
+            0.4,
             low=0.0,
             high=2.0,
-            doc="starts and goals at least this far apart [m]",
+            doc="starts (and goals) at least this far apart [m]",
         ),
         Param(
             "sine_amplitude_m", "float", 0.2, low=0.0, high=0.5, doc="largest sine amplitude [m]"

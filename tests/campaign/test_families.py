@@ -1,0 +1,147 @@
+"""Families: generated scenarios are what they claim (encounter class, DCPA, arena margin)."""
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from setbased.campaign import flatten_metrics, wilson_interval
+from setbased.campaign.crowds import ARENA_X_M, ARENA_Y_M, arena_crowd, open_crowd
+from setbased.campaign.encounters import ENCOUNTERS, classify, standard_encounter
+from setbased.multiagent.setup import build
+
+
+def _enc_params(kind, rng):
+    return {
+        "encounter": kind,
+        "speed_mps": float(rng.uniform(3, 5)),
+        "target_speed_ratio": float(rng.uniform(0.3, 0.9)),
+        "dcpa_m": float(rng.uniform(-100, 100)),
+        "tcpa_s": float(rng.uniform(300, 600)),
+        "course_jitter_deg": 5.0,
+        "current_speed_mps": 0.0,
+        "current_direction_deg": 0.0,
+        "vessel_model": "kinematic",
+        "safe_radius_m": 200.0,
+        "mode_radius_m": 800.0,
+        "dt_s": 0.5,
+    }
+
+
+def test_encounters_have_their_class_and_their_dcpa_tcpa():
+    """Straight-line CPA of every generated encounter equals the drawn (|dcpa|, tcpa)."""
+    counts = dict.fromkeys(ENCOUNTERS, 0)
+    for seed in range(60):
+        rng = np.random.default_rng(seed)
+        kind = ENCOUNTERS[seed % len(ENCOUNTERS)]
+        p = _enc_params(kind, rng)
+        sc, derived = standard_encounter(rng, p, name="e")
+        assert derived["start_situation"] == kind
+        t = sc.targets[0]
+        c = math.radians(t.course_deg)
+        rel_p = np.array(t.position_m)
+        rel_v = np.array([t.speed_mps * math.cos(c) - sc.speed_mps, t.speed_mps * math.sin(c)])
+        tcpa = -rel_p @ rel_v / (rel_v @ rel_v)
+        dcpa = np.hypot(*(rel_p + rel_v * tcpa))
+        assert math.isclose(tcpa, p["tcpa_s"], rel_tol=1e-9)
+        assert math.isclose(dcpa, abs(p["dcpa_m"]), rel_tol=1e-9, abs_tol=1e-6)
+        counts[kind] += 1
+    assert min(counts.values()) >= 10
+
+
+def test_classify_worked_examples():
+    assert classify((0, 0), 0, 4, (3000, 10), 180, 3) == "head-on"
+    assert classify((0, 0), 0, 4, (1000, 1000), 270, 3) == "crossing-give-way"
+    assert classify((0, 0), 0, 4, (1000, -1000), 90, 3) == "crossing-stand-on"
+    assert classify((0, 0), 0, 4, (500, 5), 0, 2) == "overtaking"
+    assert classify((0, 0), 0, 2, (-500, 5), 0, 4) == "overtaken"
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    agents=st.integers(2, 12),
+    paths=st.sampled_from(["straight", "sine", "mixed"]),
+)
+def test_arena_paths_stay_inside_the_margin_and_starts_apart(seed, agents, paths):
+    p = {
+        "agents": agents,
+        "preset": "gternal",
+        "velocities": "planned",
+        "paths": paths,
+        "duration_s": 10.0,
+        "margin_m": 0.15,
+        "start_separation_m": 0.4,
+        "sine_amplitude_m": 0.2,
+    }
+    sc = arena_crowd(np.random.default_rng(seed), p, name="a")
+    setup = build(sc)  # the platform accepts it (starts outside R_s, valid paths)
+    for path in setup.paths:
+        pts = path.points(np.linspace(path.theta_start, path.theta_end, 400))
+        assert pts[:, 0].min() >= ARENA_X_M[0] + 0.15 - 1e-9
+        assert pts[:, 0].max() <= ARENA_X_M[1] - 0.15 + 1e-9
+        assert pts[:, 1].min() >= ARENA_Y_M[0] + 0.15 - 1e-9
+        assert pts[:, 1].max() <= ARENA_Y_M[1] - 0.15 + 1e-9
+    starts = setup.poses0[:2].T
+    d = np.hypot(*(starts[:, None] - starts[None]).transpose(2, 0, 1))
+    assert d[np.triu_indices(agents, 1)].min() >= 0.4 - 1e-9
+
+
+def test_open_crowd_density_and_separation():
+    p = {
+        "agents": 200,
+        "preset": "gternal",
+        "velocities": "planned",
+        "duration_s": 5.0,
+        "density_per_m2": 1.0,
+        "start_separation_m": 0.45,
+    }
+    sc = open_crowd(np.random.default_rng(3), p, name="o")
+    setup = build(sc)
+    xy = setup.poses0[:2].T
+    assert np.hypot(*xy.T).max() <= math.sqrt(200 / math.pi) + 1e-9
+    d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
+    assert d[np.triu_indices(200, 1)].min() >= 0.45
+
+
+def test_wilson_worked_examples():
+    lo, hi = wilson_interval(0, 10)
+    assert lo == 0.0
+    assert math.isclose(hi, 0.27754, abs_tol=1e-5)
+    lo, hi = wilson_interval(5, 10)
+    assert math.isclose(lo, 0.23659, abs_tol=1e-5)
+    assert math.isclose(hi, 0.76341, abs_tol=1e-5)
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_flatten_metrics():
+    flat = flatten_metrics(
+        {
+            "a": 1,
+            "b": {"c": 2.0, "d": {"e": True}},
+            "l": [1.0, 3.0],
+            "g": [1.0, None],
+            "f": [True, False],
+            "s": ["x", None],
+            "obstacles": [{"m": 1.0, "k": "t"}, {"m": 3.0, "k": "u"}],
+        }
+    )
+    assert flat == {
+        "a": 1,
+        "b.c": 2.0,
+        "b.d.e": True,
+        "l.min": 1.0,
+        "l.mean": 2.0,
+        "l.max": 3.0,
+        "g.missing": 1,
+        "g.min": 1.0,
+        "g.max": 1.0,
+        "f.all": False,
+        "f.count": 1,
+        "s.all": "x|",
+        "obstacles.m.min": 1.0,
+        "obstacles.m.mean": 2.0,
+        "obstacles.m.max": 3.0,
+        "obstacles.k.all": "t|u",
+    }

@@ -1,0 +1,37 @@
+"""The report renders from the table alone: markdown plus the figures it names."""
+
+from setbased.campaign import load_campaign, run_campaign, write_report
+from setbased.cli.main import main
+from tests.campaign.conftest import ARENA, ENCOUNTERS
+
+
+def test_report_for_vessel_encounters(tmp_path, write_spec):
+    out = tmp_path / "out"
+    run_campaign(load_campaign(write_spec(ENCOUNTERS, 4)), out, workers=1)
+    files = write_report(out)
+    names = {f.name for f in files}
+    assert {
+        "report.md",
+        "violation_rate.png",
+        "clearance.png",
+        "compliance.png",
+        "time_per_run.png",
+    } <= names
+    text = (out / "report.md").read_text()
+    for name in names - {"report.md"}:
+        assert f"({name})" in text
+        assert (out / name).stat().st_size > 5000
+    assert "COLREGs compliance by encounter type" in text
+    assert "| setbased | 4 | 0 |" in text
+
+
+def test_cli_campaign_end_to_end_and_resume(tmp_path, write_spec, capsys):
+    spec = write_spec(ARENA, 2)
+    out = tmp_path / "out"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1"]) == 0
+    first = capsys.readouterr().out
+    assert "2 runs (0 already in the table, 0 errors)" in first
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1"]) == 0
+    assert "0 runs (2 already in the table" in capsys.readouterr().out
+    text = (out / "report.md").read_text()
+    assert "Robotarium verdict" in text
