@@ -48,7 +48,7 @@ def _rate_plot(ax: Any, labels: list[str], k: list[int], n: list[int], ylabel: s
     x = np.arange(len(labels))
     p = np.array([ki / ni if ni else np.nan for ki, ni in zip(k, n)])
     lo, hi = zip(*(wilson_interval(ki, ni) for ki, ni in zip(k, n))) if labels else ((), ())
-    err = np.array([p - np.array(lo), np.array(hi) - p])
+    err = np.clip(np.array([p - np.array(lo), np.array(hi) - p]), 0.0, None)
     ax.bar(x, p, color="tab:blue", alpha=0.6)
     ax.errorbar(x, p, yerr=err, fmt="none", ecolor="k", capsize=6)
     for xi, pi, ki, ni in zip(x, p, k, n):
@@ -197,11 +197,16 @@ def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
             lo_hi = np.array([wilson_interval(a, b) for a, b in zip(ks, ns)])
             ax.bar(x, p, width=width, label=c, alpha=0.7)
             ax.errorbar(
-                x, p, yerr=[p - lo_hi[:, 0], lo_hi[:, 1] - p], fmt="none", ecolor="k", capsize=4
+                x,
+                p,
+                yerr=np.clip([p - lo_hi[:, 0], lo_hi[:, 1] - p], 0.0, None),
+                fmt="none",
+                ecolor="k",
+                capsize=4,
             )
         for t in types:
             lines.append(f"| {t} | " + " | ".join(cells[t]) + " |")
-        ax.set_xticks(np.arange(len(types)), types)
+        ax.set_xticks(np.arange(len(types)), types, rotation=15)
         ax.set_ylim(0.0, 1.05)
         ax.set_ylabel("compliant fraction")
         ax.legend(fontsize=8)
