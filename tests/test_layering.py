@@ -78,9 +78,10 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
                 "setbased.vessel.encounters",
             }
         ),
-        ("setbased.baselines",),
+        (),
     ),
-    ("sim", frozenset(), ("setbased.sim",)),
+    # baselines: other controllers made from a scenario, resolved lazily by the simulators
+    ("sim", frozenset(), ("setbased.sim", "setbased.baselines")),
     ("plotting", frozenset(), ("setbased.plotting", "setbased.bench")),
     ("registry", frozenset({"setbased.platform"}), ()),
     (

@@ -17,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from setbased.arm.dh_mjcf import dh_mjcf
 from setbased.bench.timing import TimingStats, measure
 
-__all__ = ["peer_available", "run_peer", "ur5_mjcf"]
+__all__ = ["dh_mjcf", "peer_available", "run_peer", "ur5_mjcf"]
 
 # The paper's Table 1 (a_i [m], alpha_i [rad], d_i [m]).
 _UR5_DH = (
@@ -39,34 +40,14 @@ def peer_available(target: str) -> bool:
 
 
 def ur5_mjcf() -> str:
-    """An MJCF string of the UR5 built from the DH table (standard convention).
-
-    Body i carries hinge i about its local z axis; the next body sits at (a_i, 0, d_i) in
-    body i's frame, rotated by alpha_i about x (Rz(q) Tz(d) Tx(a) Rx(alpha)).
-    """
-    parts = ['<mujoco model="ur5-dh"><compiler angle="radian"/><worldbody>']
-    parts.append('<geom name="column" type="capsule" fromto="0.52 0 -1 0.52 0 1.3" size="0.02"/>')
-    closing = []
-    pos = "0 0 0"
-    quat = "1 0 0 0"
-    for i, (a, alpha, d) in enumerate(_UR5_DH):
-        parts.append(f'<body name="link{i + 1}" pos="{pos}" quat="{quat}">')
-        parts.append(
-            f'<joint name="j{i + 1}" type="hinge" axis="0 0 1" range="-6.28 6.28" limited="true"/>'
-        )
-        parts.append(
-            f'<geom type="capsule" fromto="0 0 0 {a} 0 {d}" size="0.03" mass="1" '
-            f'contype="0" conaffinity="0"/>'
-        )
-        pos = f"{a} 0 {d}"
-        quat = f"{math.cos(alpha / 2)} {math.sin(alpha / 2)} 0 0"
-        closing.append("</body>")
-    parts.append(f'<body name="ee" pos="{pos}" quat="{quat}">')
-    parts.append('<site name="ee_site" pos="0 0 0"/>')
-    parts.append('<geom name="ee_geom" type="sphere" size="0.08" mass="0.1"/></body>')
-    parts.extend(closing)
-    parts.append("</worldbody></mujoco>")
-    return "".join(parts)
+    """An MJCF string of the UR5 built from the DH table (standard convention), with the
+    column of ``ur5-column`` and an 0.08 m end-effector sphere (see :func:`dh_mjcf`)."""
+    return dh_mjcf(
+        [(a, alpha, d, 0.0) for a, alpha, d in _UR5_DH],
+        world='<geom name="column" type="capsule" fromto="0.52 0 -1 0.52 0 1.3" size="0.02"/>',
+        ee='<geom name="ee_geom" type="sphere" size="0.08" mass="0.1"/>',
+        name="ur5-dh",
+    )
 
 
 def _figures(peer: str, stats: TimingStats) -> dict[str, Any]:
