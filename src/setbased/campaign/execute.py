@@ -195,6 +195,10 @@ def run_task(task: Task) -> dict[str, Any]:
         return row
     wall = time.perf_counter() - start
     metrics.pop("scenario", None)
+    # the run's own key columns are the campaign's (a platform metric of the same name, e.g.
+    # the vessel's ``controller`` class name, is kept under ``metric.<name>``)
+    for key in [k for k in metrics if k in row]:
+        metrics[f"metric.{key}"] = metrics.pop(key)
     flat = flatten_metrics(metrics)
     if spec.metrics:
         flat = {k: v for k, v in flat.items() if any(_matches(k, m) for m in spec.metrics)}

@@ -179,7 +179,10 @@ def colregs_compliance(result: Any, encounter: str) -> dict[str, Any]:
     (port-to-port pass); crossing give-way (rules 15/16) when the own ship passes astern of the
     target (the own ship's bearing from the target more than 90 deg off the target's bow);
     crossing stand-on (rule 17(c)) when the own heading never turned more than 10 deg to port
-    of the path course before the CPA; overtaking (rule 13) when R_s was kept.
+    of the path course before the CPA; overtaking (rule 13) when R_s was kept. Every type also
+    needs R_s kept (within the 1 m violation tolerance): one evaluator for every controller,
+    set-based or baseline (the vessel's own rule 13-17 evaluator, ``colregs`` in the metrics,
+    judges only the targets the set-based guidance engaged).
     """
     d = result.distance_m[:, 0]
     i = int(np.argmin(d))
@@ -197,7 +200,9 @@ def colregs_compliance(result: Any, encounter: str) -> dict[str, Any]:
     elif encounter == "crossing-stand-on":
         ok = port_turn > -10.0
     else:
-        ok = bool(d[i] >= result.safe_radius_m[0])
+        ok = True
+    # a pass on the right side that enters R_s is no pass (tolerance as safe_set_violations)
+    ok = bool(ok) and bool(d[i] >= result.safe_radius_m[0] - 1.0)
     return {
         "colregs_compliant": bool(ok),
         "cpa_m": float(d[i]),
