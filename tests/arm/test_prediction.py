@@ -155,13 +155,16 @@ def test_narrow_set_cli_exit_2_one_line(tmp_path: Path, capsys: pytest.CaptureFi
     assert str(path) in err
 
 
-@pytest.mark.parametrize("rate_hz", [1e-9, 1e9])
-def test_step_count_must_be_between_one_and_the_cap(rate_hz: float) -> None:
+@pytest.mark.parametrize(
+    ("rate_hz", "reason"),
+    [(1e-9, "steps"), (1e9, "exceeds 10000")],  # too few steps; beyond any servo loop's rate
+)
+def test_step_count_must_be_between_one_and_the_cap(rate_hz: float, reason: str) -> None:
     data = _data()
     data["rate_hz"] = rate_hz
     err = _error(data)
     assert err.field == "rate_hz"
-    assert "steps" in err.problem
+    assert reason in err.problem
 
 
 def test_duplicate_joint_limits_name_the_field() -> None:
