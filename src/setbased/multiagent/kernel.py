@@ -130,6 +130,8 @@ class StepOutput(NamedTuple):
         cross_track: Cross-track error y_e [m], (N,).
         arrived: Agents that reached their path's end, (N,) bool.
         sweeps: Fixed-point sweeps used (1 with measured velocities).
+        speed_factor: Speed over u_des in [0, 1] (the crowd extension's slow-down; 1 for
+            moving agents and 0 for arrived ones otherwise), (N,).
     """
 
     dxi: F
@@ -141,6 +143,7 @@ class StepOutput(NamedTuple):
     cross_track: F
     arrived: NDArray[np.bool_]
     sweeps: int
+    speed_factor: F
 
 
 def update_theta(paths: PathArrays, theta: F, x: F, y: F, *, iterations: int = 2) -> F:
@@ -466,4 +469,5 @@ class SwarmController:
             cross_track=y_e,
             arrived=self.arrived.copy(),
             sweeps=sweeps,
+            speed_factor=moving / p.speed_mps,
         )

@@ -134,6 +134,7 @@ class ReferenceController:
             cross_track=cross,
             arrived=np.array(self.arrived),
             sweeps=1,
+            speed_factor=np.where(np.array(self.arrived), 0.0, 1.0),
         )
 
 

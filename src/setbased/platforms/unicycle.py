@@ -19,12 +19,14 @@ from typing import NamedTuple
 import numpy as np
 
 from setbased._validation import FloatArray
+from setbased.contract import FleetCommand, FleetObservation
 
 __all__ = [
     "GRITSBOT",
     "GTERNAL",
     "ROBOTS",
     "RobotParams",
+    "UnicyclePlant",
     "WheelSpeeds",
     "clip_wheels",
     "integrate",
@@ -175,22 +177,52 @@ def clip_wheels(commands: FloatArray, robot: RobotParams) -> FloatArray:
     return out
 
 
-def integrate(poses: FloatArray, commands: FloatArray, robot: RobotParams) -> FloatArray:
+def integrate(
+    poses: FloatArray, commands: FloatArray, robot: RobotParams, *, dt_s: float | None = None
+) -> FloatArray:
     """One forward-Euler step of the unicycle (eq. (27) with sway v = 0), after clipping.
 
     Args:
         poses: Poses, shape (3, N).
         commands: Requested (v, omega), shape (2, N); wheels are clipped first.
         robot: Robot constants (dt, wheel limit).
+        dt_s: Step [s]; None = the robot's ``dt_s`` (the Robotarium's 0.033 s).
 
     Returns:
         New poses, shape (3, N), theta wrapped to (-pi, pi].
     """
     realised = clip_wheels(commands, robot)
-    dt = robot.dt_s
+    dt = robot.dt_s if dt_s is None else dt_s
     out = np.empty_like(poses)
     out[0] = poses[0] + realised[0] * np.cos(poses[2]) * dt
     out[1] = poses[1] + realised[0] * np.sin(poses[2]) * dt
     theta = poses[2] + realised[1] * dt
     out[2] = np.arctan2(np.sin(theta), np.cos(theta))
     return out
+
+
+class UnicyclePlant:
+    """The fleet :class:`~setbased.contract.Plant`: N unicycles as the Robotarium integrates them.
+
+    The state is the pose array of shape (N, 3) (rows: robots; columns x [m], y [m], theta
+    [rad]), the layout of :class:`~setbased.contract.FleetObservation`. ``step`` clips each
+    wheel to its limit on its own (:func:`clip_wheels`) and integrates by forward Euler
+    (:func:`integrate`); the commands in :class:`~setbased.contract.FleetCommand` are the
+    unclipped ones a Robotarium script sends.
+
+    Args:
+        robot: Robot constants (wheel geometry and limit).
+    """
+
+    def __init__(self, robot: RobotParams) -> None:
+        self.robot = robot
+
+    def step(self, state: FloatArray, command: FleetCommand, dt_s: float, /) -> FloatArray:
+        """Poses ``dt_s`` later, shape (N, 3) (``state`` is untouched)."""
+        commands = np.stack((command.v_mps, command.omega_radps))
+        poses: FloatArray = integrate(state.T, commands, self.robot, dt_s=dt_s).T
+        return poses
+
+    def observe(self, state: FloatArray, t_s: float, /) -> FleetObservation:
+        """The measured poses (a copy), shape (N, 3)."""
+        return FleetObservation(t_s=t_s, poses=np.array(state, dtype=np.float64))

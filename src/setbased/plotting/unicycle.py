@@ -21,7 +21,13 @@ from setbased.multiagent.kernel import PATH_FOLLOWING
 from setbased.plotting.style import MODE_COLORS, new_figure, save_figure, write_gif
 from setbased.sim.multiagent import MultiAgentResult
 
-__all__ = ["write_animation", "write_figures"]
+__all__ = [
+    "plot_distances",
+    "plot_modes",
+    "plot_trajectories",
+    "write_animation",
+    "write_figures",
+]
 
 #: Above this many agents the figures switch to their swarm form (no per-agent detail).
 DETAIL_MAX_AGENTS = 12
@@ -44,10 +50,26 @@ def _draw_arena(ax: Any, result: MultiAgentResult) -> None:
         ax.plot(pts[:, 0], pts[:, 1], color=MODE_COLORS["path"], lw=1.2, alpha=0.8)
 
 
-def _trajectories(result: MultiAgentResult, path: Path) -> Path:
+def _axes(ax: Any, figsize: tuple[float, float]) -> Any:
+    if ax is not None:
+        return ax
+    _, new = new_figure(figsize=figsize)
+    return new
+
+
+def plot_trajectories(result: MultiAgentResult, *, ax: Any = None) -> Any:
+    """Fig. 16/18: arena, paths, trajectories (dashed following, solid avoiding), snapshot.
+
+    Args:
+        result: A recorded run.
+        ax: Matplotlib axes to draw into (None: a new figure).
+
+    Returns:
+        The axes.
+    """
     s = result.setup
     n = s.n_agents
-    fig, ax = new_figure(figsize=(8.0, 5.4))
+    ax = _axes(ax, (8.0, 5.4))
     _draw_arena(ax, result)
     colors = _colors(n)
     xy = result.poses[:-1, :2]
@@ -80,7 +102,12 @@ def _trajectories(result: MultiAgentResult, path: Path) -> Path:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    return save_figure(fig, path)
+    return ax
+
+
+def _trajectories(result: MultiAgentResult, path: Path) -> Path:
+    ax = plot_trajectories(result)
+    return save_figure(ax.figure, path)
 
 
 def _circle(center: Any, radius: float, color: Any, style: str) -> Any:
@@ -91,13 +118,23 @@ def _circle(center: Any, radius: float, color: Any, style: str) -> Any:
     )
 
 
-def _distances(result: MultiAgentResult, path: Path) -> Path:
+def plot_distances(result: MultiAgentResult, *, ax: Any = None) -> Any:
+    """Fig. 17/19 (top): pair distances against R_s (red) and R_m (dashed).
+
+    Up to 10 pairs every pair; up to ``DETAIL_MAX_AGENTS`` agents each agent's distance to
+    its closest higher-priority agent; otherwise the closest pair.
+
+    Args:
+        result: A recorded run.
+        ax: Matplotlib axes to draw into (None: a new figure).
+
+    Returns:
+        The axes.
+    """
     s = result.setup
     n = s.n_agents
     detail = n <= DETAIL_MAX_AGENTS
-    rows = 1 + (n - 1 if detail and n > 1 else 1)
-    fig, axes = new_figure(rows, 1, figsize=(8.0, 2.2 + 1.0 * rows), sharex=True, squeeze=False)
-    ax = axes[0, 0]
+    ax = _axes(ax, (8.0, 3.0))
     t = result.t_s
     if detail and 0 < result.pairs.shape[0] <= 10:
         for col, (i, j) in enumerate(result.pairs):
@@ -123,19 +160,48 @@ def _distances(result: MultiAgentResult, path: Path) -> Path:
     ax.set_ylim(0.0, top)
     ax.set_ylabel("distance [m]")
     ax.set_title(f"{s.name}: distances (R_s red, R_m dashed) and modes", fontsize=9)
-    mode = np.where(result.active == PATH_FOLLOWING, 0, result.active + 1)
+    return ax
+
+
+def plot_modes(result: MultiAgentResult, agent: int | None = None, *, ax: Any = None) -> Any:
+    """Fig. 17/19 (bottom): an agent's mode (0 = path following, else the active obstacle's
+    number, 1-based), or with ``agent=None`` the fraction of agents avoiding.
+
+    Args:
+        result: A recorded run.
+        agent: 0-based agent index, or None.
+        ax: Matplotlib axes to draw into (None: a new figure).
+
+    Returns:
+        The axes.
+    """
+    n = result.setup.n_agents
+    ax = _axes(ax, (8.0, 1.6))
+    t = result.t_s
+    if agent is None:
+        frac = np.mean(result.active != PATH_FOLLOWING, axis=1)
+        ax.plot(t[:-1], frac, color=MODE_COLORS["avoid"])
+        ax.set_ylabel("fraction avoiding")
+        return ax
+    mode = np.where(result.active[:, agent] == PATH_FOLLOWING, 0, result.active[:, agent] + 1)
+    ax.step(t[:-1], mode, where="post", color=MODE_COLORS["avoid"], lw=1.0)
+    ax.set_ylim(-0.3, n - 0.7)
+    ax.set_yticks(range(n))
+    ax.set_ylabel(f"agent {agent + 1}", fontsize=8)
+    return ax
+
+
+def _distances(result: MultiAgentResult, path: Path) -> Path:
+    n = result.setup.n_agents
+    detail = n <= DETAIL_MAX_AGENTS
+    rows = 1 + (n - 1 if detail and n > 1 else 1)
+    fig, axes = new_figure(rows, 1, figsize=(8.0, 2.2 + 1.0 * rows), sharex=True, squeeze=False)
+    plot_distances(result, ax=axes[0, 0])
     if detail:
         for a in range(1, n):
-            ax_m = axes[a, 0]
-            ax_m.step(t[:-1], mode[:, a], where="post", color=MODE_COLORS["avoid"], lw=1.0)
-            ax_m.set_ylim(-0.3, n - 0.7)
-            ax_m.set_yticks(range(n))
-            ax_m.set_ylabel(f"agent {a + 1}", fontsize=8)
+            plot_modes(result, a, ax=axes[a, 0])
     else:
-        ax_m = axes[1, 0]
-        frac = np.mean(result.active != PATH_FOLLOWING, axis=1)
-        ax_m.plot(t[:-1], frac, color=MODE_COLORS["avoid"])
-        ax_m.set_ylabel("fraction avoiding")
+        plot_modes(result, None, ax=axes[1, 0])
     axes[-1, 0].set_xlabel("t [s]")
     return save_figure(fig, path)
 

@@ -80,8 +80,20 @@ class GeneratorSpec(StrictModel):
     rotation_deg: float = 0.0
 
 
+#: Controllers of the unicycle platform: the set-based one and the baselines.
+ControllerName = Literal["setbased", "barrier", "orca"]
+
+
 class ControllerOverrides(StrictModel):
-    """Optional replacements of the preset's controller constants."""
+    """Which controller runs (``name``) and optional replacements of the preset's constants.
+
+    ``name`` is ``"setbased"`` (default), ``"barrier"`` (the Robotarium's unicycle barrier
+    certificates) or ``"orca"`` (ORCA through pyrvo); the baselines live in
+    :mod:`setbased.baselines`. A scenario file may also write the name alone at the top
+    level, ``controller = "orca"``.
+    """
+
+    name: ControllerName = "setbased"
 
     safe_radius_m: float | None = Field(default=None, gt=0.0)
     mode_radius_m: float | None = Field(default=None, gt=0.0)
@@ -100,7 +112,8 @@ class UnicycleScenario(StrictModel):
         name: Scenario name.
         description: One-line summary (first line) and details.
         preset: ``"paper"`` (GRITSBot, eq. (52)-(55)) or ``"gternal"`` (today's robots).
-        controller: Overrides of the preset's constants.
+        controller: Which controller runs and overrides of the preset's constants
+            (``controller = "orca"`` at the top level selects a baseline by name).
         velocities: Obstacle velocities used by lower-priority agents: ``"planned"`` (this
             step's plans of the higher-priority agents) or ``"measured"`` (pose differences).
         duration_s: Simulated time [s].
@@ -120,6 +133,19 @@ class UnicycleScenario(StrictModel):
     robotarium: bool = True
     agents: list[AgentSpec] = []
     generator: GeneratorSpec | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _controller_name(cls, data: object) -> object:
+        # top-level ``controller = "orca"`` is shorthand for ``[controller] name = "orca"``
+        if isinstance(data, dict) and isinstance(data.get("controller"), str):
+            return {**data, "controller": {"name": data["controller"]}}
+        return data
+
+    @property
+    def controller_name(self) -> str:
+        """The controller that runs: ``"setbased"``, ``"barrier"`` or ``"orca"``."""
+        return self.controller.name
 
     @model_validator(mode="after")
     def _agents_or_generator(self) -> UnicycleScenario:

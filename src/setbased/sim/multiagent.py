@@ -1,31 +1,52 @@
 """Closed loop of N unicycles under Algorithms 4-5, as the Robotarium runs it.
 
-Each step, exactly as a Robotarium script: measure the poses, run the vectorised controller
-(:class:`setbased.multiagent.kernel.SwarmController`), map (x_dot, y_dot) to (v, omega) with
-``si_to_uni``, then integrate with per-wheel clipping
-(:func:`setbased.platforms.unicycle.integrate`). All series are preallocated.
+:func:`build` turns a validated scenario into an :class:`~setbased.contract.Assembly`: the
+fleet controller (:class:`setbased.multiagent.controller.FleetController`, or a baseline named
+by the scenario's ``controller = "barrier" | "orca"``, or any controller passed in), the
+plant (:class:`setbased.platforms.unicycle.UnicyclePlant`: per-wheel clipping, forward Euler),
+the initial poses, the step and the number of steps. :func:`simulate` runs it through the one
+closed loop :func:`setbased.sim.loop.run_loop`; each step, exactly as a Robotarium script:
+measure the poses, run the controller (kernel, then ``si_to_uni``), integrate. All series are
+preallocated by the recorder.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from setbased._validation import FloatArray
+from setbased.contract import Assembly, Controller, FleetCommand, FleetObservation
+from setbased.multiagent.controller import FleetController, FleetRecord
 from setbased.multiagent.judge import RobotariumVerdict, judge_run
-from setbased.multiagent.kernel import PATH_FOLLOWING, SwarmController, neighbour_pairs
-from setbased.multiagent.setup import Setup, build
-from setbased.platforms.unicycle import integrate, si_to_uni
+from setbased.multiagent.kernel import (
+    PATH_FOLLOWING,
+    los_headings,
+    neighbour_pairs,
+    update_theta,
+)
+from setbased.multiagent.setup import Setup
+from setbased.multiagent.setup import build as build_setup
+from setbased.platforms.unicycle import UnicyclePlant
 from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.sim.loop import run_loop
 from setbased.sim.metrics import count_mode_switches
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 __all__ = [
+    "FleetAssembly",
+    "FleetControllerLike",
     "MultiAgentResult",
+    "assemble",
+    "build",
     "check",
     "compute_metrics",
     "robotarium_verdict",
@@ -36,6 +57,13 @@ __all__ = [
 
 #: Below this many agents every pair distance is recorded (for Fig. 17/19-style plots).
 ALL_PAIRS_MAX_AGENTS = 40
+#: Progress is reported every this many steps (and at the end).
+PROGRESS_EVERY = 200
+
+#: Any controller of the fleet platform (the set-based one or a baseline).
+FleetControllerLike = Controller[FleetObservation, FleetCommand, object]
+#: What :func:`build` returns: state = poses (N, 3).
+FleetAssembly = Assembly[FloatArray, FleetObservation, FleetCommand, object]
 
 
 @dataclass(frozen=True)
@@ -46,7 +74,8 @@ class MultiAgentResult:
         setup: The built scenario.
         t_s: Time of each pose [s], (T + 1,).
         poses: Poses, (T + 1, 3, N); poses[k] is what step k measured.
-        dxi: Desired (x_dot, y_dot) [m/s], (T, 2, N).
+        dxi: Desired (x_dot, y_dot) [m/s], (T, 2, N) (for a baseline that gives no planar
+            velocity: v (cos theta, sin theta)).
         commands: Unclipped (v [m/s], omega [rad/s]) sent, (T, 2, N).
         active: Active obstacle per agent or -1 (path following), (T, N).
         lam: lambda per agent, (T, N).
@@ -58,6 +87,10 @@ class MultiAgentResult:
             shape (T + 1, 0) above ``ALL_PAIRS_MAX_AGENTS`` agents.
         pairs: (i, j) of each column of ``pair_distance_m``, shape (P, 2).
         sweeps: Fixed-point sweeps per step, (T,).
+        speed_factor: Commanded speed over u_des per agent, (T, N) (the crowd extension).
+        controller_time_s: Wall time of each ``controller.step`` [s], (T,) (not a metric:
+            runs stay bit-identical in everything else).
+        controller: Name of the controller that ran (``"setbased"``, ``"barrier"``, ...).
     """
 
     setup: Setup
@@ -74,6 +107,51 @@ class MultiAgentResult:
     pair_distance_m: FloatArray
     pairs: NDArray[np.int64]
     sweeps: NDArray[np.int32]
+    speed_factor: FloatArray
+    controller_time_s: FloatArray
+    controller: str = "setbased"
+
+    @property
+    def n_agents(self) -> int:
+        """N."""
+        return self.setup.n_agents
+
+    def metrics(self) -> dict[str, Any]:
+        """:func:`compute_metrics` of this run."""
+        return compute_metrics(self)
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per (step, agent): time, pose, command and decision (pandas, long format).
+
+        Columns: ``step``, ``t_s``, ``agent`` (0-based index = priority), ``x_m``, ``y_m``,
+        ``theta_rad``, ``v_mps``, ``omega_radps`` (unclipped), ``x_dot_mps``, ``y_dot_mps``,
+        ``active`` (-1 = path following), ``lam``, ``n_engaged``, ``cross_track_m``,
+        ``arrived``, ``speed_factor``. The final pose (after the last step) has no row.
+        """
+        import pandas as pd
+
+        steps, n = self.active.shape
+        poses = self.poses[:-1]
+        return pd.DataFrame(
+            {
+                "step": np.repeat(np.arange(steps), n),
+                "t_s": np.repeat(self.t_s[:-1], n),
+                "agent": np.tile(np.arange(n), steps),
+                "x_m": poses[:, 0].ravel(),
+                "y_m": poses[:, 1].ravel(),
+                "theta_rad": poses[:, 2].ravel(),
+                "v_mps": self.commands[:, 0].ravel(),
+                "omega_radps": self.commands[:, 1].ravel(),
+                "x_dot_mps": self.dxi[:, 0].ravel(),
+                "y_dot_mps": self.dxi[:, 1].ravel(),
+                "active": self.active.ravel(),
+                "lam": self.lam.ravel(),
+                "n_engaged": self.n_engaged.ravel(),
+                "cross_track_m": self.cross_track_m.ravel(),
+                "arrived": self.arrived.ravel(),
+                "speed_factor": self.speed_factor.ravel(),
+            }
+        )
 
 
 def check(scenario: UnicycleScenario) -> None:
@@ -88,14 +166,78 @@ def check(scenario: UnicycleScenario) -> None:
         InvalidParameterError: see :func:`~setbased.multiagent.setup.build`.
         UnsafeStartError: two agents start closer than R_s.
     """
-    build(scenario)
+    build_setup(scenario)
+
+
+def _resolve(
+    scenario: UnicycleScenario, controller: FleetControllerLike | None
+) -> FleetControllerLike | None:
+    """The given controller, the scenario's baseline (lazily imported) or None (set-based)."""
+    if controller is not None:
+        return controller
+    name = scenario.controller_name
+    if name == "setbased":
+        return None
+    # lazy: the baselines are another layer (and optional peers such as pyrvo)
+    from setbased.baselines import (  # type: ignore[import-not-found, unused-ignore]
+        make_controller,
+    )
+
+    resolved: FleetControllerLike = make_controller(scenario)
+    return resolved
+
+
+def assemble(setup: Setup, *, controller: FleetControllerLike | None = None) -> FleetAssembly:
+    """The :class:`~setbased.contract.Assembly` of a built setup.
+
+    Args:
+        setup: From :func:`setbased.multiagent.setup.build`.
+        controller: None = the set-based :class:`FleetController` of ``setup``.
+    """
+    ctrl: FleetControllerLike = controller or FleetController(
+        setup.path_arrays,
+        setup.params,
+        setup.theta0,
+        angular_velocity_limit_radps=setup.angular_velocity_limit,
+    )
+    return Assembly(
+        controller=ctrl,
+        plant=UnicyclePlant(setup.preset.robot),
+        state0=np.ascontiguousarray(setup.poses0.T),
+        dt_s=setup.preset.robot.dt_s,
+        steps=setup.steps,
+    )
+
+
+def build(
+    scenario: UnicycleScenario, *, controller: FleetControllerLike | None = None
+) -> FleetAssembly:
+    """Controller, plant, initial poses (N, 3), step and steps of ``scenario``.
+
+    Args:
+        scenario: A validated unicycle scenario.
+        controller: None = the scenario's controller: the set-based :class:`FleetController`
+            for ``controller = "setbased"`` (the default), otherwise the baseline that
+            :func:`setbased.baselines.make_controller` makes for it; or any fleet controller.
+
+    Raises:
+        InvalidParameterError, UnsafeStartError: see :func:`check`.
+    """
+    setup = build_setup(scenario)
+    return assemble(setup, controller=_resolve(scenario, controller))
 
 
 def simulate(
-    scenario: UnicycleScenario, *, progress: Callable[[int, int], None] | None = None
+    scenario: UnicycleScenario,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+    controller: FleetControllerLike | None = None,
 ) -> MultiAgentResult:
-    """Build and simulate ``scenario`` (see :func:`simulate_setup`)."""
-    return simulate_setup(build(scenario), progress=progress)
+    """Build and simulate ``scenario`` (see :func:`build` and :func:`simulate_setup`)."""
+    setup = build_setup(scenario)
+    chosen = _resolve(scenario, controller)
+    name = scenario.controller_name if controller is None else type(controller).__name__
+    return simulate_setup(setup, progress=progress, controller=chosen, controller_name=name)
 
 
 def _distances(poses: FloatArray, pairs: NDArray[np.int64], reach: float) -> tuple[float, Any]:
@@ -107,68 +249,144 @@ def _distances(poses: FloatArray, pairs: NDArray[np.int64], reach: float) -> tup
     return (float(d.min()) if d.size else np.inf), None
 
 
+class _Timed:
+    """Times each ``step`` of a controller (wall clock, for the campaign table)."""
+
+    def __init__(self, inner: FleetControllerLike, samples: FloatArray) -> None:
+        self.inner = inner
+        self.samples = samples
+        self.k = 0
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def step(self, observation: FleetObservation, /) -> tuple[FleetCommand, object]:
+        t0 = time.perf_counter()
+        out = self.inner.step(observation)
+        self.samples[self.k] = time.perf_counter() - t0
+        self.k += 1
+        return out
+
+
+class _FleetRecorder:
+    """Preallocated series of a fleet run (the :class:`~setbased.contract.Recorder`)."""
+
+    def __init__(self, setup: Setup) -> None:
+        steps, n = setup.steps, setup.n_agents
+        self.setup = setup
+        self.poses = np.empty((steps + 1, 3, n))
+        self.dxi = np.empty((steps, 2, n))
+        self.commands = np.empty((steps, 2, n))
+        self.active = np.empty((steps, n), dtype=np.int64)
+        self.lam = np.empty((steps, n), dtype=np.int8)
+        self.engaged = np.empty((steps, n), dtype=np.int32)
+        self.cross = np.empty((steps, n))
+        self.arrived = np.empty((steps, n), dtype=bool)
+        self.sweeps = np.empty(steps, dtype=np.int32)
+        self.speed = np.empty((steps, n))
+        if n <= ALL_PAIRS_MAX_AGENTS:
+            self.pairs = np.array([(i, j) for i in range(n) for j in range(i)], dtype=np.int64)
+        else:
+            self.pairs = np.zeros((0, 2), dtype=np.int64)
+        self.pair_d = np.empty((steps + 1, self.pairs.shape[0]))
+        self.min_d = np.empty(steps + 1)
+        self.reach = 2.0 * setup.params.mode_radius_m
+        self.theta = setup.theta0.copy()  # path progress of controllers that report none
+        self.done = np.zeros(n, dtype=bool)
+
+    def pose(self, k: int, state: FloatArray) -> None:
+        self.poses[k] = state.T
+        self.min_d[k], d = _distances(self.poses[k], self.pairs, self.reach)
+        if d is not None:
+            self.pair_d[k] = d
+
+    def record(
+        self,
+        k: int,
+        t_s: float,
+        state: FloatArray,
+        observation: FleetObservation,
+        command: FleetCommand,
+        decision: object,
+        /,
+    ) -> None:
+        self.pose(k, state)
+        self.commands[k, 0] = command.v_mps
+        self.commands[k, 1] = command.omega_radps
+        if isinstance(decision, FleetRecord):
+            self.dxi[k] = decision.dxi_mps
+            self.active[k], self.lam[k] = decision.active, decision.lam
+            self.engaged[k], self.cross[k] = decision.n_engaged, decision.cross_track_m
+            self.arrived[k], self.sweeps[k] = decision.arrived, decision.sweeps
+            self.speed[k] = decision.speed_factor
+            return
+        # a baseline: progress along the paths measured here, with the set-based definitions
+        pose = self.poses[k]
+        x, y, th = pose[0], pose[1], pose[2]
+        s = self.setup
+        self.dxi[k, 0] = command.v_mps * np.cos(th)
+        self.dxi[k, 1] = command.v_mps * np.sin(th)
+        self.theta = update_theta(s.path_arrays, self.theta, x, y)
+        self.done |= self.theta >= s.path_arrays.theta_end
+        _, self.cross[k] = los_headings(s.path_arrays, self.theta, x, y, s.params.lookahead_m)
+        self.active[k], self.lam[k], self.engaged[k] = PATH_FOLLOWING, 0, 0
+        self.arrived[k], self.sweeps[k] = self.done, 0
+        self.speed[k] = np.abs(command.v_mps) / s.params.speed_mps
+
+
 def simulate_setup(
-    setup: Setup, *, progress: Callable[[int, int], None] | None = None
+    setup: Setup,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+    controller: FleetControllerLike | None = None,
+    controller_name: str = "setbased",
 ) -> MultiAgentResult:
-    """Simulate a built scenario for ``setup.steps`` steps.
+    """Simulate a built scenario for ``setup.steps`` steps through :func:`run_loop`.
 
     Args:
         setup: From :func:`setbased.multiagent.setup.build`.
-        progress: Called as ``progress(done, total)`` every 200 steps.
+        progress: Called as ``progress(done, total)`` every 200 steps and at the end.
+        controller: None = the set-based controller of ``setup``.
+        controller_name: Recorded as ``MultiAgentResult.controller``.
     """
-    steps, n = setup.steps, setup.n_agents
-    robot, params = setup.preset.robot, setup.params
-    ctrl = SwarmController(setup.path_arrays, params, setup.theta0)
-    poses = np.empty((steps + 1, 3, n))
-    dxi = np.empty((steps, 2, n))
-    commands = np.empty((steps, 2, n))
-    active = np.empty((steps, n), dtype=np.int64)
-    lam = np.empty((steps, n), dtype=np.int8)
-    engaged = np.empty((steps, n), dtype=np.int32)
-    cross = np.empty((steps, n))
-    arrived = np.empty((steps, n), dtype=bool)
-    sweeps = np.empty(steps, dtype=np.int32)
-    if n <= ALL_PAIRS_MAX_AGENTS:
-        pairs = np.array([(i, j) for i in range(n) for j in range(i)], dtype=np.int64)
-    else:
-        pairs = np.zeros((0, 2), dtype=np.int64)
-    pair_d = np.empty((steps + 1, pairs.shape[0]))
-    min_d = np.empty(steps + 1)
-    reach = 2.0 * params.mode_radius_m
-    poses[0] = setup.poses0
-    for k in range(steps):
-        pose = poses[k]
-        min_d[k], d = _distances(pose, pairs, reach)
-        if d is not None:
-            pair_d[k] = d
-        out = ctrl.step(pose)
-        dxi[k] = out.dxi
-        commands[k] = si_to_uni(out.dxi, pose, angular_velocity_limit=setup.angular_velocity_limit)
-        active[k], lam[k], engaged[k] = out.active, out.lam, out.n_engaged
-        cross[k], arrived[k], sweeps[k] = out.cross_track, out.arrived, out.sweeps
-        poses[k + 1] = integrate(pose, commands[k], robot)
-        if progress is not None and (k + 1) % 200 == 0:
-            progress(k + 1, steps)
-    min_d[steps], d = _distances(poses[steps], pairs, reach)
-    if d is not None:
-        pair_d[steps] = d
-    if progress is not None:
-        progress(steps, steps)
+    asm = assemble(setup, controller=controller)
+    steps = asm.steps
+    rec = _FleetRecorder(setup)
+    samples = np.zeros(steps)
+    timed = _Timed(asm.controller, samples)
+
+    def throttled(done: int, total: int) -> None:
+        if progress is not None and (done % PROGRESS_EVERY == 0 or done == total):
+            progress(done, total)
+
+    final, _ = run_loop(
+        timed,
+        asm.plant,
+        asm.state0,
+        dt_s=asm.dt_s,
+        steps=steps,
+        recorder=rec,
+        progress=throttled if progress is not None else None,
+    )
+    rec.pose(steps, final)
     return MultiAgentResult(
         setup=setup,
-        t_s=np.arange(steps + 1, dtype=np.float64) * robot.dt_s,
-        poses=poses,
-        dxi=dxi,
-        commands=commands,
-        active=active,
-        lam=lam,
-        n_engaged=engaged,
-        cross_track_m=cross,
-        arrived=arrived,
-        min_pair_distance_m=min_d,
-        pair_distance_m=pair_d,
-        pairs=pairs,
-        sweeps=sweeps,
+        t_s=np.arange(steps + 1, dtype=np.float64) * asm.dt_s,
+        poses=rec.poses,
+        dxi=rec.dxi,
+        commands=rec.commands,
+        active=rec.active,
+        lam=rec.lam,
+        n_engaged=rec.engaged,
+        cross_track_m=rec.cross,
+        arrived=rec.arrived,
+        min_pair_distance_m=rec.min_d,
+        pair_distance_m=rec.pair_d,
+        pairs=rec.pairs,
+        sweeps=rec.sweeps,
+        speed_factor=rec.speed,
+        controller_time_s=samples,
+        controller=controller_name,
     )
 
 

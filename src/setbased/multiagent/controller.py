@@ -1,0 +1,163 @@
+"""The fleet controller a user runs in a loop of their own: poses in, unicycle velocities out.
+
+:class:`FleetController` implements :class:`setbased.contract.Controller` for N unicycles over
+the vectorised kernel (:class:`~setbased.multiagent.kernel.SwarmController`, Algorithms 4-5,
+Section 8) followed by the Robotarium's ``create_si_to_uni_dynamics`` mapping
+(:func:`setbased.platforms.unicycle.si_to_uni`)::
+
+    controller = FleetController.from_scenario(load_scenario("robotarium-straight-4"))
+    while running:
+        command, record = controller.step(FleetObservation(t_s, poses))   # poses (N, 3)
+        robot_driver.send(command.v_mps, command.omega_radps)
+
+The simulator (:func:`setbased.sim.multiagent.build`) drives exactly this object, so what a
+user runs is what was simulated. The record says "where am I and why" for every agent: the
+active obstacle, lambda, the engaged count, the path parameter and cross-track error, the
+speed factor of the crowd extension.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from setbased._validation import FloatArray
+from setbased.contract import FleetCommand, FleetObservation
+from setbased.errors import InvalidParameterError
+from setbased.multiagent.kernel import ControllerParams, PathArrays, SwarmController
+from setbased.platforms.unicycle import si_to_uni
+from setbased.scenarios.unicycle import UnicycleScenario
+
+__all__ = ["FleetController", "FleetRecord"]
+
+
+@dataclass(frozen=True)
+class FleetRecord:
+    """What the fleet controller decided in one step, per agent (N agents).
+
+    Attributes:
+        dxi_mps: Desired planar velocity (x_dot, y_dot) [m/s], shape (2, N) (eq. (50)-(51)).
+        psi_des_rad: Desired heading [rad], (N,).
+        active: Active obstacle's agent index, or -1 while path following, (N,).
+        lam: lambda in {-1, +1}, (N,).
+        n_engaged: Number of engaged obstacles, (N,).
+        theta: Path parameter, (N,).
+        cross_track_m: Cross-track error y_e [m], (N,).
+        arrived: Agents that reached the end of their path, (N,).
+        speed_factor: Commanded speed over u_des in [0, 1] (1 everywhere unless the crowd
+            extension slowed or stopped an agent), (N,).
+        sweeps: Fixed-point sweeps of the planned-velocity resolution (1 when measured).
+    """
+
+    dxi_mps: FloatArray
+    psi_des_rad: FloatArray
+    active: NDArray[np.int64]
+    lam: FloatArray
+    n_engaged: NDArray[np.int64]
+    theta: FloatArray
+    cross_track_m: FloatArray
+    arrived: NDArray[np.bool_]
+    speed_factor: FloatArray
+    sweeps: int
+
+
+class FleetController:
+    """Set-based path following and collision avoidance for N unicycles (Algorithms 4-5).
+
+    Agent index is priority (agent 0, the paper's agent 1, has right of way).
+
+    Args:
+        paths: The N paths (arrays of eq. (56)-(60)).
+        params: Guidance constants (a preset's, see :mod:`setbased.multiagent.presets`).
+        theta0: Initial path parameters, shape (N,).
+        angular_velocity_limit_radps: w of ``create_si_to_uni_dynamics`` [rad/s].
+        linear_velocity_gain: g of ``create_si_to_uni_dynamics`` [-].
+    """
+
+    def __init__(
+        self,
+        paths: PathArrays,
+        params: ControllerParams,
+        theta0: FloatArray,
+        *,
+        angular_velocity_limit_radps: float,
+        linear_velocity_gain: float = 1.0,
+    ) -> None:
+        theta = np.asarray(theta0, dtype=np.float64)
+        if theta.ndim != 1 or theta.shape[0] != paths.x0.shape[0]:
+            raise InvalidParameterError(
+                "theta0", theta.shape, f"must have shape ({paths.x0.shape[0]},), one per path"
+            )
+        self.paths = paths
+        self.params = params
+        self.theta0 = theta.copy()
+        self.angular_velocity_limit_radps = float(angular_velocity_limit_radps)
+        self.linear_velocity_gain = float(linear_velocity_gain)
+        self.kernel = SwarmController(paths, params, self.theta0)
+
+    @classmethod
+    def from_scenario(cls, scenario: UnicycleScenario) -> FleetController:
+        """The controller a validated scenario describes (checked by ``setup.build``)."""
+        from setbased.multiagent.setup import build
+
+        s = build(scenario)
+        return cls(
+            s.path_arrays,
+            s.params,
+            s.theta0,
+            angular_velocity_limit_radps=s.angular_velocity_limit,
+        )
+
+    @property
+    def n_agents(self) -> int:
+        """N."""
+        return int(self.theta0.shape[0])
+
+    def reset(self) -> None:
+        """Forget all memory: path parameters back to theta0, latched obstacles and lambdas."""
+        self.kernel = SwarmController(self.paths, self.params, self.theta0)
+
+    def step(self, observation: FleetObservation, /) -> tuple[FleetCommand, FleetRecord]:
+        """One control period for all agents.
+
+        Args:
+            observation: Measured poses, shape (N, 3): x [m], y [m], theta [rad].
+
+        Returns:
+            The unclipped (v, omega) to send (the plant or the robots clip their wheels) and
+            the record of the decision.
+
+        Raises:
+            InvalidParameterError: the poses do not have shape (N, 3) or are not finite.
+        """
+        poses = np.asarray(observation.poses, dtype=np.float64)
+        n = self.n_agents
+        if poses.shape != (n, 3):
+            raise InvalidParameterError(
+                "observation.poses", poses.shape, f"must have shape ({n}, 3)"
+            )
+        if not np.all(np.isfinite(poses)):
+            raise InvalidParameterError("observation.poses", "non-finite", "must be finite")
+        columns = poses.T
+        out = self.kernel.step(columns)
+        uni = si_to_uni(
+            out.dxi,
+            columns,
+            linear_velocity_gain=self.linear_velocity_gain,
+            angular_velocity_limit=self.angular_velocity_limit_radps,
+        )
+        record = FleetRecord(
+            dxi_mps=out.dxi,
+            psi_des_rad=out.psi_des,
+            active=out.active,
+            lam=out.lam,
+            n_engaged=out.n_engaged,
+            theta=out.theta,
+            cross_track_m=out.cross_track,
+            arrived=out.arrived,
+            speed_factor=out.speed_factor,
+            sweeps=out.sweeps,
+        )
+        return FleetCommand(v_mps=uni[0], omega_radps=uni[1]), record
