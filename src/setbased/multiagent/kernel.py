@@ -40,11 +40,13 @@ from numpy.typing import NDArray
 
 __all__ = [
     "PATH_FOLLOWING",
+    "SAFETY_BAND_M",
     "ControllerParams",
     "PathArrays",
     "StepOutput",
     "SwarmController",
     "avoidance_heading",
+    "crowd_speed_factors",
     "in_tangent_cone_lower",
     "los_headings",
     "neighbour_pairs",
@@ -56,6 +58,23 @@ I = NDArray[np.int64]
 
 #: ``active`` value of an agent in path-following mode (otherwise the obstacle's index).
 PATH_FOLLOWING = -1
+#: The crowd extension keeps pair distances at least R_s + this [m] (and walls + margin).
+SAFETY_BAND_M = 1e-4
+#: Smallest speed factor of the crowd extension: keeps the heading of a stopped agent's
+#: planar velocity, so that ``si_to_uni`` still turns it in place; its intrusion is at most
+#: 1e-9 u_des dt per step, far inside SAFETY_BAND_M [-].
+SPEED_FLOOR = 1e-9
+#: Crowd extension, yielding: an agent whose speed factor stays below STALL_FACTOR for
+#: STALL_STEPS consecutive steps is *stalled*; it reverses its direction lambda around its
+#: active obstacle, and every other moving agent avoids it (as if it had arrived) while the
+#: stall lasts; it reverses again every further STALL_STEPS steps of stall.
+STALL_FACTOR = 0.05
+STALL_STEPS = 60
+#: Crowd extension, arrival: an agent whose path parameter has reached the end heads
+#: straight for the end point and arrives (stops) within this distance of it [m]; the
+#: paper's agents stop where the projection reaches the end, possibly far off their goal
+#: while avoiding, and then park in other agents' way.
+ARRIVAL_RADIUS_M = 0.03
 _EMPTY = np.zeros(0, dtype=np.int64)
 
 
@@ -75,6 +94,12 @@ class ControllerParams:
         speed_guard: Obstacle approach speeds |V_o| are capped at this fraction of u_des in
             eq. (37)-(38), which have no real root when |V_o| >= u_des (equal-speed agents);
             0.99 as ``setbased.mobile.avoidance.INFEASIBLE_RATIO``.
+        crowd: Extension (beyond the paper): the forward speed as a further set-based degree
+            of freedom, see :func:`crowd_speed_factors`. False = the paper's Algorithms 4-5.
+        brake_gain: gamma dt of the crowd extension's distance task (<= 0.5 for its guarantee).
+        arena_m: (x_min, x_max, y_min, y_max) [m] of walls every agent keeps out of (crowd
+            extension), or None (open plane).
+        wall_margin_m: Distance the robot centres keep from the walls [m].
     """
 
     safe_radius_m: float
@@ -86,6 +111,10 @@ class ControllerParams:
     dt_s: float
     planned: bool = True
     speed_guard: float = 0.99
+    crowd: bool = False
+    brake_gain: float = 0.5
+    arena_m: tuple[float, float, float, float] | None = None
+    wall_margin_m: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -261,9 +290,18 @@ class _Pairs(NamedTuple):
     size: I  # number of engaged obstacles of each pair's agent
 
 
-def _engaged(x: F, y: F, params: ControllerParams, arrived: NDArray[np.bool_]) -> _Pairs:
-    i, j, sigma = neighbour_pairs(x, y, params.mode_radius_m)
-    parked = arrived[i] & ~arrived[j]  # a lower-priority agent has stopped near a moving one
+def _engaged(
+    x: F,
+    y: F,
+    params: ControllerParams,
+    arrived: NDArray[np.bool_],
+    fixed: NDArray[np.bool_],
+    found: tuple[I, I, F] | None = None,
+) -> _Pairs:
+    i, j, sigma = neighbour_pairs(x, y, params.mode_radius_m) if found is None else found
+    # a lower-priority agent has stopped (arrived, or stalled under the crowd extension)
+    # near a moving one: the moving one avoids it too
+    parked = fixed[i] & ~arrived[j]
     if np.any(parked):
         i, j = np.concatenate((i, j[parked])), np.concatenate((j, i[parked]))
         sigma = np.concatenate((sigma, sigma[parked]))
@@ -299,6 +337,9 @@ def _plan(
     u = params.speed_mps
     pi, pj = pairs.i, pairs.j
     vx, vy = vel[0, pj], vel[1, pj]
+    if params.planned:  # a lower-priority obstacle has planned nothing yet: still
+        still = pj > pi
+        vx, vy = np.where(still, 0.0, vx), np.where(still, 0.0, vy)
     v_o = vx * pairs.cos_phi + vy * pairs.sin_phi  # eq. (34)
     rate = u * np.cos(pairs.phi - psi_pf[pi]) - v_o  # eq. (42) under path following
     ok = in_tangent_cone_lower(pairs.sigma, rate, params.mode_radius_m)
@@ -336,11 +377,11 @@ def _plan(
     best_row, best_pair = best // m, best % m
     lam_cost = np.where(best_row == 0, -1.0, 1.0)
     # Algorithm 5, lines 2-9: a single moving engaged obstacle: go behind it (sign of omega).
-    speed_o = np.hypot(vel[0, aj[best_pair]], vel[1, aj[best_pair]])
+    speed_o = np.hypot(vx[sel][best_pair], vy[sel][best_pair])
     single = (cnt[best_pair] == 1) & (speed_o > 0.0)
     if np.any(single):
         bp = best_pair[single]
-        course = np.arctan2(vel[1, aj[bp]], vel[0, aj[bp]])
+        course = np.arctan2(vy[sel][bp], vx[sel][bp])
         omega = _wrap(phi[bp] - course)
         lam_cost[single] = np.where(omega > 0.0, 1.0, -1.0)
     agents = ai[best_pair]
@@ -411,6 +452,92 @@ def _planned(
     return _Plan(psi, active, lam), sweeps
 
 
+def crowd_speed_factors(
+    poses: F,
+    psi: F,
+    stopped: NDArray[np.bool_],
+    pair_i: I,
+    pair_j: I,
+    sigma: F,
+    params: ControllerParams,
+) -> F:
+    """Extension (beyond the paper): the speed factor s_i in [0, 1] of every agent.
+
+    The forward speed is a further set-based degree of freedom. For each pair (i, j) within
+    range (of any priority) the distance task sigma = |p_i - p_j| has the valid set
+    [R_lo, inf), R_lo = R_s + SAFETY_BAND_M, and its only free input is the speed: with the
+    headings psi_des of Algorithms 4-5 fixed, agent i moving at s_i u_des has the Robotarium
+    forward speed v_i = s_i u_des cos(theta_i - psi_i) (``si_to_uni``) and contributes
+    v_i e_i . n_ij to sigma_dot (n_ij the unit vector from j to i, e_i the robot's heading).
+    Each agent keeps its own contribution above its share of a discrete barrier,
+
+        s_i u_des cos(theta_i - psi_i) e_i . n_ij >= -w_ij gamma (sigma - R_lo),
+
+    w_ij = 1/2 against a moving agent and 1 against a stopped (arrived) one, gamma = brake_gain
+    / dt. The largest s_i <= 1 meeting all of its constraints is taken (s_i = 0 always meets
+    them, so the task is always feasible). Then sigma_dot >= -gamma (sigma - R_lo) for every
+    pair, and one Euler step gives sigma(k+1)^2 >= sigma^2 - 2 sigma gamma dt (sigma - R_lo)
+    >= R_lo^2 whenever gamma dt <= 1/2: a pair that starts outside R_lo stays outside, for any
+    number of engaged agents. Walls (``arena_m``) are the same task on the distance h of the
+    centre to each wall minus ``wall_margin_m`` (linear, so gamma dt <= 1 suffices). Per-wheel
+    clipping only shrinks |v| without changing its sign, which keeps each inequality.
+
+    Args:
+        poses: Measured poses, shape (3, N).
+        psi: Desired headings of Algorithms 4-5 [rad], (N,).
+        stopped: Agents that have arrived (speed 0), (N,).
+        pair_i, pair_j: Pairs (any order) within at least R_lo + 2 u_des / gamma, (P,).
+        sigma: Their distances [m], (P,).
+        params: Controller constants.
+
+    Returns:
+        s, shape (N,), in [SPEED_FLOOR, 1] (stopped agents included; their speed is 0).
+    """
+    n = poses.shape[1]
+    gamma = params.brake_gain / params.dt_s
+    lo = params.safe_radius_m + SAFETY_BAND_M
+    forward = params.speed_mps * np.cos(poses[2] - psi)  # v per unit speed factor
+    ex, ey = np.cos(poses[2]), np.sin(poses[2])
+    limit = np.ones(n)
+    if pair_i.size:
+        inv = 1.0 / np.maximum(sigma, 1e-12)
+        nx = (poses[0, pair_i] - poses[0, pair_j]) * inv
+        ny = (poses[1, pair_i] - poses[1, pair_j]) * inv
+        budget = gamma * (sigma - lo)
+        for me, other, sign in ((pair_i, pair_j, 1.0), (pair_j, pair_i, -1.0)):
+            rate = sign * forward[me] * (ex[me] * nx + ey[me] * ny)
+            share = np.where(stopped[other], 1.0, 0.5)
+            closing = rate < 0.0
+            np.minimum.at(limit, me[closing], share[closing] * budget[closing] / -rate[closing])
+    if params.arena_m is not None:
+        x0, x1, y0, y1 = params.arena_m
+        m = params.wall_margin_m + SAFETY_BAND_M
+        for h, rate in (
+            (poses[0] - x0 - m, forward * ex),
+            (x1 - m - poses[0], -forward * ex),
+            (poses[1] - y0 - m, forward * ey),
+            (y1 - m - poses[1], -forward * ey),
+        ):
+            closing = rate < 0.0
+            limit[closing] = np.minimum(limit[closing], gamma * h[closing] / -rate[closing])
+    return np.clip(limit, SPEED_FLOOR, 1.0)
+
+
+def _within(found: tuple[I, I, F] | None, radius: float) -> tuple[I, I, F] | None:
+    """The pairs of ``found`` within ``radius`` (still sorted by i then j)."""
+    if found is None:
+        return None
+    keep = found[2] <= radius
+    return found[0][keep], found[1][keep], found[2][keep]
+
+
+def _filter_pairs(x: F, y: F, params: ControllerParams) -> tuple[I, I, F]:
+    """The pairs the crowd extension must see (all within R_lo + 2 u_des / gamma, or R_m)."""
+    reach = params.safe_radius_m + SAFETY_BAND_M
+    reach += 2.0 * params.speed_mps * params.dt_s / params.brake_gain
+    return neighbour_pairs(x, y, max(reach, params.mode_radius_m))
+
+
 class SwarmController:
     """Algorithms 4-5 for N agents with their per-agent memory (last_mode, lambda, theta).
 
@@ -432,6 +559,7 @@ class SwarmController:
         self.lam = np.full(n, -1.0)  # Algorithm 4, line 4
         self.arrived = np.zeros(n, dtype=bool)
         self.last_xy: F | None = None
+        self.stall = np.zeros(n, dtype=np.int64)  # crowd extension: consecutive slow steps
 
     def step(self, poses: F) -> StepOutput:
         """One control step (updates the memory in place).
@@ -442,9 +570,24 @@ class SwarmController:
         p = self.params
         x, y, heading = poses[0], poses[1], poses[2]
         self.theta = update_theta(self.paths, self.theta, x, y)
-        self.arrived |= self.theta >= self.paths.theta_end
+        past_end = self.theta >= self.paths.theta_end
         psi_pf, y_e = los_headings(self.paths, self.theta, x, y, p.lookahead_m)
-        pairs = _engaged(x, y, p, self.arrived)
+        if p.crowd:  # extension: arrive at the end point, heading for it past the path's end
+            gx, gy, _, _ = self.paths.points(self.paths.theta_end)
+            self.arrived |= past_end & (np.hypot(gx - x, gy - y) <= ARRIVAL_RADIUS_M)
+            homing = past_end & ~self.arrived
+            psi_pf = np.where(homing, np.arctan2(gy - y, gx - x), psi_pf)
+        else:
+            self.arrived |= past_end
+        fixed = self.arrived
+        found = None
+        if p.crowd:
+            stalled = self.stall >= STALL_STEPS
+            fixed = self.arrived | stalled
+            flip = stalled & (self.stall % STALL_STEPS == 0) & (self.last_active >= 0)
+            self.lam = np.where(flip, -self.lam, self.lam)
+            found = _filter_pairs(x, y, p)
+        pairs = _engaged(x, y, p, self.arrived, fixed, _within(found, p.mode_radius_m))
         moving = np.where(self.arrived, 0.0, p.speed_mps)
         sweeps = 1
         if p.planned:
@@ -457,7 +600,13 @@ class SwarmController:
         active = np.where(self.arrived, PATH_FOLLOWING, plan.active)
         self.last_active = active
         self.lam = plan.lam
-        dxi = moving * np.stack((np.cos(plan.psi), np.sin(plan.psi)))  # eq. (50)-(51)
+        speed = moving
+        if found is not None:  # extension: the speed as a set-based degree of freedom
+            factor = crowd_speed_factors(poses, plan.psi, self.arrived, *found, p)
+            speed = moving * factor
+            slow = (factor < STALL_FACTOR) & ~self.arrived
+            self.stall = np.where(slow, self.stall + 1, 0)
+        dxi = speed * np.stack((np.cos(plan.psi), np.sin(plan.psi)))  # eq. (50)-(51)
         n_engaged = np.bincount(pairs.i, minlength=x.shape[0]).astype(np.int64)
         return StepOutput(
             dxi=dxi,
@@ -469,5 +618,5 @@ class SwarmController:
             cross_track=y_e,
             arrived=self.arrived.copy(),
             sweeps=sweeps,
-            speed_factor=moving / p.speed_mps,
+            speed_factor=speed / p.speed_mps,
         )

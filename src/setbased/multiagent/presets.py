@@ -35,6 +35,10 @@ __all__ = [
 
 #: Margin of the derived safe radius above the collider's reach [m].
 SAFE_MARGIN_M = 0.015
+#: Crowd extension: R_m / R_s and Delta / R_s of a derived preset (0.35 m and 0.16 m for
+#: the GTernal: measured in random arena crowds, docs/multiagent.md).
+CROWD_MODE_RADIUS_RATIO = 1.75
+CROWD_LOOKAHEAD_RATIO = 0.8
 
 
 @dataclass(frozen=True)
@@ -46,12 +50,17 @@ class Preset:
         robot: Robot constants.
         params: Controller constants.
         angular_velocity_limit: w of ``create_si_to_uni_dynamics`` [rad/s].
+        crowd_mode_radius_m: R_m with the crowd extension on (safety then comes from the
+            speed task, and a smaller R_m engages fewer agents at once: fewer detours) [m].
+        crowd_lookahead_m: Delta with the crowd extension on [m].
     """
 
     name: str
     robot: RobotParams
     params: ControllerParams
     angular_velocity_limit: float
+    crowd_mode_radius_m: float
+    crowd_lookahead_m: float
 
 
 def angular_limit_for(robot: RobotParams, speed_mps: float, *, margin: float = 0.9) -> float:
@@ -93,7 +102,14 @@ def derive_preset(robot: RobotParams, *, name: str) -> Preset:
         dt_s=robot.dt_s,
     )
     limit = angular_limit_for(robot, params.speed_mps)
-    return Preset(name=name, robot=robot, params=params, angular_velocity_limit=round(limit, 3))
+    return Preset(
+        name=name,
+        robot=robot,
+        params=params,
+        angular_velocity_limit=round(limit, 3),
+        crowd_mode_radius_m=round(CROWD_MODE_RADIUS_RATIO * params.safe_radius_m, 3),
+        crowd_lookahead_m=round(CROWD_LOOKAHEAD_RATIO * params.safe_radius_m, 3),
+    )
 
 
 #: Presets by name: ``paper`` (GRITSBot, eq. (52)-(55)) and ``gternal`` (today's robots).
@@ -103,6 +119,8 @@ PRESETS: dict[str, Preset] = {
         robot=GRITSBOT,
         params=PAPER_PARAMS,
         angular_velocity_limit=PAPER_ANGULAR_LIMIT,
+        crowd_mode_radius_m=PAPER_PARAMS.mode_radius_m,
+        crowd_lookahead_m=PAPER_PARAMS.lookahead_m,
     ),
     "gternal": derive_preset(GTERNAL, name="gternal"),
 }

@@ -21,7 +21,16 @@ from setbased.mobile.algorithms import GuidanceMemory, GuidanceParams, Mode, alg
 from setbased.mobile.avoidance import ObstacleState
 from setbased.mobile.los import los_guidance
 from setbased.mobile.paths import Path
-from setbased.multiagent.kernel import PATH_FOLLOWING, ControllerParams, StepOutput
+from setbased.multiagent.kernel import (
+    ARRIVAL_RADIUS_M,
+    PATH_FOLLOWING,
+    SAFETY_BAND_M,
+    SPEED_FLOOR,
+    STALL_FACTOR,
+    STALL_STEPS,
+    ControllerParams,
+    StepOutput,
+)
 
 __all__ = ["ReferenceController"]
 
@@ -51,6 +60,7 @@ class ReferenceController:
         self.memory = [GuidanceMemory() for _ in range(n)]
         self.arrived = [False] * n
         self.last_xy: FloatArray | None = None
+        self.stall = [0] * n  # crowd extension: consecutive slow steps
 
     def step(self, poses: FloatArray) -> StepOutput:
         """One control step for all agents, in priority order (updates the memory)."""
@@ -81,14 +91,28 @@ class ReferenceController:
             )
             self.theta[i] = los.theta
             cross[i] = los.cross_track_m
-            self.arrived[i] = self.arrived[i] or los.theta >= self.paths[i].theta_end
-            guidance.append(los)
+            past_end = los.theta >= self.paths[i].theta_end
+            psi_pf = los.psi_pf_rad
+            if p.crowd:  # extension: arrive at the end point, heading for it past the end
+                gx, gy = self.paths[i].point_xy(self.paths[i].theta_end)
+                close = math.hypot(gx - x, gy - y) <= ARRIVAL_RADIUS_M
+                self.arrived[i] = self.arrived[i] or (past_end and close)
+                if past_end and not self.arrived[i]:
+                    psi_pf = math.atan2(gy - y, gx - x)
+            else:
+                self.arrived[i] = self.arrived[i] or past_end
+            guidance.append(psi_pf)
+        fixed = list(self.arrived)
+        if p.crowd:  # extension: stalled agents reverse lambda and are avoided by everyone
+            for i in range(n):
+                stalled = self.stall[i] >= STALL_STEPS
+                fixed[i] = fixed[i] or stalled
+                memory = self.memory[i]
+                if stalled and self.stall[i] % STALL_STEPS == 0 and memory.active >= 0:
+                    self.memory[i] = memory._replace(lam=-memory.lam)
         for i in range(n):
             x, y, heading = (float(v) for v in poses[:, i])
-            los = guidance[i]
-            ids = list(range(i)) + [
-                j for j in range(i + 1, n) if self.arrived[j] and not self.arrived[i]
-            ]
+            ids = list(range(i)) + [j for j in range(i + 1, n) if fixed[j] and not self.arrived[i]]
             obstacles = [
                 ObstacleState(
                     float(poses[0, j]),
@@ -104,7 +128,7 @@ class ReferenceController:
                 x_m=x,
                 y_m=y,
                 psi_rad=heading,
-                psi_pf_rad=los.psi_pf_rad,
+                psi_pf_rad=guidance[i],
                 sway_mps=0.0,
                 obstacles=obstacles,
                 memory=_local(self.memory[i], ids),
@@ -124,6 +148,14 @@ class ReferenceController:
             )
             if p.planned:
                 vel[:, i] = dxi[:, i]
+        factor = np.where(np.array(self.arrived), 0.0, 1.0)
+        if p.crowd:
+            for i in range(n):
+                limit = _speed_limit(poses, psi_des, self.arrived, i, p)
+                dxi[:, i] *= limit
+                factor[i] *= limit
+                slow = limit < STALL_FACTOR and not self.arrived[i]
+                self.stall[i] = self.stall[i] + 1 if slow else 0
         return StepOutput(
             dxi=dxi,
             psi_des=psi_des,
@@ -134,7 +166,7 @@ class ReferenceController:
             cross_track=cross,
             arrived=np.array(self.arrived),
             sweeps=1,
-            speed_factor=np.where(np.array(self.arrived), 0.0, 1.0),
+            speed_factor=factor,
         )
 
 
@@ -146,3 +178,37 @@ def _local(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
 def _global(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
     """Memory with the active obstacle as an agent index."""
     return memory._replace(active=ids[memory.active] if memory.active >= 0 else -1)
+
+
+def _speed_limit(
+    poses: FloatArray, psi: FloatArray, arrived: list[bool], i: int, p: ControllerParams
+) -> float:
+    """Crowd extension: agent i's speed factor, pair by pair and wall by wall (the scalar form
+    of :func:`setbased.multiagent.kernel.crowd_speed_factors`)."""
+    gamma = p.brake_gain / p.dt_s
+    lo = p.safe_radius_m + SAFETY_BAND_M
+    x, y, th = (float(v) for v in poses[:, i])
+    forward = p.speed_mps * math.cos(th - float(psi[i]))
+    ex, ey = math.cos(th), math.sin(th)
+    limit = 1.0
+    for j in range(poses.shape[1]):
+        if j == i:
+            continue
+        dx, dy = x - float(poses[0, j]), y - float(poses[1, j])
+        sigma = math.hypot(dx, dy)
+        rate = forward * (ex * dx + ey * dy) / max(sigma, 1e-12)
+        if rate < 0.0:
+            share = 1.0 if arrived[j] else 0.5
+            limit = min(limit, share * gamma * (sigma - lo) / -rate)
+    if p.arena_m is not None:
+        x0, x1, y0, y1 = p.arena_m
+        m = p.wall_margin_m + SAFETY_BAND_M
+        for h, rate in (
+            (x - x0 - m, forward * ex),
+            (x1 - m - x, -forward * ex),
+            (y - y0 - m, forward * ey),
+            (y1 - m - y, -forward * ey),
+        ):
+            if rate < 0.0:
+                limit = min(limit, gamma * h / -rate)
+    return min(max(limit, SPEED_FLOOR), 1.0)

@@ -160,16 +160,30 @@ def expand_agents(gen: GeneratorSpec) -> list[AgentSpec]:
 def _params(scenario: UnicycleScenario) -> tuple[Preset, ControllerParams, float]:
     preset = PRESETS[scenario.preset]
     o = scenario.controller
-    fields = {
-        "safe_radius_m": o.safe_radius_m,
-        "mode_radius_m": o.mode_radius_m,
-        "speed_mps": o.speed_mps,
-        "lookahead_m": o.lookahead_m,
-        "k1": o.k1,
-        "k2": o.k2,
-    }
-    changes = {key: value for key, value in fields.items() if value is not None}
-    params = replace(preset.params, planned=scenario.velocities == "planned", **changes)
+    base = preset.params
+    params = replace(
+        base,
+        safe_radius_m=base.safe_radius_m if o.safe_radius_m is None else o.safe_radius_m,
+        mode_radius_m=base.mode_radius_m if o.mode_radius_m is None else o.mode_radius_m,
+        speed_mps=base.speed_mps if o.speed_mps is None else o.speed_mps,
+        lookahead_m=base.lookahead_m if o.lookahead_m is None else o.lookahead_m,
+        k1=base.k1 if o.k1 is None else o.k1,
+        k2=base.k2 if o.k2 is None else o.k2,
+        planned=scenario.velocities == "planned",
+    )
+    if o.crowd is not None:
+        params = replace(params, crowd=o.crowd)
+    if params.crowd:  # the crowd extension's own R_m and Delta unless overridden
+        params = replace(
+            params,
+            mode_radius_m=preset.crowd_mode_radius_m
+            if o.mode_radius_m is None
+            else o.mode_radius_m,
+            lookahead_m=preset.crowd_lookahead_m if o.lookahead_m is None else o.lookahead_m,
+        )
+    if scenario.robotarium:
+        (x0, x1), (y0, y1) = preset.robot.arena_x_m, preset.robot.arena_y_m
+        params = replace(params, arena_m=(x0, x1, y0, y1))
     top = preset.robot.max_linear_speed_mps
     if params.speed_mps > top:
         raise InvalidParameterError(

@@ -91,6 +91,10 @@ class ControllerOverrides(StrictModel):
     certificates) or ``"orca"`` (ORCA through pyrvo); the baselines live in
     :mod:`setbased.baselines`. A scenario file may also write the name alone at the top
     level, ``controller = "orca"``.
+
+    ``crowd`` switches the crowd extension (the forward speed as a set-based degree of
+    freedom, walls of the arena included; ``docs/multiagent.md``) on or off; None = the
+    preset's default. ``crowd = false`` is the paper's Algorithms 4-5 exactly.
     """
 
     name: ControllerName = "setbased"
@@ -102,6 +106,7 @@ class ControllerOverrides(StrictModel):
     k1: float | None = Field(default=None, ge=0.0)
     k2: float | None = Field(default=None, ge=0.0)
     angular_velocity_limit_radps: float | None = Field(default=None, gt=0.0)
+    crowd: bool | None = None
 
 
 class UnicycleScenario(StrictModel):

@@ -132,7 +132,7 @@ class MultiAgentResult:
 
         steps, n = self.active.shape
         poses = self.poses[:-1]
-        return pd.DataFrame(
+        frame: pd.DataFrame = pd.DataFrame(
             {
                 "step": np.repeat(np.arange(steps), n),
                 "t_s": np.repeat(self.t_s[:-1], n),
@@ -152,6 +152,7 @@ class MultiAgentResult:
                 "speed_factor": self.speed_factor.ravel(),
             }
         )
+        return frame
 
 
 def check(scenario: UnicycleScenario) -> None:
@@ -340,6 +341,7 @@ def simulate_setup(
     progress: Callable[[int, int], None] | None = None,
     controller: FleetControllerLike | None = None,
     controller_name: str = "setbased",
+    stop_when_arrived: bool = False,
 ) -> MultiAgentResult:
     """Simulate a built scenario for ``setup.steps`` steps through :func:`run_loop`.
 
@@ -348,6 +350,8 @@ def simulate_setup(
         progress: Called as ``progress(done, total)`` every 200 steps and at the end.
         controller: None = the set-based controller of ``setup``.
         controller_name: Recorded as ``MultiAgentResult.controller``.
+        stop_when_arrived: End the run at the first step at which every agent has arrived
+            (the series are then shorter than ``setup.steps``; for campaigns).
     """
     asm = assemble(setup, controller=controller)
     steps = asm.steps
@@ -359,7 +363,10 @@ def simulate_setup(
         if progress is not None and (done % PROGRESS_EVERY == 0 or done == total):
             progress(done, total)
 
-    final, _ = run_loop(
+    def all_arrived(k: int, _state: FloatArray, _decision: object) -> bool:
+        return bool(rec.arrived[k].all())
+
+    final, ran = run_loop(
         timed,
         asm.plant,
         asm.state0,
@@ -367,25 +374,26 @@ def simulate_setup(
         steps=steps,
         recorder=rec,
         progress=throttled if progress is not None else None,
+        stop=all_arrived if stop_when_arrived else None,
     )
-    rec.pose(steps, final)
+    rec.pose(ran, final)
     return MultiAgentResult(
         setup=setup,
-        t_s=np.arange(steps + 1, dtype=np.float64) * asm.dt_s,
-        poses=rec.poses,
-        dxi=rec.dxi,
-        commands=rec.commands,
-        active=rec.active,
-        lam=rec.lam,
-        n_engaged=rec.engaged,
-        cross_track_m=rec.cross,
-        arrived=rec.arrived,
-        min_pair_distance_m=rec.min_d,
-        pair_distance_m=rec.pair_d,
+        t_s=np.arange(ran + 1, dtype=np.float64) * asm.dt_s,
+        poses=rec.poses[: ran + 1],
+        dxi=rec.dxi[:ran],
+        commands=rec.commands[:ran],
+        active=rec.active[:ran],
+        lam=rec.lam[:ran],
+        n_engaged=rec.engaged[:ran],
+        cross_track_m=rec.cross[:ran],
+        arrived=rec.arrived[:ran],
+        min_pair_distance_m=rec.min_d[: ran + 1],
+        pair_distance_m=rec.pair_d[: ran + 1],
         pairs=rec.pairs,
-        sweeps=rec.sweeps,
-        speed_factor=rec.speed,
-        controller_time_s=samples,
+        sweeps=rec.sweeps[:ran],
+        speed_factor=rec.speed[:ran],
+        controller_time_s=samples[:ran],
         controller=controller_name,
     )
 

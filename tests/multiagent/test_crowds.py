@@ -1,0 +1,183 @@
+"""The crowd extension (beyond the paper): speed as a set-based degree of freedom, yielding,
+arrival at the goal; the random crowd generators; regressions from issue 10's failure classes."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from setbased.multiagent.crowds import (
+    MIN_START_SEPARATION_M,
+    PATH_INSET_M,
+    dense_open_crowd,
+    random_arena_crowd,
+)
+from setbased.multiagent.kernel import (
+    SAFETY_BAND_M,
+    STALL_STEPS,
+    SwarmController,
+    crowd_speed_factors,
+    neighbour_pairs,
+)
+from setbased.multiagent.presets import PRESETS
+from setbased.multiagent.reference import ReferenceController
+from setbased.multiagent.setup import build
+from setbased.platforms.unicycle import integrate, si_to_uni
+from setbased.scenarios.unicycle import ControllerOverrides
+from setbased.sim.multiagent import robotarium_verdict, simulate_setup
+
+
+def _arena(seed: int, n: int, preset: str, velocities: str, *, crowd: bool = True):
+    scenario, params = random_arena_crowd(
+        np.random.default_rng(seed),
+        n_agents=n,
+        preset=preset,
+        velocities=velocities,
+        crowd=crowd,
+    )
+    return build(scenario), params
+
+
+@pytest.mark.parametrize("velocities", ["planned", "measured"])
+def test_kernel_equals_reference_step_for_step_in_crowds(velocities):
+    setup, _ = _arena(21, 12, "gternal", velocities)
+    p = setup.params
+    assert p.crowd
+    fast = SwarmController(setup.path_arrays, p, setup.theta0)
+    slow = ReferenceController(setup.paths, p, setup.theta0)
+    poses = setup.poses0
+    braked = flips = reverse = 0
+    for _ in range(900):
+        a, b = fast.step(poses), slow.step(poses)
+        np.testing.assert_allclose(a.dxi, b.dxi, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(a.active, b.active)
+        np.testing.assert_array_equal(a.n_engaged, b.n_engaged)
+        np.testing.assert_array_equal(a.arrived, b.arrived)
+        np.testing.assert_allclose(a.speed_factor, b.speed_factor, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(fast.stall, np.array(slow.stall))
+        braked += int(np.count_nonzero((a.speed_factor < 1.0) & ~a.arrived))
+        flips += int(np.count_nonzero((fast.stall % STALL_STEPS == 0) & (fast.stall > 0)))
+        reverse += int(np.count_nonzero(a.active > np.arange(a.active.size)))
+        cmd = si_to_uni(a.dxi, poses, angular_velocity_limit=setup.angular_velocity_limit)
+        poses = integrate(poses, cmd, setup.preset.robot)
+    assert braked > 100  # the speed task acted
+    assert flips > 0  # stalls were reached
+    assert reverse > 0  # higher-priority agents avoided stalled or parked lower ones
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 30), st.booleans())
+def test_one_step_keeps_every_pair_and_wall(seed, n, parked):
+    """The discrete guarantee: from poses outside R_lo, one filtered Euler step stays outside,
+    for any headings and desired headings (both presets)."""
+    rng = np.random.default_rng(seed)
+    preset = PRESETS["gternal" if seed % 2 else "paper"]
+    p = replace(preset.params, crowd=True, arena_m=(-1.6, 1.6, -1.0, 1.0))
+    lo = p.safe_radius_m + SAFETY_BAND_M
+    xy = rng.uniform(-0.25 * n**0.5, 0.25 * n**0.5, (2, n))
+    # push pairs to just outside R_lo: the hard case
+    i, j, d = neighbour_pairs(xy[0], xy[1], lo)
+    if i.size:
+        xy[:, i] = xy[:, j] + (xy[:, i] - xy[:, j]) / np.maximum(d, 1e-9) * (lo + 1e-4)
+    i, j, d = neighbour_pairs(xy[0], xy[1], lo)
+    keep = np.ones(n, dtype=bool)
+    keep[i] = False  # drop any still too close
+    xy = np.clip(xy[:, keep], -1.5, 0.9)
+    i, j, d = neighbour_pairs(xy[0], xy[1], lo)
+    if i.size:
+        return
+    m = xy.shape[1]
+    poses = np.vstack((xy, rng.uniform(-math.pi, math.pi, m)))
+    psi = poses[2] + rng.normal(0.0, 1.0, m)
+    stopped = rng.uniform(size=m) < (0.3 if parked else 0.0)
+    fi, fj, fd = neighbour_pairs(poses[0], poses[1], p.mode_radius_m)
+    factor = crowd_speed_factors(poses, psi, stopped, fi, fj, fd, p)
+    speed = np.where(stopped, 0.0, p.speed_mps * factor)
+    dxi = speed * np.stack((np.cos(psi), np.sin(psi)))
+    after = integrate(poses, si_to_uni(dxi, poses, angular_velocity_limit=10.0), preset.robot)
+    _, _, d_after = neighbour_pairs(after[0], after[1], lo + 0.05)
+    assert np.all(d_after >= p.safe_radius_m)
+    x0, x1, y0, y1 = p.arena_m
+    m = p.wall_margin_m
+    for before, now, bound in (
+        (poses[0] - x0, after[0] - x0, m),
+        (x1 - poses[0], x1 - after[0], m),
+        (poses[1] - y0, after[1] - y0, m),
+        (y1 - poses[1], y1 - after[1], m),
+    ):
+        inside = before >= bound + SAFETY_BAND_M
+        assert np.all(now[inside] >= bound)
+
+
+@pytest.mark.parametrize(
+    ("seed", "n", "velocities", "before"),
+    [
+        (17, 8, "planned", "safe_set_violations"),  # 164 steps inside R_s with the paper's method
+        (7, 9, "measured", "boundary_steps"),  # 666 robot-steps outside the arena before
+    ],
+)
+def test_regressions_from_the_issue(seed, n, velocities, before):
+    paper, _ = _arena(seed, n, "gternal", velocities, crowd=False)
+    crowd, params = _arena(seed, n, "gternal", velocities)
+    old = simulate_setup(paper, stop_when_arrived=True)
+    old_verdict = robotarium_verdict(old)
+    failed = {
+        "safe_set_violations": int(np.count_nonzero(old.min_pair_distance_m < 0.2)),
+        "boundary_steps": old_verdict.boundary_steps,
+    }
+    assert failed[before] > 0  # the failure class is reproduced with the paper's method
+    new = simulate_setup(crowd, stop_when_arrived=True)
+    verdict = robotarium_verdict(new)
+    assert new.min_pair_distance_m.min() >= crowd.params.safe_radius_m
+    assert verdict.accepted
+    assert verdict.actuator_warnings == 0
+    assert new.arrived[-1].all()
+    assert new.t_s[-1] <= params["time_limit_s"]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 12), st.sampled_from(["paper", "gternal"]))
+def test_arena_crowd_generator(seed, n, preset):
+    a, pa = random_arena_crowd(np.random.default_rng(seed), n_agents=n, preset=preset)
+    b, pb = random_arena_crowd(np.random.default_rng(seed), n_agents=n, preset=preset)
+    assert a == b
+    assert pa == pb  # seeded: identical
+    setup = build(a)
+    assert setup.n_agents == n
+    assert setup.params.crowd
+    for k, path in enumerate(setup.paths):
+        pts = path.points(np.linspace(path.theta_start, path.theta_end, 200))
+        assert np.all(np.abs(pts[:, 0]) <= 1.6 - PATH_INSET_M + 1e-9), k
+        assert np.all(np.abs(pts[:, 1]) <= 1.0 - PATH_INSET_M + 1e-9), k
+    ends = np.array([p.point_xy(p.theta_end) for p in setup.paths]).T
+    for pts in (setup.poses0[:2], ends):
+        _, _, d = neighbour_pairs(pts[0], pts[1], MIN_START_SEPARATION_M)
+        assert np.all(d >= MIN_START_SEPARATION_M - 1e-9)
+    assert all(isinstance(v, (int, float, str)) for v in pa.values())
+
+
+def test_generator_refuses_bad_sizes():
+    from setbased.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="n_agents"):
+        random_arena_crowd(np.random.default_rng(0), n_agents=13)
+    with pytest.raises(InvalidParameterError, match="n_agents"):
+        dense_open_crowd(np.random.default_rng(0), n_agents=0)
+
+
+def test_dense_open_crowd_generator_is_safe_for_a_while():
+    scenario, params = dense_open_crowd(np.random.default_rng(3), n_agents=150, duration_s=8.0)
+    setup = build(scenario)
+    assert not setup.robotarium
+    assert params["n_agents"] == 150
+    result = simulate_setup(setup)
+    assert result.min_pair_distance_m.min() >= setup.params.safe_radius_m
+    assert np.count_nonzero(result.speed_factor < 1.0) > 100  # crowded: the speed task acted
+    off = scenario.model_copy(update={"controller": ControllerOverrides(crowd=False)})
+    paper = simulate_setup(build(off))
+    assert paper.min_pair_distance_m.min() < setup.params.safe_radius_m  # the paper's fails
