@@ -44,7 +44,6 @@ def arena_row(seed: int, *, crowd: bool) -> dict[str, object]:
     steps_xy = np.diff(result.poses[:, :2], axis=0)
     travelled = np.hypot(steps_xy[:, 0], steps_xy[:, 1]).sum(axis=0)
     r_s = setup.params.safe_radius_m
-    dt = setup.preset.robot.dt_s
     return {
         "seed": seed,
         **params,
