@@ -60,9 +60,11 @@ EXPECTED = {
     "setbased.bench.swarm": [
         "CROWD_NEIGHBOURS",
         "DENSE",
+        "DENSE_STEPS",
         "GOAL_1000_US",
         "PEER_ORCA_1000_US",
         "crowd",
+        "dense_crowd",
         "run",
     ],
     "setbased.multiagent.export": [

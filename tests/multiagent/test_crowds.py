@@ -181,3 +181,14 @@ def test_dense_open_crowd_generator_is_safe_for_a_while():
     off = scenario.model_copy(update={"controller": ControllerOverrides(crowd=False)})
     paper = simulate_setup(build(off))
     assert paper.min_pair_distance_m.min() < setup.params.safe_radius_m  # the paper's fails
+
+
+def test_dense_comparison_reports_both_on_the_same_crowd():
+    from setbased.bench.swarm import dense_crowd
+
+    out = dense_crowd(300, steps=60)
+    assert out["violation_steps"] == 0
+    assert out["min_pair_distance_m"] >= out["safe_radius_m"]
+    assert out["min_pair_distance_m"] < out["safe_radius_m"] + 0.01  # pairs were pressed
+    assert out["peer"] is not None  # pyrvo is a development dependency
+    assert out["peer_min_pair_distance_m"] < 1.0

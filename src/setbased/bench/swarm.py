@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import importlib.util
 import math
 import time
 from typing import Any
@@ -22,12 +23,29 @@ import numpy as np
 
 from setbased.bench.timing import TimingStats
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.kernel import ControllerParams, PathArrays, SwarmController
+from setbased.multiagent.kernel import (
+    ControllerParams,
+    PathArrays,
+    SwarmController,
+    neighbour_pairs,
+)
 from setbased.multiagent.setup import build
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios import load_scenario
 
-__all__ = ["CROWD_NEIGHBOURS", "DENSE", "GOAL_1000_US", "PEER_ORCA_1000_US", "crowd", "run"]
+__all__ = [
+    "CROWD_NEIGHBOURS",
+    "DENSE",
+    "DENSE_STEPS",
+    "GOAL_1000_US",
+    "PEER_ORCA_1000_US",
+    "crowd",
+    "dense_crowd",
+    "run",
+]
+
+#: Closed-loop steps of the dense-crowd comparison (the first tenth untimed).
+DENSE_STEPS = 300
 
 #: Mean number of agents within R_m of each agent in the crowd measurement.
 CROWD_NEIGHBOURS = 3.0
@@ -116,7 +134,117 @@ def run(
             out_dict["crowd_engaged_pairs_per_step"] = figures["engaged_pairs_per_step"]
             out_dict["crowd_max_sweeps"] = figures["max_sweeps"]
     out_dict["crowd_steps"] = crowd_steps
+    for key, value in dense_crowd(n, steps=max(30, min(DENSE_STEPS, 10 * timed))).items():
+        out_dict[f"dense_{key}"] = value
     return out_dict
+
+
+def _min_distance(x: np.ndarray, y: np.ndarray, reach: float) -> float:
+    _, _, d = neighbour_pairs(x, y, reach)
+    return float(d.min()) if d.size else math.inf
+
+
+def dense_crowd(
+    n: int, *, steps: int = DENSE_STEPS, seed: int = 0, peer: bool = True
+) -> dict[str, Any]:
+    """The crowd extension and ORCA on the same dense open-plane crowd, in the same run.
+
+    The crowd is :func:`setbased.multiagent.crowds.dense_open_crowd` (``default_rng(seed)``,
+    on average three other agents within R_m, straight 3 m paths in random directions,
+    today's constants, measured velocities, crowd extension on). Both run ``steps`` closed-loop
+    steps from the same starts; the first tenth is untimed. Timed: our
+    :meth:`FleetController.step` (kernel plus ``si_to_uni``) against ORCA's step as a Python
+    user drives it (set each agent's preferred velocity towards its goal at u_des, then
+    ``do_step``), ORCA with radius R_s / 2 (pair distance R_s), max speed u_des,
+    time horizon 2 s, neighbour distance 2 (R_s / 2 + u_des 2 s) + margin = 0.6 m, 10
+    neighbours. Untimed: the smallest pair distance over every step (both), the agents within
+    3 cm of their goal at the end.
+
+    Returns:
+        ``median_us``, ``p99_us``, ``min_pair_distance_m``, ``violation_steps`` (steps with a
+        pair closer than R_s), ``arrived``, and the same with a ``peer_`` prefix when pyrvo is
+        installed and ``peer`` (else ``peer`` = None), plus ``agents``, ``steps``,
+        ``safe_radius_m``.
+    """
+    from setbased.contract import FleetObservation
+    from setbased.multiagent.controller import FleetController
+    from setbased.multiagent.crowds import dense_open_crowd
+
+    scenario, _ = dense_open_crowd(np.random.default_rng(seed), n_agents=n)
+    setup = build(scenario)
+    ctrl = FleetController(
+        setup.path_arrays,
+        setup.params,
+        setup.theta0,
+        angular_velocity_limit_radps=setup.angular_velocity_limit,
+    )
+    robot, r_s, dt = setup.preset.robot, setup.params.safe_radius_m, setup.preset.robot.dt_s
+    warm = steps // 10
+    poses = setup.poses0.T.copy()
+    samples = np.empty(steps - warm)
+    closest, bad = math.inf, 0
+    clock = time.perf_counter_ns
+    for k in range(steps):
+        t0 = clock()
+        command, _ = ctrl.step(FleetObservation(t_s=k * dt, poses=poses))
+        t1 = clock()
+        if k >= warm:
+            samples[k - warm] = t1 - t0
+        cmd = np.stack((command.v_mps, command.omega_radps))
+        poses = integrate(poses.T, cmd, robot).T
+        d = _min_distance(poses[:, 0], poses[:, 1], 2.0 * r_s)
+        closest, bad = min(closest, d), bad + int(d < r_s)
+    goals = np.stack(setup.path_arrays.points(setup.path_arrays.theta_end)[:2])
+    out: dict[str, Any] = {
+        "agents": n,
+        "steps": steps,
+        "safe_radius_m": r_s,
+        "median_us": float(np.median(samples) / 1000.0),
+        "p99_us": float(np.percentile(samples, 99) / 1000.0),
+        "min_pair_distance_m": closest,
+        "violation_steps": bad,
+        "arrived": int(np.count_nonzero(np.hypot(*(poses[:, :2].T - goals)) <= 0.03)),
+    }
+    if not peer or importlib.util.find_spec("pyrvo") is None:
+        out["peer"] = None
+        return out
+    import pyrvo
+
+    sim = pyrvo.RVOSimulator()
+    sim.set_time_step(dt)
+    u = setup.params.speed_mps
+    sim.set_agent_defaults(0.6, 10, 2.0, 2.0, 0.5 * r_s, u)
+    for k in range(n):
+        sim.add_agent((float(setup.poses0[0, k]), float(setup.poses0[1, k])))
+    targets = [(float(goals[0, k]), float(goals[1, k])) for k in range(n)]
+    xy = np.empty((2, n))
+    closest, bad = math.inf, 0
+    for k in range(steps):
+        t0 = clock()
+        for i, (gx, gy) in enumerate(targets):
+            p = sim.get_agent_position(i)
+            dx, dy = gx - p.x, gy - p.y
+            norm = math.hypot(dx, dy)
+            scale = u / norm if norm > u else 1.0
+            sim.set_agent_pref_velocity(i, (dx * scale, dy * scale))
+        sim.do_step()
+        t1 = clock()
+        if k >= warm:
+            samples[k - warm] = t1 - t0
+        for i in range(n):
+            p = sim.get_agent_position(i)
+            xy[0, i], xy[1, i] = p.x, p.y
+        d = _min_distance(xy[0], xy[1], 2.0 * r_s)
+        closest, bad = min(closest, d), bad + int(d < r_s)
+    out.update(
+        peer="ORCA (RVO2 C++ via pyrvo), same crowd",
+        peer_median_us=float(np.median(samples) / 1000.0),
+        peer_p99_us=float(np.percentile(samples, 99) / 1000.0),
+        peer_min_pair_distance_m=closest,
+        peer_violation_steps=bad,
+        peer_arrived=int(np.count_nonzero(np.hypot(*(xy - goals)) <= 0.03)),
+    )
+    return out
 
 
 def crowd(
