@@ -237,3 +237,41 @@ def test_unwritable_output_directory_is_an_error(tmp_path, capsys):
     assert len(err.strip().splitlines()) == 1
     assert str(blocker / "x") in err
     assert "Traceback" not in err
+
+
+def test_a_crowd_with_the_extension_exports_and_runs_unchanged(tmp_path):
+    from setbased.multiagent.crowds import random_arena_crowd
+    from setbased.sim.multiagent import robotarium_verdict
+
+    # 8 agents that the paper's method brought inside R_s 120 times (measured velocities)
+    sc, _ = random_arena_crowd(
+        np.random.default_rng(39), n_agents=8, preset="gternal", velocities="measured"
+    )
+    out = tmp_path / "upload"
+    export_robotarium(sc, out, verify_seeds=0)
+    literal = (out / "main.py").read_text()
+    assert "'crowd': True" in literal
+    assert "'arena_m': (-1.6, 1.6, -1.0, 1.0)" in literal
+    root = write_fake_rps(tmp_path / "fake")
+    log = tmp_path / "log.json"
+    env = dict(os.environ, PYTHONPATH=f"{root}{os.pathsep}{out}", FAKE_RPS_LOG=str(log))
+    proc = subprocess.run(
+        [sys.executable, str(out / "main.py"), "--fast"],
+        cwd=out,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    run = simulate(sc)
+    assert robotarium_verdict(run).accepted
+    assert run.min_pair_distance_m.min() >= 0.2
+    # the exported script starts from initial conditions rounded to 1e-6, and stalls and
+    # lambda choices amplify such differences: compare outcomes, not poses
+    final = np.array(json.loads(log.read_text())["final_poses"])
+    s = build(sc)
+    goals = np.array([p.point_xy(p.theta_end) for p in s.paths]).T
+    assert np.all(np.hypot(*(final[:2] - goals)) <= 0.031)
+    assert np.all(np.hypot(*(run.poses[-1, :2] - goals)) <= 0.031)
