@@ -107,15 +107,23 @@ def main(argv: list[str] | None = None) -> int:
     a.add_argument("--runs", type=int, default=300)
     a.add_argument("--first", type=int, default=0)
     a.add_argument("--paper", action="store_true", help="also the paper's method")
+    a.add_argument("--paper-only", action="store_true", help="only the paper's method")
     a.add_argument("--out", type=Path)
     a.add_argument("--only", choices=["paper", "gternal"], help="one preset only")
+    m = sub.add_parser("merge", help="print the table of several JSON outputs")
+    m.add_argument("files", nargs="+", type=Path)
     args = parser.parse_args(argv)
+    if args.cmd == "merge":
+        merged = [row for f in args.files for row in json.loads(f.read_text())]
+        sys.stdout.write(summarize(merged) + "\n")
+        return 0
     rows = []
     t0 = time.perf_counter()
     for seed in range(args.first, args.first + args.runs):
         if args.only and ("paper" if seed % 2 == 0 else "gternal") != args.only:
             continue
-        for crowd in (True, False) if args.paper else (True,):
+        methods = (False,) if args.paper_only else (True, False) if args.paper else (True,)
+        for crowd in methods:
             rows.append(arena_row(seed, crowd=crowd))
     sys.stdout.write(summarize(rows) + "\n")
     sys.stderr.write(f"({time.perf_counter() - t0:.0f} s)\n")

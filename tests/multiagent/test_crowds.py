@@ -192,3 +192,41 @@ def test_dense_comparison_reports_both_on_the_same_crowd():
     assert out["min_pair_distance_m"] < out["safe_radius_m"] + 0.01  # pairs were pressed
     assert out["peer"] is not None  # pyrvo is a development dependency
     assert out["peer_min_pair_distance_m"] < 1.0
+
+
+def test_fleet_controller_keeps_wheels_legal_with_the_extension():
+    from setbased.contract import FleetObservation
+    from setbased.multiagent.controller import FleetController
+    from setbased.platforms.unicycle import wheel_speeds
+
+    scenario, _ = random_arena_crowd(np.random.default_rng(4), n_agents=10, preset="paper")
+    setup = build(scenario)
+    robot = setup.preset.robot
+    rng = np.random.default_rng(0)
+    scaled = 0
+    for crowd in (True, False):
+        ctrl = FleetController(
+            setup.path_arrays,
+            replace(setup.params, crowd=crowd),
+            setup.theta0,
+            angular_velocity_limit_radps=setup.angular_velocity_limit,
+            robot=robot,
+        )
+        for _ in range(40):
+            poses = setup.poses0.T.copy()
+            poses[:, 2] += rng.uniform(-math.pi, math.pi, setup.n_agents)
+            command, record = ctrl.step(FleetObservation(t_s=0.0, poses=poses))
+            uni = np.stack((command.v_mps, command.omega_radps))
+            wheels = wheel_speeds(uni, robot)
+            fastest = np.maximum(np.abs(wheels.left), np.abs(wheels.right))
+            raw = si_to_uni(
+                record.dxi_mps, poses.T, angular_velocity_limit=setup.angular_velocity_limit
+            )
+            if crowd:
+                assert np.all(fastest <= robot.max_wheel_speed_radps * (1 + 1e-12))
+                # the same arc: (v, omega) scaled together
+                np.testing.assert_allclose(uni[0] * raw[1], uni[1] * raw[0], atol=1e-15)
+                scaled += int(np.count_nonzero(np.abs(uni[1]) < np.abs(raw[1]) - 1e-12))
+            else:
+                np.testing.assert_array_equal(uni, raw)
+    assert scaled > 20  # the paper preset's pi/2 turn limit would saturate the GRITSBot wheels

@@ -27,7 +27,7 @@ from setbased._validation import FloatArray
 from setbased.contract import FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
 from setbased.multiagent.kernel import ControllerParams, PathArrays, SwarmController
-from setbased.platforms.unicycle import si_to_uni
+from setbased.platforms.unicycle import RobotParams, si_to_uni, wheel_speeds
 from setbased.scenarios.unicycle import UnicycleScenario
 
 __all__ = ["FleetController", "FleetRecord"]
@@ -74,6 +74,9 @@ class FleetController:
         theta0: Initial path parameters, shape (N,).
         angular_velocity_limit_radps: w of ``create_si_to_uni_dynamics`` [rad/s].
         linear_velocity_gain: g of ``create_si_to_uni_dynamics`` [-].
+        robot: The robot; with the crowd extension on, (v, omega) are scaled together so that
+            neither wheel exceeds its limit (same arc, no actuator warning; |v| only shrinks,
+            which keeps the extension's guarantee). None: sent as ``si_to_uni`` gives them.
     """
 
     def __init__(
@@ -84,6 +87,7 @@ class FleetController:
         *,
         angular_velocity_limit_radps: float,
         linear_velocity_gain: float = 1.0,
+        robot: RobotParams | None = None,
     ) -> None:
         theta = np.asarray(theta0, dtype=np.float64)
         if theta.ndim != 1 or theta.shape[0] != paths.x0.shape[0]:
@@ -95,6 +99,7 @@ class FleetController:
         self.theta0 = theta.copy()
         self.angular_velocity_limit_radps = float(angular_velocity_limit_radps)
         self.linear_velocity_gain = float(linear_velocity_gain)
+        self.robot = robot
         self.kernel = SwarmController(paths, params, self.theta0)
 
     @classmethod
@@ -108,6 +113,7 @@ class FleetController:
             s.params,
             s.theta0,
             angular_velocity_limit_radps=s.angular_velocity_limit,
+            robot=s.preset.robot,
         )
 
     @property
@@ -148,6 +154,11 @@ class FleetController:
             linear_velocity_gain=self.linear_velocity_gain,
             angular_velocity_limit=self.angular_velocity_limit_radps,
         )
+        if self.robot is not None and self.params.crowd:
+            wheels = wheel_speeds(uni, self.robot)
+            fastest = np.maximum(np.abs(wheels.left), np.abs(wheels.right))
+            limit = self.robot.max_wheel_speed_radps
+            uni = uni * np.minimum(1.0, limit / np.maximum(fastest, 1e-300))
         record = FleetRecord(
             dxi_mps=out.dxi,
             psi_des_rad=out.psi_des,

@@ -65,11 +65,13 @@ SAFETY_BAND_M = 1e-4
 #: 1e-9 u_des dt per step, far inside SAFETY_BAND_M [-].
 SPEED_FLOOR = 1e-9
 #: Crowd extension, yielding: an agent whose speed factor stays below STALL_FACTOR for
-#: STALL_STEPS consecutive steps is *stalled*; it reverses its direction lambda around its
-#: active obstacle, and every other moving agent avoids it (as if it had arrived) while the
-#: stall lasts; it reverses again every further STALL_STEPS steps of stall.
+#: STALL_STEPS consecutive steps while facing within STALL_ALIGN_RAD of its desired heading
+#: (blocked, not turning) is *stalled*; it reverses its direction lambda around its active
+#: obstacle, and every other moving agent avoids it (as if it had arrived) while the stall
+#: lasts; it reverses again every further STALL_STEPS steps of stall.
 STALL_FACTOR = 0.05
 STALL_STEPS = 60
+STALL_ALIGN_RAD = math.pi / 4
 #: Crowd extension, arrival: an agent whose path parameter has reached the end heads
 #: straight for the end point and arrives (stops) within this distance of it [m]; the
 #: paper's agents stop where the projection reaches the end, possibly far off their goal
@@ -604,7 +606,8 @@ class SwarmController:
         if found is not None:  # extension: the speed as a set-based degree of freedom
             factor = crowd_speed_factors(poses, plan.psi, self.arrived, *found, p)
             speed = moving * factor
-            slow = (factor < STALL_FACTOR) & ~self.arrived
+            aligned = np.abs(_wrap(heading - plan.psi)) < STALL_ALIGN_RAD
+            slow = (factor < STALL_FACTOR) & ~self.arrived & aligned
             self.stall = np.where(slow, self.stall + 1, 0)
         dxi = speed * np.stack((np.cos(plan.psi), np.sin(plan.psi)))  # eq. (50)-(51)
         n_engaged = np.bincount(pairs.i, minlength=x.shape[0]).astype(np.int64)

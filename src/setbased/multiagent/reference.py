@@ -18,6 +18,7 @@ import numpy as np
 
 from setbased._validation import FloatArray
 from setbased.mobile.algorithms import GuidanceMemory, GuidanceParams, Mode, algorithm4
+from setbased.mobile.angles import angle_diff
 from setbased.mobile.avoidance import ObstacleState
 from setbased.mobile.los import los_guidance
 from setbased.mobile.paths import Path
@@ -26,6 +27,7 @@ from setbased.multiagent.kernel import (
     PATH_FOLLOWING,
     SAFETY_BAND_M,
     SPEED_FLOOR,
+    STALL_ALIGN_RAD,
     STALL_FACTOR,
     STALL_STEPS,
     ControllerParams,
@@ -154,7 +156,9 @@ class ReferenceController:
                 limit = _speed_limit(poses, psi_des, self.arrived, i, p)
                 dxi[:, i] *= limit
                 factor[i] *= limit
-                slow = limit < STALL_FACTOR and not self.arrived[i]
+                error = abs(angle_diff(float(poses[2, i]), float(psi_des[i])))
+                aligned = error < STALL_ALIGN_RAD
+                slow = limit < STALL_FACTOR and not self.arrived[i] and aligned
                 self.stall[i] = self.stall[i] + 1 if slow else 0
         return StepOutput(
             dxi=dxi,

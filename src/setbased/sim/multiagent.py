@@ -200,6 +200,7 @@ def assemble(setup: Setup, *, controller: FleetControllerLike | None = None) -> 
         setup.params,
         setup.theta0,
         angular_velocity_limit_radps=setup.angular_velocity_limit,
+        robot=setup.preset.robot,
     )
     return Assembly(
         controller=ctrl,
