@@ -2,7 +2,7 @@
 
     python docs/scripts/crowd_figures.py
 
-* ``crowd-arena-12.png``: the same random 12-agent GTernal arena crowd (seed 21, planned
+* ``crowd-arena-12.png``: the same random 12-agent GTernal arena crowd (seed 43, measured
   velocities) with the paper's method and with the crowd extension: trajectories and the
   closest pair distance over time against R_s.
 * ``crowd-arena-speed.png``: the crowd extension's speed factor of every agent over time.
@@ -32,10 +32,10 @@ def main() -> int:
     runs = {}
     for crowd in (False, True):
         scenario, _ = random_arena_crowd(
-            np.random.default_rng(21),
+            np.random.default_rng(43),
             n_agents=12,
             preset="gternal",
-            velocities="planned",
+            velocities="measured",
             crowd=crowd,
         )
         runs[crowd] = simulate_setup(build(scenario), stop_when_arrived=True)

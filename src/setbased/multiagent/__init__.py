@@ -4,10 +4,15 @@
   4-5 for all N agents, with the priority hierarchy and a grid spatial index;
 * :class:`ReferenceController`: the per-agent loop over :mod:`setbased.mobile`'s Algorithm 4;
 * :data:`PRESETS`: the paper's constants (GRITSBot) and those derived for today's robots;
+* :class:`FleetController`: the controller of the platform contract (poses in, (v, omega)
+  out) over the kernel, for a user's own loop;
+* :func:`random_arena_crowd`, :func:`dense_open_crowd`: seeded random crowds;
 * :func:`judge_run` / :func:`check_run_dir`: the Robotarium's safety judgement;
 * :func:`export_robotarium`: an uploadable ``main.py`` plus the controller module.
 """
 
+from setbased.multiagent.controller import FleetController, FleetRecord
+from setbased.multiagent.crowds import dense_open_crowd, random_arena_crowd
 from setbased.multiagent.export import export_robotarium
 from setbased.multiagent.judge import RobotariumVerdict, check_run_dir, judge_run
 from setbased.multiagent.kernel import (
@@ -27,6 +32,8 @@ __all__ = [
     "PATH_FOLLOWING",
     "PRESETS",
     "ControllerParams",
+    "FleetController",
+    "FleetRecord",
     "PathArrays",
     "Preset",
     "ReferenceController",
@@ -36,8 +43,10 @@ __all__ = [
     "SwarmController",
     "build",
     "check_run_dir",
+    "dense_open_crowd",
     "derive_preset",
     "export_robotarium",
     "judge_run",
     "neighbour_pairs",
+    "random_arena_crowd",
 ]
