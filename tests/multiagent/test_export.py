@@ -248,7 +248,7 @@ def test_a_crowd_with_the_extension_exports_and_runs_unchanged(tmp_path):
         np.random.default_rng(39), n_agents=8, preset="gternal", velocities="measured"
     )
     out = tmp_path / "upload"
-    export_robotarium(sc, out, verify_seeds=0)
+    export_robotarium(sc, out, verify=False)  # judged below on the simulated run
     literal = (out / "main.py").read_text()
     assert "'crowd': True" in literal
     assert "'arena_m': (-1.6, 1.6, -1.0, 1.0)" in literal

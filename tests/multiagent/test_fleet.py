@@ -179,3 +179,19 @@ def test_record_is_the_kernel_step():
     assert isinstance(record, FleetRecord)
     assert record.dxi_mps.shape == (2, 8)
     assert record.speed_factor.shape == (8,)
+
+
+@pytest.mark.parametrize(
+    ("name", "closest_m", "switches", "avoiding_s"),
+    [
+        # recorded with the simulator before the platform contract and the crowd extension
+        ("robotarium-straight-4", 0.265908756715434, 14, 37.488),
+        ("robotarium-sine-3-paper", 0.1484462442904925, 10, 6.666),
+    ],
+)
+def test_paper_scenarios_reproduce_as_before(name, closest_m, switches, avoiding_s):
+    m = compute_metrics(simulate(load_scenario(name)))
+    assert m["crowd_extension"] is False
+    assert m["min_pair_distance_m"] == closest_m
+    assert m["mode_switches"] == switches
+    assert m["time_in_avoidance_s"] == avoiding_s

@@ -421,6 +421,8 @@ def compute_metrics(result: MultiAgentResult) -> dict[str, Any]:
     avoiding = result.active != PATH_FOLLOWING
     verdict = robotarium_verdict(result)
     min_d = float(np.min(result.min_pair_distance_m))
+    step_xy = np.diff(result.poses[:, :2], axis=0)
+    travelled = np.hypot(step_xy[:, 0], step_xy[:, 1]).sum(axis=0)
     return {
         "scenario": s.name,
         "platform": "unicycle",
@@ -442,8 +444,26 @@ def compute_metrics(result: MultiAgentResult) -> dict[str, Any]:
         "time_in_avoidance_per_agent_s": (np.count_nonzero(avoiding, axis=0) * dt).tolist(),
         "arrived": int(np.count_nonzero(result.arrived[-1])),
         "max_sweeps": int(result.sweeps.max()) if steps else 0,
+        "controller": result.controller,
+        "crowd_extension": s.params.crowd,
+        "arrival_time_s": _arrival_time(result),
+        "path_length_m": float(np.mean(travelled)),
+        "path_length_per_agent_m": travelled.tolist(),
+        "min_speed_factor": _min_moving_speed_factor(result),
         "robotarium": verdict.as_dict(),
     }
+
+
+def _arrival_time(result: MultiAgentResult) -> float | None:
+    """First time at which every agent has arrived [s], or None."""
+    done = np.flatnonzero(result.arrived.all(axis=1))
+    return float(result.t_s[int(done[0])]) if done.size else None
+
+
+def _min_moving_speed_factor(result: MultiAgentResult) -> float:
+    """Smallest speed factor of an agent that has not arrived (1 if there is none)."""
+    moving = result.speed_factor[~result.arrived]
+    return float(moving.min()) if moving.size else 1.0
 
 
 def save_series(result: MultiAgentResult, out_dir: Path) -> list[Path]:
