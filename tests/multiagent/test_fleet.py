@@ -195,3 +195,11 @@ def test_paper_scenarios_reproduce_as_before(name, closest_m, switches, avoiding
     assert m["min_pair_distance_m"] == closest_m
     assert m["mode_switches"] == switches
     assert m["time_in_avoidance_s"] == avoiding_s
+
+
+def test_a_named_baseline_without_the_baselines_is_an_input_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "setbased.baselines", None)  # as if not installed
+    base = load_scenario("robotarium-straight-4")
+    scenario = type(base).model_validate({**base.model_dump(), "controller": "barrier"})
+    with pytest.raises(InvalidParameterError, match="controller.*barrier"):
+        build(scenario)

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, Controller, FleetCommand, FleetObservation
+from setbased.errors import InvalidParameterError
 from setbased.multiagent.controller import FleetController, FleetRecord
 from setbased.multiagent.judge import RobotariumVerdict, judge_run
 from setbased.multiagent.kernel import (
@@ -180,9 +181,16 @@ def _resolve(
     if name == "setbased":
         return None
     # lazy: the baselines are another layer (and optional peers such as pyrvo)
-    from setbased.baselines import (  # type: ignore[import-not-found, unused-ignore]
-        make_controller,
-    )
+    try:
+        from setbased.baselines import (  # type: ignore[import-not-found, unused-ignore]
+            make_controller,
+        )
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("setbased.baselines", "setbased"):
+            raise
+        raise InvalidParameterError(
+            "controller", name, "no baseline controllers in this installation"
+        ) from None
 
     resolved: FleetControllerLike = make_controller(scenario)
     return resolved
