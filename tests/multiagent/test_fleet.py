@@ -201,5 +201,5 @@ def test_a_named_baseline_without_the_baselines_is_an_input_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "setbased.baselines", None)  # as if not installed
     base = load_scenario("robotarium-straight-4")
     scenario = type(base).model_validate({**base.model_dump(), "controller": "barrier"})
-    with pytest.raises(InvalidParameterError, match="controller.*barrier"):
+    with pytest.raises(InvalidParameterError, match=r"controller.*barrier"):
         build(scenario)
