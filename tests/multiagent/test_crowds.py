@@ -223,9 +223,9 @@ def test_fleet_controller_keeps_wheels_legal_with_the_extension():
                 record.dxi_mps, poses.T, angular_velocity_limit=setup.angular_velocity_limit
             )
             if crowd:
-                assert np.all(fastest <= robot.max_wheel_speed_radps * (1 + 1e-12))
+                assert np.all(fastest <= robot.max_wheel_speed_radps)
                 # the same arc: (v, omega) scaled together
-                np.testing.assert_allclose(uni[0] * raw[1], uni[1] * raw[0], atol=1e-15)
+                np.testing.assert_allclose(uni[0] * raw[1], uni[1] * raw[0], atol=1e-14)
                 scaled += int(np.count_nonzero(np.abs(uni[1]) < np.abs(raw[1]) - 1e-12))
             else:
                 np.testing.assert_array_equal(uni, raw)

@@ -32,6 +32,10 @@ from setbased.scenarios.unicycle import UnicycleScenario
 
 __all__ = ["FleetController", "FleetRecord"]
 
+#: Scaled commands aim this fraction of the wheel limit, so that rounding never asks for a
+#: wheel speed above it (the Robotarium counts any excess as an actuator warning).
+WHEEL_HEADROOM = 1.0 - 1e-9
+
 
 @dataclass(frozen=True)
 class FleetRecord:
@@ -157,7 +161,7 @@ class FleetController:
         if self.robot is not None and self.params.crowd:
             wheels = wheel_speeds(uni, self.robot)
             fastest = np.maximum(np.abs(wheels.left), np.abs(wheels.right))
-            limit = self.robot.max_wheel_speed_radps
+            limit = self.robot.max_wheel_speed_radps * WHEEL_HEADROOM
             uni = uni * np.minimum(1.0, limit / np.maximum(fastest, 1e-300))
         record = FleetRecord(
             dxi_mps=out.dxi,
