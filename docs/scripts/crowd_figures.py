@@ -74,9 +74,7 @@ def main() -> int:
     fig.colorbar(img, ax=ax, label="speed factor s")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("agent")
-    ax.set_title(
-        "crowd extension, same crowd: speed factor per agent (0 after arrival)", fontsize=9
-    )
+    ax.set_title("crowd extension: speed factor per agent (0 after arrival)", fontsize=9)
     fig.tight_layout()
     fig.savefig(OUT / "crowd-arena-speed.png", dpi=110)
     plt.close(fig)
