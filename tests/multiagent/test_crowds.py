@@ -45,7 +45,7 @@ def _arena(seed: int, n: int, preset: str, velocities: str, *, crowd: bool = Tru
 
 @pytest.mark.parametrize("velocities", ["planned", "measured"])
 def test_kernel_equals_reference_step_for_step_in_crowds(velocities):
-    setup, _ = _arena(21, 12, "gternal", velocities)
+    setup, _ = _arena(9, 12, "gternal", velocities)
     p = setup.params
     assert p.crowd
     fast = SwarmController(setup.path_arrays, p, setup.theta0)

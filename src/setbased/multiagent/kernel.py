@@ -21,6 +21,11 @@ Per step, for all agents at once:
 5. lambda is kept while the active obstacle stays the same (``last_mode``), psi_oa by eq. (30)
    with k of eq. (36)-(40); (x_dot, y_dot) = u_des (cos psi_des, sin psi_des) (eq. (50)-(51)).
 
+Extension (``ControllerParams.crowd``, beyond the paper): the forward speed as a further
+set-based degree of freedom on every pair distance and arena wall
+(:func:`crowd_speed_factors`), yielding for stalled agents, circles ``ORBIT_BAND_M`` outside
+R_s and arrival at the goal point; ``crowd=False`` is exactly the paper's method.
+
 Obstacle velocities: ``planned=True`` uses the higher-priority agents' velocities planned in
 this same step (the paper's reading: "based on the planned motion of agent 1 and 2, agent 3
 ..."); these are resolved by fixed-point sweeps over the agents that have engaged obstacles
@@ -32,7 +37,7 @@ last two poses, as a camera-tracked testbed sees them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -71,12 +76,15 @@ SPEED_FLOOR = 1e-9
 #: lasts; it reverses again every further STALL_STEPS steps of stall.
 STALL_FACTOR = 0.05
 STALL_STEPS = 60
-STALL_ALIGN_RAD = math.pi / 4
+STALL_ALIGN_RAD = 0.1
 #: Crowd extension, arrival: an agent whose path parameter has reached the end heads
 #: straight for the end point and arrives (stops) within this distance of it [m]; the
 #: paper's agents stop where the projection reaches the end, possibly far off their goal
 #: while avoiding, and then park in other agents' way.
 ARRIVAL_RADIUS_M = 0.03
+#: Crowd extension: agents circle their obstacles (eq. (30)) this far outside R_s, so that
+#: the speed task keeps some slack while they go round [m].
+ORBIT_BAND_M = 0.02
 _EMPTY = np.zeros(0, dtype=np.int64)
 
 
@@ -592,13 +600,17 @@ class SwarmController:
         pairs = _engaged(x, y, p, self.arrived, fixed, _within(found, p.mode_radius_m))
         moving = np.where(self.arrived, 0.0, p.speed_mps)
         sweeps = 1
+        # crowd extension: the circles of eq. (30) ORBIT_BAND_M outside R_s
+        orbit = replace(p, safe_radius_m=p.safe_radius_m + ORBIT_BAND_M) if p.crowd else p
         if p.planned:
-            plan, sweeps = _planned(pairs, psi_pf, heading, moving, self.last_active, self.lam, p)
+            plan, sweeps = _planned(
+                pairs, psi_pf, heading, moving, self.last_active, self.lam, orbit
+            )
         else:
             xy = poses[:2].copy()
             vel = np.zeros_like(xy) if self.last_xy is None else (xy - self.last_xy) / p.dt_s
             self.last_xy = xy
-            plan = _plan(pairs, psi_pf, heading, vel, self.last_active, self.lam, p)
+            plan = _plan(pairs, psi_pf, heading, vel, self.last_active, self.lam, orbit)
         active = np.where(self.arrived, PATH_FOLLOWING, plan.active)
         self.last_active = active
         self.lam = plan.lam

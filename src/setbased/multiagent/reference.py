@@ -24,6 +24,7 @@ from setbased.mobile.los import los_guidance
 from setbased.mobile.paths import Path
 from setbased.multiagent.kernel import (
     ARRIVAL_RADIUS_M,
+    ORBIT_BAND_M,
     PATH_FOLLOWING,
     SAFETY_BAND_M,
     SPEED_FLOOR,
@@ -112,6 +113,8 @@ class ReferenceController:
                 memory = self.memory[i]
                 if stalled and self.stall[i] % STALL_STEPS == 0 and memory.active >= 0:
                     self.memory[i] = memory._replace(lam=-memory.lam)
+        # crowd extension: the circles of eq. (30) ORBIT_BAND_M outside R_s
+        orbit_m = p.safe_radius_m + (ORBIT_BAND_M if p.crowd else 0.0)
         for i in range(n):
             x, y, heading = (float(v) for v in poses[:, i])
             ids = list(range(i)) + [j for j in range(i + 1, n) if fixed[j] and not self.arrived[i]]
@@ -121,7 +124,7 @@ class ReferenceController:
                     float(poses[1, j]),
                     float(vel[0, j]),
                     float(vel[1, j]),
-                    p.safe_radius_m,
+                    orbit_m,
                     p.mode_radius_m,
                 )
                 for j in ids
