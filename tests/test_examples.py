@@ -31,12 +31,14 @@ def _number(pattern: str, text: str) -> float:
 
 
 def test_every_example_is_checked() -> None:
-    # arm_controller_loop's claims are checked in tests/arm/test_api.py
+    # checked elsewhere: arm_controller_loop in tests/arm/test_api.py, vessel_controller_loop in
+    # tests/vessel/test_controller.py, fleet_controller_loop in tests/multiagent/test_fleet.py
     assert set(EXAMPLES) == {
         "arm_controller_loop",
         "arm_custom_stack",
         "arm_own_robot",
         "core_point_robot",
+        "fleet_controller_loop",
         "vessel_controller_loop",
         "vessel_guidance_loop",
     }

@@ -74,6 +74,8 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
             {
                 "setbased.multiagent",
                 "setbased.multiagent.setup",
+                "setbased.multiagent.controller",
+                "setbased.multiagent.crowds",
                 "setbased.arm.random_family",
                 "setbased.vessel.encounters",
             }
@@ -259,7 +261,11 @@ def test_no_import_cycles_between_packages():
     builders = next(exact for name, exact, _ in LAYERS if name == "builders")
 
     def package(module: str) -> str:  # the builders (scenario -> objects) are a layer of their own
-        return "builders" if module in builders else ".".join(module.split(".")[:2])
+        if module in builders:
+            return "builders"
+        if module.startswith("setbased.baselines"):  # resolved lazily by the simulators
+            return "setbased.sim"
+        return ".".join(module.split(".")[:2])
 
     below = layer_of("setbased.platform")
     graph: dict[str, set[str]] = {}

@@ -31,9 +31,6 @@ from setbased.errors import InvalidParameterError
 
 if TYPE_CHECKING:
     from setbased.contract import (
-        Assembly,
-        FleetCommand,
-        FleetObservation,
         ProgressFn,
     )
     from setbased.scenarios.arm import ArmScenario
@@ -238,9 +235,8 @@ if TYPE_CHECKING:
     # Each platform's Assembly until its ``build`` is wired; at merge the owner's concrete
     # Assembly type (its own plant state and controller record) replaces ``object``.
     from setbased.sim.arm import ArmAssembly
+    from setbased.sim.multiagent import FleetAssembly
     from setbased.sim.vessel import VesselAssembly
-
-    FleetAssembly = Assembly[object, FleetObservation, FleetCommand, object]
 
 
 def _arm_figures(result: ArmResult, out_dir: Path, /, *, animate: bool) -> list[Path]:
@@ -363,6 +359,7 @@ def unicycle_platform() -> Platform[UnicycleScenario, MultiAgentResult, FleetAss
         save_series=multiagent.save_series,
         write_figures=_unicycle_figures,
         benchmarks={"swarm": _bench_swarm},
+        build=multiagent.build,
     )
 
 

@@ -22,9 +22,9 @@ from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.arm import build as build_arm
 from setbased.sim.arm import simulate as simulate_arm
 from setbased.sim.loop import run_loop
+from setbased.sim.multiagent import build as build_fleet
 from setbased.sim.multiagent import simulate_setup
 from setbased.sim.vessel import build as build_vessel
-from tests.envs.assemblies import build_fleet
 
 
 def _arm(duration_s: float = 0.4) -> ArmScenario:
