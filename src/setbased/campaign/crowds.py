@@ -27,6 +27,7 @@ import numpy as np
 from setbased.errors import InvalidParameterError
 from setbased.scenarios.unicycle import (
     AgentSpec,
+    ControllerOverrides,
     SinePathSpec,
     StraightPathSpec,
     UnicycleScenario,
@@ -149,6 +150,7 @@ def arena_crowd(rng: np.random.Generator, p: dict[str, Any], *, name: str) -> Un
         name=name,
         description=f"random arena crowd of {n} agents",
         preset=p["preset"],
+        controller=ControllerOverrides(crowd=bool(p.get("crowd", False))),
         velocities=p["velocities"],
         duration_s=float(p["duration_s"]),
         robotarium=True,
@@ -203,6 +205,7 @@ def open_crowd(rng: np.random.Generator, p: dict[str, Any], *, name: str) -> Uni
         name=name,
         description=f"dense open-plane crowd of {n} agents",
         preset=p["preset"],
+        controller=ControllerOverrides(crowd=bool(p.get("crowd", False))),
         velocities=p["velocities"],
         duration_s=float(p["duration_s"]),
         robotarium=False,

@@ -79,6 +79,12 @@ _UNI_COMMON = (
         ("planned", "measured"),
         doc="obstacle-velocity option of the set-based method",
     ),
+    Param(
+        "crowd",
+        "bool",
+        False,
+        doc="the crowd extension of the set-based method (false: the paper's Algorithms 4-5)",
+    ),
 )
 
 
