@@ -10,6 +10,8 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
+import pytest
+
 from setbased.scenarios import builtin_scenarios
 from tests.fuzz.mutate import (
     BYTE_MUTATIONS,
@@ -56,7 +58,10 @@ def test_a_mutant_that_validates_also_runs(tmp_path: Path) -> None:
     assert ran == 1
 
 
-def test_odd_command_lines_keep_the_contract(tmp_path: Path) -> None:
+def test_odd_command_lines_keep_the_contract(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # relative --out arguments land here, not in the checkout
     argvs = argument_mutants(seed=2026, count=40, directory=tmp_path)
     failures = []
     codes: Counter[int] = Counter()
