@@ -9,10 +9,12 @@ the serial loop, the local process pool and a Dask cluster write the same table 
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import inspect
 import logging
 import os
+import socket
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -33,6 +35,7 @@ __all__ = [
     "CampaignRun",
     "Task",
     "check_runnable",
+    "check_scheduler",
     "flatten_metrics",
     "run_campaign",
     "run_task",
@@ -262,6 +265,48 @@ def _pool(tasks: list[Task], workers: int) -> Iterator[dict[str, Any]]:
                 fut.cancel()
 
 
+#: Address schemes of a Dask scheduler a campaign can reach from other processes
+#: (``inproc://``: a scheduler in this process, e.g. ``LocalCluster(processes=False)``).
+_SCHEMES = ("tcp", "tls", "ws", "wss")
+
+
+def check_scheduler(address: str, timeout_s: float) -> None:
+    """The Dask scheduler at ``address`` answers: a TCP connection (fails at once when it is
+    refused) and, for ``tcp://``, the scheduler's handshake (a Dask scheduler sends it first;
+    ``distributed.Client`` waits for it without a timeout, so a port held by another server
+    would hang the campaign).
+
+    Raises:
+        CampaignError: not a ``SCHEME://HOST:PORT`` address, nothing listens there, or what
+            listens is not a Dask scheduler.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    source = f"--scheduler {address}" if address.strip() else f"--scheduler {address!r}"
+    expected = f"a Dask scheduler address is {'|'.join(_SCHEMES)}://HOST:PORT"
+    try:
+        scheme, location = parse_address(address)
+        if scheme == "inproc":
+            return
+        host, port = parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        raise CampaignError(source, "scheduler", f"{exc} ({expected})") from None
+    if scheme not in _SCHEMES or not host or not 1 <= int(port) <= 65535:
+        raise CampaignError(source, "scheduler", f"not a usable address ({expected})")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s) as sock:
+            if scheme == "tcp" and len(sock.recv(8)) == 0:
+                raise ConnectionResetError("closed the connection before the Dask handshake")
+    except TimeoutError:
+        raise CampaignError(
+            source, "scheduler", f"no Dask scheduler answered within {timeout_s:g} s"
+        ) from None
+    except OSError as exc:
+        raise CampaignError(
+            source, "scheduler", f"cannot reach the Dask scheduler: {exc.strerror or exc}"
+        ) from None
+
+
 def _dask(tasks: list[Task], address: str, timeout_s: float) -> Iterator[dict[str, Any]]:
     from distributed import Client
     from distributed import as_completed as dask_completed
@@ -272,6 +317,8 @@ def _dask(tasks: list[Task], address: str, timeout_s: float) -> Iterator[dict[st
         raise CampaignError(
             address, "scheduler", f"cannot reach the Dask scheduler: {exc}"
         ) from None
+    except (ValueError, TypeError) as exc:  # e.g. an unknown inproc:// name, no TLS context
+        raise CampaignError(address, "scheduler", f"cannot use this address: {exc}") from None
     try:
         futures = client.map(run_task, tasks, pure=False)
         for fut in dask_completed(futures):
@@ -308,6 +355,8 @@ def run_campaign(
     """
     check_runnable(spec)
     table_path = Path(out_dir) / "runs.parquet"
+    if table_path.exists() and not table_path.is_file():
+        raise CampaignError(str(table_path), "", "exists and is not a file: choose another --out")
     existing = read_table(table_path, spec)
     done = (
         {tuple(r) for r in existing[list(KEY)].itertuples(index=False)} if len(existing) else set()
@@ -322,6 +371,9 @@ def run_campaign(
     rows: list[dict[str, Any]] = []
     if not tasks:
         return CampaignRun(table_path, len(existing), 0, skipped, 0)
+    if scheduler is not None:  # before anything is written
+        check_scheduler(scheduler, scheduler_timeout_s)
+    created = not Path(out_dir).exists()
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     stream: Iterable[dict[str, Any]]
@@ -340,6 +392,11 @@ def run_campaign(
             if time.monotonic() - last >= flush_every_s:
                 write_table(table_path, existing, rows, spec)
                 last = time.monotonic()
+    except CampaignError:
+        if created and not rows:  # e.g. the scheduler refused: leave no empty --out behind
+            with contextlib.suppress(OSError):
+                Path(out_dir).rmdir()
+        raise
     finally:
         if rows:
             write_table(table_path, existing, rows, spec)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Annotated, Any
@@ -38,8 +39,10 @@ __all__ = [
     "parse_campaign",
 ]
 
-#: Largest ``count`` of a campaign.
-MAX_COUNT = 10_000_000
+#: Largest ``count`` of a campaign: the task list is built before the first run (about 160
+#: bytes a task, one task per run and controller; 10 million runs of four controllers would
+#: take 6 GB before anything ran).
+MAX_COUNT = 1_000_000
 
 
 class CampaignError(ScenarioError):
@@ -73,6 +76,15 @@ class CampaignSpec(StrictModel):
     metrics: list[str] = []
     parameters: dict[str, ParamValue] = {}
 
+    @model_validator(mode="before")
+    @classmethod
+    def _parameter_values(cls, data: Any) -> Any:
+        # checked here, not by the union type: its errors name pydantic's internals
+        if isinstance(data, dict) and isinstance(data.get("parameters"), dict):
+            values = data["parameters"].items()
+            data = {**data, "parameters": {str(k): _parameter_value(str(k), v) for k, v in values}}
+        return data
+
     @model_validator(mode="after")
     def _family(self) -> CampaignSpec:
         from setbased.campaign.families import FAMILIES
@@ -99,6 +111,52 @@ class CampaignSpec(StrictModel):
         data.pop("controllers")
         blob = json.dumps(data, sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def _number(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{where}: must be a number, got {_short(value)}")
+    if not math.isfinite(value):
+        raise ValueError(f"{where}: must be finite, got {value!r}")
+    return float(value)
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _parameter_value(name: str, value: Any) -> Any:
+    """One ``parameters`` entry as a value, a list of values or a :class:`RangeSpec`."""
+    where = f"parameters.{name}"
+    if isinstance(value, dict):
+        for key in value:
+            if key not in ("min", "max"):
+                raise ValueError(f"{where}.{key}: unknown key (a range has only min and max)")
+        if set(value) != {"min", "max"}:
+            raise ValueError(f"{where}: a range needs both min and max, got {_short(value)}")
+        low, high = _number(f"{where}.min", value["min"]), _number(f"{where}.max", value["max"])
+        if high < low:
+            raise ValueError(f"{where}: max ({high:g}) must not be below min ({low:g})")
+        return RangeSpec(min=low, max=high)
+    if isinstance(value, list):
+        for i, item in enumerate(value):
+            _scalar(f"{where}.{i}", item)
+        return value
+    _scalar(where, value)
+    return value
+
+
+def _scalar(where: str, value: Any) -> None:
+    if isinstance(value, (bool, str)):
+        return
+    if isinstance(value, (int, float)):
+        _number(where, value)
+        return
+    raise ValueError(
+        f"{where}: must be a value, a list of values or {{ min = ..., max = ... }}, "
+        f"got {_short(value)}"
+    )
 
 
 def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>") -> CampaignSpec:
