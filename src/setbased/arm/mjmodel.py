@@ -103,6 +103,8 @@ def load_spec(path: str | Path | None = None, *, xml: str | None = None) -> Any:
         file = Path(path)  # type: ignore[arg-type]
         if not file.is_file():
             raise ModelLoadError(str(path), "no such file")
+        if file.suffix.lower() not in (".xml", ".urdf"):  # else MuJoCo prints a warning
+            raise ModelLoadError(str(path), "not an MJCF (.xml) or URDF (.urdf) file")
         if file.suffix.lower() == ".urdf":
             spec = mujoco.MjSpec.from_string(_urdf_text(file))
             spec.meshdir = str(file.parent)

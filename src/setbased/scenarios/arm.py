@@ -220,6 +220,17 @@ class ArmScenario(StrictModel):
     controller: ControllerConfig | Literal["setbased", "mink"] = ControllerConfig()
     joint_limits: JointLimitsConfig | None = None
 
+    @field_validator("controller", mode="before")
+    @classmethod
+    def _controller_name(cls, value: object) -> object:
+        # checked here, not by the union type: its errors name pydantic's internals
+        if isinstance(value, dict | ControllerConfig) or value in ("setbased", "mink"):
+            return value
+        raise ValueError(
+            f"must be 'setbased', 'mink' or a [controller] table of the set-based "
+            f"solver's options, got {value!r:.60}"
+        )
+
     @field_validator("rate_hz")
     @classmethod
     def _step_count(cls, value: float, info: ValidationInfo) -> float:

@@ -185,9 +185,28 @@ def read_toml(path: Path, source: str) -> dict[str, Any]:
     return data
 
 
+def _model_names(cls: type[BaseModel]) -> set[str]:
+    names = {cls.__name__}
+    for sub in cls.__subclasses__():
+        names |= _model_names(sub)
+    return names
+
+
+def _union_branch(part: object) -> bool:
+    """A ``loc`` part pydantic adds for a union's branch (a model's class name, a validator's
+    ``function-after[...]``), not a key of the file."""
+    if not isinstance(part, str):
+        return False
+    return part.startswith(("function-", "literal[")) or part in _model_names(StrictModel)
+
+
 def scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
-    first = exc.errors()[0]
-    field = ".".join(str(part) for part in first["loc"])
+    errors = exc.errors()
+    first = errors[0]
+    branch = [part for part in first["loc"] if _union_branch(part)]
+    if branch:  # the other branches' errors are alternatives, not further problems
+        errors = [e for e in errors if [p for p in e["loc"] if _union_branch(p)] == branch]
+    field = ".".join(str(part) for part in first["loc"] if not _union_branch(part))
     message = first["msg"]
     if first["type"] == "extra_forbidden":
         message = "unknown key (misspelled?)"
@@ -195,7 +214,7 @@ def scenario_error(source: str, exc: PydanticValidationError) -> ScenarioError:
         message = message.removeprefix("Value error, ")
     elif "input" in first and first["type"] != "missing":
         message = f"{message} (got {_short_repr(first['input'], 60)})"
-    more = len(exc.errors()) - 1
+    more = len(errors) - 1
     if more:
         message += f" (and {more} more problem{'s' if more > 1 else ''})"
     return ScenarioError(source, field, message)
