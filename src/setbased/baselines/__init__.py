@@ -17,6 +17,7 @@ parameters: ``docs/baselines.md`` and each module's docstring.
 
 from __future__ import annotations
 
+import inspect
 import typing
 
 from setbased import errors
@@ -58,9 +59,18 @@ def make_controller(
             "controller", name, f"is not a {platform} baseline (baselines: {known})"
         )
     if platform == "arm":
+        if hasattr(scenario, "model"):  # a model-file arm scenario (scenarios.arm_model)
+            from setbased.sim.arm_model_mink import MinkArmController
+            from setbased.sim.arm_model_scene import build_scene
+
+            if options:
+                raise errors.InvalidParameterError(
+                    "options", sorted(options), "the model-file arm's mink takes no options"
+                )
+            return MinkArmController.from_scene(build_scene(scenario), scenario)
         from setbased.baselines.arm import MinkController
 
-        return MinkController(scenario, **options)
+        return _make(MinkController, scenario, options)
     if platform == "vessel":
         from setbased.baselines.vessel import (
             LosController,
@@ -69,7 +79,25 @@ def make_controller(
         )
 
         cls = {"none": LosController, "vo": VelocityObstacleController, "sbmpc": SbMpcController}
-        return cls[name](scenario, **options)
+        return _make(cls[name], scenario, options)
     from setbased.baselines.unicycle import BarrierController, OrcaController
 
-    return (BarrierController if name == "barrier" else OrcaController)(scenario, **options)
+    return _make(BarrierController if name == "barrier" else OrcaController, scenario, options)
+
+
+def _make(cls: typing.Any, scenario: typing.Any, options: dict[str, typing.Any]) -> typing.Any:
+    """``cls(scenario, **options)``; an option ``cls`` does not take is the caller's error."""
+    try:
+        inspect.signature(cls).bind(scenario, **options)
+    except TypeError:
+        taken = [
+            p.name
+            for p in inspect.signature(cls).parameters.values()
+            if p.kind is inspect.Parameter.KEYWORD_ONLY
+        ]
+        raise errors.InvalidParameterError(
+            "options",
+            sorted(options),
+            f"not options of {cls.__name__} (it takes: {', '.join(taken) or 'none'})",
+        ) from None
+    return cls(scenario, **options)
