@@ -13,7 +13,14 @@ from setbased.arm.controller import DEFAULT_SPEED_LIMIT_RPS
 from setbased.arm.kinematics import ArmState
 from setbased.arm.obstacles import ObstacleTask
 from setbased.contract import ArmCommand, ArmObservation, Assembly
-from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
+from setbased.envs.base import (
+    ContractEnv,
+    EnvSession,
+    missing_build,
+    nonnegative,
+    open_session,
+    revalidate,
+)
 from setbased.platform import arm_platform
 from setbased.scenarios.arm import ArmScenario
 from setbased.sim.arm_build import build_chain, build_tasks
@@ -61,8 +68,8 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         start_noise_rad: float = 0.05,
         violation_penalty: float = 1.0,
     ) -> None:
-        self.start_noise_rad = float(start_noise_rad)
-        self.violation_penalty = float(violation_penalty)
+        self.start_noise_rad = nonnegative("start_noise_rad", start_noise_rad)
+        self.violation_penalty = nonnegative("violation_penalty", violation_penalty)
         super().__init__(
             scenario, build=build, render_mode=render_mode, normalize_actions=normalize_actions
         )

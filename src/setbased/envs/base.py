@@ -29,7 +29,12 @@ from pydantic import ValidationError as PydanticValidationError
 
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, Controller
-from setbased.errors import InvalidParameterError, SetbasedError, UnsafeStartError
+from setbased.errors import (
+    InvalidParameterError,
+    ScenarioError,
+    SetbasedError,
+    UnsafeStartError,
+)
 from setbased.scenarios.base import StrictModel, read_scenario
 
 if TYPE_CHECKING:
@@ -37,7 +42,15 @@ if TYPE_CHECKING:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-__all__ = ["ContractEnv", "EnvSession", "float_box", "missing_build", "open_session", "revalidate"]
+__all__ = [
+    "ContractEnv",
+    "EnvSession",
+    "float_box",
+    "missing_build",
+    "nonnegative",
+    "open_session",
+    "revalidate",
+]
 
 ScenarioT = TypeVar("ScenarioT", bound=StrictModel)
 ObsT = TypeVar("ObsT")
@@ -107,6 +120,41 @@ def revalidate(scenario: ScenarioT, updates: dict[str, object]) -> ScenarioT:
         raise UnsafeStartError(field, updates.get(field), first["msg"]) from None
 
 
+def _read(name: str | Path, schema: type[ScenarioT], env: str) -> ScenarioT:
+    """``read_scenario``; a valid scenario of another kind says so (not its schema errors)."""
+    try:
+        return read_scenario(name, schema)
+    except ScenarioError:
+        from setbased.scenarios.loading import load_scenario
+
+        try:
+            other = load_scenario(name)
+        except SetbasedError:
+            other = None
+        if other is None:
+            raise
+        raise InvalidParameterError(
+            "scenario",
+            str(name),
+            f"{env} takes a {schema.__name__}, not a {type(other).__name__} "
+            f"(platform '{other.platform}')",
+        ) from None
+
+
+def nonnegative(name: str, value: object) -> float:
+    """``value`` as a finite float >= 0 (an env's keyword option).
+
+    Raises:
+        InvalidParameterError: not a number, NaN, infinite or negative.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InvalidParameterError(name, value, "must be a number")
+    number = float(value)
+    if not np.isfinite(number) or number < 0.0:
+        raise InvalidParameterError(name, value, "must be finite and >= 0")
+    return number
+
+
 def missing_build(platform: str) -> SetbasedError:
     """The error of an env whose platform registers no ``build`` yet."""
     return SetbasedError(f"the {platform} platform registers no build yet: pass build= to the env")
@@ -145,7 +193,7 @@ class ContractEnv(gym.Env[FloatArray, FloatArray], ABC, Generic[ScenarioT, ObsT,
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InvalidParameterError("render_mode", render_mode, "must be None or 'rgb_array'")
         if isinstance(scenario, str | Path):
-            scenario = read_scenario(scenario, self.schema)
+            scenario = _read(scenario, self.schema, type(self).__name__)
         elif not isinstance(scenario, self.schema):
             raise InvalidParameterError(
                 "scenario", type(scenario).__name__, f"must be a {self.schema.__name__}"
@@ -222,9 +270,14 @@ class ContractEnv(gym.Env[FloatArray, FloatArray], ABC, Generic[ScenarioT, ObsT,
 
     def command_from_action(self, action: FloatArray) -> CmdT:
         """The platform command of an action (clipped to the action space first)."""
-        raw = np.asarray(action, dtype=np.float64)
+        given = np.asarray(action)
+        if given.dtype.kind not in "biuf":  # strings, objects, complex: not a command
+            raise InvalidParameterError("action", action, "must be an array of real numbers")
+        raw = given.astype(np.float64)
         if raw.shape != self.limits.shape:
             raise InvalidParameterError("action", raw.shape, f"must have shape {self.limits.shape}")
+        if np.isnan(raw).any():  # np.clip keeps NaN: it would reach the plant's state
+            raise InvalidParameterError("action", action, "must not contain NaN")
         values = np.clip(raw, self._action_box.low, self._action_box.high)
         return self._command_from_array(values * self.limits if self.normalize_actions else values)
 
@@ -245,7 +298,17 @@ class ContractEnv(gym.Env[FloatArray, FloatArray], ABC, Generic[ScenarioT, ObsT,
         Raises:
             SetbasedError: :data:`START_ATTEMPTS` draws in a row gave an unsafe start.
         """
-        super().reset(seed=seed)
+        if seed is not None and (
+            isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0
+        ):
+            raise InvalidParameterError("seed", seed, "must be None or an integer >= 0")
+        if options is not None:
+            if not isinstance(options, dict):
+                raise InvalidParameterError("options", options, "must be None or a dict")
+            unknown = sorted(str(k) for k in options if k != "perturb")
+            if unknown:
+                raise InvalidParameterError("options", unknown, "unknown (known: perturb)")
+        super().reset(seed=None if seed is None else int(seed))
         perturb = True if options is None else bool(options.get("perturb", True))
         last: UnsafeStartError | None = None
         for draw in range(START_ATTEMPTS if perturb else 1):

@@ -11,7 +11,14 @@ import numpy as np
 
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, VesselCommand, VesselObservation
-from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
+from setbased.envs.base import (
+    ContractEnv,
+    EnvSession,
+    missing_build,
+    nonnegative,
+    open_session,
+    revalidate,
+)
 from setbased.platform import vessel_platform
 from setbased.scenarios.vessel import VesselScenario
 
@@ -67,10 +74,10 @@ class VesselEnv(ContractEnv[VesselScenario, VesselObservation, VesselCommand]):
         arrival_radius_m: float = 20.0,
         violation_penalty: float = 1.0,
     ) -> None:
-        self.start_noise_m = float(start_noise_m)
-        self.start_noise_deg = float(start_noise_deg)
-        self.arrival_radius_m = float(arrival_radius_m)
-        self.violation_penalty = float(violation_penalty)
+        self.start_noise_m = nonnegative("start_noise_m", start_noise_m)
+        self.start_noise_deg = nonnegative("start_noise_deg", start_noise_deg)
+        self.arrival_radius_m = nonnegative("arrival_radius_m", arrival_radius_m)
+        self.violation_penalty = nonnegative("violation_penalty", violation_penalty)
         super().__init__(
             scenario, build=build, render_mode=render_mode, normalize_actions=normalize_actions
         )
