@@ -105,3 +105,25 @@ def test_a_directory_named_like_the_table_is_refused_before_running(tmp_path, wr
     with pytest.raises(CampaignError, match="not a file"):
         run_campaign(spec, tmp_path / "o", workers=1)
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["runs.parquet"]
+
+
+@pytest.mark.parametrize("encounter", ["overtaken", ["head-on", "overtaken"]])
+def test_an_encounter_no_run_can_build_is_refused_when_the_file_is_read(encounter):
+    with pytest.raises(CampaignError, match="cannot be generated") as info:
+        parse_campaign({**BASE, "parameters": {"encounter": encounter}})
+    assert info.value.field == "parameters.encounter"
+
+
+def test_report_claims_no_violation_rate_when_metrics_filtered_it_out(tmp_path, write_spec):
+    from setbased.campaign import write_report
+
+    text = ENCOUNTERS.replace("[parameters]", 'metrics = ["cpa_m"]\n[parameters]')
+    run_campaign(load_campaign(write_spec(text, 1)), tmp_path / "o", workers=1)
+    files = write_report(tmp_path / "o")
+    report = (tmp_path / "o" / "report.md").read_text()
+    row = next(line for line in report.splitlines() if line.startswith("| setbased |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[3:5] == ["-", "-"], row  # runs with violation, rate: not measured
+    assert "`safe_set_violations` is not in the table" in report
+    assert not (tmp_path / "o" / "violation_rate.png").exists()
+    assert all(f.exists() for f in files)

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from setbased.campaign.families import OVERTAKEN_REFUSED
 from setbased.errors import InvalidParameterError
 from setbased.scenarios.vessel import (
     CurrentConfig,
@@ -109,8 +110,7 @@ def standard_encounter(
         raise InvalidParameterError(
             "parameters.encounter",
             kind,
-            "overtaken needs a target faster than the own ship, which a vessel scenario "
-            "rejects (targets below 95 % of the own ground speed)",
+            OVERTAKEN_REFUSED,
         )
     u = float(p["speed_mps"])
     # the scenario schema's limit: targets below 95 % of the own worst-case ground speed

@@ -27,6 +27,12 @@ PLATFORM_CONTROLLERS: dict[str, tuple[str, ...]] = {
     "unicycle": ("setbased", "barrier", "orca"),
 }
 
+#: Why ``overtaken`` is not generated.
+OVERTAKEN_REFUSED = (
+    "overtaken needs a target faster than the own ship, which a vessel scenario rejects "
+    "(targets below 95 % of the own ground speed)"
+)
+
 Generate = Callable[[np.random.Generator, dict[str, Any], str], tuple[Any, dict[str, Any]]]
 Measure = Callable[[Any, dict[str, Any]], dict[str, Any]]
 
@@ -236,6 +242,7 @@ _ENCOUNTERS = Family(
             ["head-on", "crossing-give-way", "crossing-stand-on", "overtaking"],
             ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking", "overtaken"),
             doc="encounter type",
+            refused=(("overtaken", OVERTAKEN_REFUSED),),
         ),
         Param("speed_mps", "float", (3.0, 5.0), low=0.5, high=6.5, doc="own speed [m/s]"),
         Param(

@@ -111,16 +111,18 @@ def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
         "Intervals are 95 % Wilson score intervals.",
         "",
     ]
-    # violation rate
+    # violation rate (not claimed when the campaign's ``metrics`` filtered the column out)
+    measured = "safe_set_violations" in ok
     k, n = [], []
     for c in controllers:
         sub = ok[ok["controller"] == c]
         n.append(len(sub))
-        k.append(int((sub["safe_set_violations"] > 0).sum()) if "safe_set_violations" in sub else 0)
-    fig, ax = new_figure(figsize=(6.0, 4.0))
-    _rate_plot(ax, controllers, k, n, "runs with a safe-set violation")
-    ax.set_title("Violation rate per controller (95 % Wilson interval)")
-    files.append(save_figure(fig, Path(out_dir) / "violation_rate.png"))
+        k.append(int((sub["safe_set_violations"] > 0).sum()) if measured else 0)
+    if measured:
+        fig, ax = new_figure(figsize=(6.0, 4.0))
+        _rate_plot(ax, controllers, k, n, "runs with a safe-set violation")
+        ax.set_title("Violation rate per controller (95 % Wilson interval)")
+        files.append(save_figure(fig, Path(out_dir) / "violation_rate.png"))
     # summary table
     lines += [
         "| controller | runs | errors | runs with violation | rate [95 % CI] | "
@@ -132,13 +134,22 @@ def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
         errs = int(((frame["controller"] == c) & (frame["status"] != "ok")).sum())
         lo, hi = wilson_interval(ki, ni)
         clear = sub["min_clearance_m"].dropna() if "min_clearance_m" in sub else pd.Series([])
+        rate = (
+            f"{ki} | {_fmt(ki / ni if ni else math.nan)} [{_fmt(lo)}, {_fmt(hi)}]"
+            if measured
+            else "- | -"
+        )
         lines.append(
-            f"| {c} | {ni} | {errs} | {ki} | {_fmt(ki / ni if ni else math.nan)} "
-            f"[{_fmt(lo)}, {_fmt(hi)}] | {_fmt(float(clear.median()) if len(clear) else None)} | "
+            f"| {c} | {ni} | {errs} | {rate} "
+            f"| {_fmt(float(clear.median()) if len(clear) else None)} | "
             f"{_fmt(float(clear.min()) if len(clear) else None)} | "
             f"{_fmt(float(sub['wall_time_s'].median()) if len(sub) else None)} |"
         )
-    lines += ["", "![violation rate](violation_rate.png)", ""]
+    lines += (
+        ["", "![violation rate](violation_rate.png)", ""]
+        if measured
+        else ["", "`safe_set_violations` is not in the table (the campaign's `metrics`).", ""]
+    )
     # clearance / CPA
     cpa_col = next((c for c in ("cpa_m", "obstacles.min_distance_m.min") if c in ok), None)
     panels = [("min_clearance_m", "min clearance (distance - R_s) [m]")]
@@ -164,11 +175,15 @@ def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
         for c in controllers:
             sub = ok[ok["controller"] == c]
             acc = int(sub["robotarium.accepted"].astype(bool).sum())
-            arrived = int(sub["all_arrived"].astype(bool).sum()) if "all_arrived" in sub else 0
+            arrived = (
+                f"{int(sub['all_arrived'].astype(bool).sum())}/{len(sub)}"
+                if "all_arrived" in sub
+                else "-"
+            )
             lines.append(
                 f"| {c} | {acc}/{len(sub)} | "
                 f"{int(sub['robotarium.collision_pair_steps'].sum())} | "
-                f"{int(sub['robotarium.boundary_steps'].sum())} | {arrived}/{len(sub)} |"
+                f"{int(sub['robotarium.boundary_steps'].sum())} | {arrived} |"
             )
         lines.append("")
     # compliance
