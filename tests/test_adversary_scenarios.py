@@ -66,3 +66,13 @@ def test_a_model_file_of_another_kind_is_one_line_without_mujocos_warning(tmp_pa
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1, err
     assert "not an MJCF (.xml) or URDF (.urdf) file" in lines[0]
+
+
+def test_a_self_collision_pair_of_one_body_is_a_schema_error(tmp_path):
+    text = (_builtin_dir() / "arm7-moving.toml").read_text()
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace('[["link1", "link6"]', '[["link1", "link1"]', 1))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.field == "model.self_collision"
+    assert "with itself" in info.value.problem

@@ -158,6 +158,14 @@ class ModelConfig(StrictModel):
     servo_damping_ratio: PositiveFloat = 1.0
     gravity: bool = True
 
+    @field_validator("self_collision")
+    @classmethod
+    def _distinct_bodies(cls, value: list[list[str]]) -> list[list[str]]:
+        for i, (a, b) in enumerate(value):
+            if a == b:
+                raise ValueError(f"pair {i} pairs body {a!r} with itself")
+        return value
+
     @field_validator("file")
     @classmethod
     def _file(cls, value: str | None, info: ValidationInfo) -> str | None:
