@@ -127,3 +127,15 @@ def test_report_claims_no_violation_rate_when_metrics_filtered_it_out(tmp_path, 
     assert "`safe_set_violations` is not in the table" in report
     assert not (tmp_path / "o" / "violation_rate.png").exists()
     assert all(f.exists() for f in files)
+
+
+def test_cli_out_that_is_a_file_is_one_line_naming_out(tmp_path, capsys, write_spec):
+    spec = write_spec(ENCOUNTERS, 1)
+    out = tmp_path / "a-file"
+    out.write_text("mine")
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "--out" in err
+    assert "not a directory" in err
+    assert out.read_text() == "mine"

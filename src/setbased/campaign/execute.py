@@ -354,6 +354,8 @@ def run_campaign(
             generator is missing, the scheduler cannot be reached.
     """
     check_runnable(spec)
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise CampaignError(str(out_dir), "--out", "exists and is not a directory")
     table_path = Path(out_dir) / "runs.parquet"
     if table_path.exists() and not table_path.is_file():
         raise CampaignError(str(table_path), "", "exists and is not a file: choose another --out")
