@@ -95,3 +95,16 @@ def test_bad_env_options(cls, name, option, value):
     with pytest.raises(InvalidParameterError) as info:
         cls(name, **{option: value})
     assert info.value.field == option
+
+
+def test_a_policy_at_the_speed_limit_stays_in_the_observation_space():
+    env = ArmEnv(load_scenario("ur5-column").model_copy(update={"duration_s": 5.0}))
+    obs, _ = env.reset(seed=0)
+    truncated, steps, widest = False, 0, 0.0
+    while not truncated:
+        obs, _, _, truncated, _ = env.step(np.ones(env.action_space.shape))
+        assert env.observation_space.contains(obs), (steps, obs)
+        widest = max(widest, float(np.abs(obs).max()))
+        steps += 1
+    assert steps == 625
+    assert widest > 4.0 * np.pi  # the case the old +-4 pi bound missed was reached

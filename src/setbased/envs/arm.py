@@ -42,7 +42,8 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
     """A DH arm from an arm scenario; one step is one control period (``1 / rate_hz``).
 
     * Observation: the joint angles ``q_rad`` of :class:`~setbased.contract.ArmObservation`,
-      shape (n,), bounds +-4 pi rad.
+      shape (n,), bounds +-max(4 pi, |start| + start_noise_rad + speed limit x duration) rad
+      (what a policy at the speed limit reaches in one episode).
     * Action: joint velocities, shape (n,), normalised by the joint speed limits
       (``robot.joint_speed_limit_rps``, default pi rad/s); ``normalize_actions=False``: in
       rad/s. Applied as :class:`~setbased.contract.ArmCommand`.
@@ -94,8 +95,16 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         return np.array(observation.q_rad, dtype=np.float64)
 
     def _observation_bounds(self, observation: ArmObservation) -> tuple[FloatArray, FloatArray]:
-        n = observation.q_rad.shape[0]
-        return np.full(n, -Q_BOUND_RAD), np.full(n, Q_BOUND_RAD)
+        # no joint limit stops a joint: a policy holding the speed limit for the whole episode
+        # reaches |q0| + noise + limit * duration (beyond 4 pi in a 30 s UR5 episode)
+        session = self._session
+        reach = (
+            np.abs(observation.q_rad)
+            + self.start_noise_rad
+            + self.limits * session.steps * session.dt_s
+        )
+        bound = np.maximum(Q_BOUND_RAD, reach)
+        return -bound, bound
 
     def _command_limits(self, observation: ArmObservation) -> FloatArray:
         limits = self.scenario.robot.joint_speed_limit_rps
