@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 
-from setbased.campaign.families import OVERTAKEN_REFUSED
 from setbased.errors import InvalidParameterError
 from setbased.scenarios.vessel import (
     CurrentConfig,
@@ -47,6 +46,12 @@ __all__ = ["ENCOUNTERS", "classify", "standard_encounter"]
 
 #: Encounter types this generator can build.
 ENCOUNTERS = ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking")
+#: Why ``overtaken`` is not generated.
+OVERTAKEN_REFUSED = (
+    "overtaken needs a target faster than the own ship, which a vessel scenario rejects "
+    "(targets below 95 % of the own ground speed)"
+)
+
 #: Every standard type (``overtaken`` is listed for error messages).
 ALL_ENCOUNTERS = (*ENCOUNTERS, "overtaken")
 

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from setbased.campaign.encounters import OVERTAKEN_REFUSED
 from setbased.campaign.params import Param, check_values
 
 __all__ = ["FAMILIES", "Family", "colregs_compliance"]
@@ -26,12 +27,6 @@ PLATFORM_CONTROLLERS: dict[str, tuple[str, ...]] = {
     "vessel": ("setbased", "none", "vo", "sbmpc"),
     "unicycle": ("setbased", "barrier", "orca"),
 }
-
-#: Why ``overtaken`` is not generated.
-OVERTAKEN_REFUSED = (
-    "overtaken needs a target faster than the own ship, which a vessel scenario rejects "
-    "(targets below 95 % of the own ground speed)"
-)
 
 Generate = Callable[[np.random.Generator, dict[str, Any], str], tuple[Any, dict[str, Any]]]
 Measure = Callable[[Any, dict[str, Any]], dict[str, Any]]
