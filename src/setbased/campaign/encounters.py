@@ -46,6 +46,12 @@ __all__ = ["ENCOUNTERS", "classify", "standard_encounter"]
 
 #: Encounter types this generator can build.
 ENCOUNTERS = ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking")
+#: Why ``overtaken`` is not generated.
+OVERTAKEN_REFUSED = (
+    "overtaken needs a target faster than the own ship, which a vessel scenario rejects "
+    "(targets below 95 % of the own ground speed)"
+)
+
 #: Every standard type (``overtaken`` is listed for error messages).
 ALL_ENCOUNTERS = (*ENCOUNTERS, "overtaken")
 
@@ -109,8 +115,7 @@ def standard_encounter(
         raise InvalidParameterError(
             "parameters.encounter",
             kind,
-            "overtaken needs a target faster than the own ship, which a vessel scenario "
-            "rejects (targets below 95 % of the own ground speed)",
+            OVERTAKEN_REFUSED,
         )
     u = float(p["speed_mps"])
     # the scenario schema's limit: targets below 95 % of the own worst-case ground speed

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from setbased.campaign.encounters import OVERTAKEN_REFUSED
 from setbased.campaign.params import Param, check_values
 
 __all__ = ["FAMILIES", "Family", "colregs_compliance"]
@@ -242,6 +243,7 @@ _ENCOUNTERS = Family(
             ["head-on", "crossing-give-way", "crossing-stand-on", "overtaking"],
             ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking", "overtaken"),
             doc="encounter type",
+            refused=(("overtaken", OVERTAKEN_REFUSED),),
         ),
         Param("speed_mps", "float", (3.0, 5.0), low=0.5, high=6.5, doc="own speed [m/s]"),
         Param(

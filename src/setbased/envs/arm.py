@@ -13,7 +13,14 @@ from setbased.arm.controller import DEFAULT_SPEED_LIMIT_RPS
 from setbased.arm.kinematics import ArmState
 from setbased.arm.obstacles import ObstacleTask
 from setbased.contract import ArmCommand, ArmObservation, Assembly
-from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
+from setbased.envs.base import (
+    ContractEnv,
+    EnvSession,
+    missing_build,
+    nonnegative,
+    open_session,
+    revalidate,
+)
 from setbased.platform import arm_platform
 from setbased.scenarios.arm import ArmScenario
 from setbased.sim.arm_build import build_chain, build_tasks
@@ -35,7 +42,8 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
     """A DH arm from an arm scenario; one step is one control period (``1 / rate_hz``).
 
     * Observation: the joint angles ``q_rad`` of :class:`~setbased.contract.ArmObservation`,
-      shape (n,), bounds +-4 pi rad.
+      shape (n,), bounds +-max(4 pi, |start| + start_noise_rad + speed limit x duration) rad
+      (what a policy at the speed limit reaches in one episode).
     * Action: joint velocities, shape (n,), normalised by the joint speed limits
       (``robot.joint_speed_limit_rps``, default pi rad/s); ``normalize_actions=False``: in
       rad/s. Applied as :class:`~setbased.contract.ArmCommand`.
@@ -61,8 +69,8 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         start_noise_rad: float = 0.05,
         violation_penalty: float = 1.0,
     ) -> None:
-        self.start_noise_rad = float(start_noise_rad)
-        self.violation_penalty = float(violation_penalty)
+        self.start_noise_rad = nonnegative("start_noise_rad", start_noise_rad)
+        self.violation_penalty = nonnegative("violation_penalty", violation_penalty)
         super().__init__(
             scenario, build=build, render_mode=render_mode, normalize_actions=normalize_actions
         )
@@ -87,8 +95,16 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         return np.array(observation.q_rad, dtype=np.float64)
 
     def _observation_bounds(self, observation: ArmObservation) -> tuple[FloatArray, FloatArray]:
-        n = observation.q_rad.shape[0]
-        return np.full(n, -Q_BOUND_RAD), np.full(n, Q_BOUND_RAD)
+        # no joint limit stops a joint: a policy holding the speed limit for the whole episode
+        # reaches |q0| + noise + limit * duration (beyond 4 pi in a 30 s UR5 episode)
+        session = self._session
+        reach = (
+            np.abs(observation.q_rad)
+            + self.start_noise_rad
+            + self.limits * session.steps * session.dt_s
+        )
+        bound = np.maximum(Q_BOUND_RAD, reach)
+        return -bound, bound
 
     def _command_limits(self, observation: ArmObservation) -> FloatArray:
         limits = self.scenario.robot.joint_speed_limit_rps
