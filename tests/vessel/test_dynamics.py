@@ -150,3 +150,28 @@ def test_rk4_is_fourth_order():
     errs = [float(np.max(np.abs(final(dt) - ref))) for dt in (0.8, 0.4, 0.2)]
     orders = [math.log2(a / b) for a, b in itertools.pairwise(errs)]
     assert all(3.8 < q < 4.4 for q in orders), orders
+
+
+def test_plant_fast_path_is_bit_identical_to_the_reference_over_whole_runs():
+    """VesselPlant's unpacked kernel = gunnerus_control + gunnerus_step, bit for bit."""
+    from setbased.contract import VesselCommand
+    from setbased.platforms.vessel import VesselPlant, VesselState
+
+    rng = np.random.default_rng(7)
+    saturated = 0
+    for trial in range(12):
+        current = (float(rng.uniform(-1, 1)), float(rng.uniform(-1, 1))) if trial % 2 else (0, 0)
+        plant = VesselPlant(model="gunnerus", current_ne_mps=current)
+        own = tuple(float(v) for v in rng.normal(size=6) * (50, 50, 3, 3, 0.5, 0.05))
+        state, ref = VesselState(0.0, own), own
+        dt = float(rng.uniform(0.05, 0.5))
+        for k in range(300):
+            if k % 50 == 0:
+                cmd = VesselCommand(float(rng.uniform(0, 9)), float(rng.uniform(-7, 7)))
+            tau = gunnerus_control(ref, cmd.surge_mps, cmd.heading_rad, P, G)
+            saturated += abs(tau[0]) == P.max_surge_force_n or abs(tau[1]) == P.max_sway_force_n
+            assert plant.forces(state, cmd) == tau
+            ref = gunnerus_step(ref, tau, dt, P, plant.current_ne_mps)
+            state = plant.step(state, cmd, dt)
+            assert state.own == ref
+    assert saturated > 100  # the clipped branches were exercised too

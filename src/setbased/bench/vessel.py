@@ -5,7 +5,7 @@ A step is one pass of :func:`setbased.sim.loop.run_loop`'s body on the assembly 
 it: ``plant.observe`` (own pose and velocity over ground, the target's position),
 ``controller.step`` of :class:`~setbased.vessel.VesselGuidanceController` (path parameter,
 LOS (28), Algorithm 4/3 with the tangent cone, the k term and COLREGs when avoiding),
-recording the step into the preallocated arrays (:class:`~setbased.sim.vessel.VesselRecorder`)
+recording the step into the preallocated buffers (:class:`~setbased.sim.vessel.VesselRecorder`)
 and ``plant.step`` (surge controller and heading autopilot, one RK4 step of the 3-DOF
 Gunnerus model). The timed steps run through the whole encounter (path following, avoidance,
 path following again). The backend is pure-Python scalar math. The benchmark reports; it

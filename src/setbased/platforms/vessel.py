@@ -308,6 +308,90 @@ class VesselState(NamedTuple):
 
 
 _NO_TAU = (math.nan, math.nan, math.nan)
+_TWO_PI = 2.0 * math.pi
+_new = object.__new__
+_array = np.array
+
+
+class _GunnerusKernel:
+    """:func:`gunnerus_control` and :func:`gunnerus_step` with the parameters unpacked once.
+
+    The same floating-point operations in the same order (bit-identical results, tested over
+    whole runs against the reference functions); only the attribute and tuple look-ups are
+    hoisted and the RK4 stage positions, which the right-hand side never reads, are skipped.
+    """
+
+    def __init__(self, p: GunnerusParams, g: AutopilotGains, current: tuple[float, float]) -> None:
+        ma = p.added_mass
+        m11 = p.mass_kg + ma[0]
+        m33 = p.inertia_kgm2 + ma[8]
+        self.m11_ku = m11 * g.surge_bandwidth_radps
+        self.m33_kr = m33 * g.yaw_rate_gain_radps
+        self.k_psi, self.r_max = g.heading_gain_radps, g.max_yaw_rate_radps
+        self.x_max, self.y_max = p.max_surge_force_n, p.max_sway_force_n
+        self.x_thr = p.thruster_x_m
+        self.m, self.neg_m = p.mass_kg, -p.mass_kg
+        self.xu, self.yv, self.yr, self.ma5 = -ma[0], -ma[4], -ma[5], ma[5]
+        self.dl, self.dq = p.linear_damping, p.quadratic_damping
+        self.mi = p.m_inv
+        self.current = current
+
+    def control(self, own: State, u_des: float, psi_des: float) -> tuple[float, float, float]:
+        """:func:`gunnerus_control`."""
+        _, _, psi, u, v, r = own
+        dl0, _, dl2 = self.dl
+        dq0, _, dq2 = self.dq
+        coriolis_1 = self.neg_m * v * r + (self.yv * v - self.ma5 * r) * r
+        x_force = _clip(
+            self.m11_ku * (u_des - u) + coriolis_1 + (dl0 + dq0 * abs(u)) * u, self.x_max
+        )
+        err = math.remainder(psi_des - psi, _TWO_PI)
+        r_ref = _clip(self.k_psi * err, self.r_max)
+        n_req = self.m33_kr * (r_ref - r) + (dl2 + dq2 * abs(r)) * r
+        x_thr = self.x_thr
+        y_force = _clip(n_req / x_thr, self.y_max)
+        return x_force, y_force, x_thr * y_force
+
+    def step(self, own: State, tau: tuple[float, float, float], dt: float) -> State:
+        """:func:`gunnerus_step` (one RK4 step, ``tau`` held)."""
+        m, neg_m, xu, yv, yr = self.m, self.neg_m, self.xu, self.yv, self.yr
+        dl0, dl1, dl2 = self.dl
+        dq0, dq1, dq2 = self.dq
+        mi0, mi1, mi2, mi3, mi4, mi5, mi6, mi7, mi8 = self.mi
+        cn, ce = self.current
+        t0, t1, t2 = tau
+        cos, sin = math.cos, math.sin
+
+        def rhs(psi: float, u: float, v: float, r: float) -> State:
+            c, s = cos(psi), sin(psi)
+            a13 = yv * v + yr * r
+            f1 = m * v * r - a13 * r - (dl0 + dq0 * abs(u)) * u + t0
+            f2 = neg_m * u * r + xu * u * r - (dl1 + dq1 * abs(v)) * v + t1
+            f3 = a13 * u - xu * u * v - (dl2 + dq2 * abs(r)) * r + t2
+            return (
+                c * u - s * v + cn,
+                s * u + c * v + ce,
+                r,
+                mi0 * f1 + mi1 * f2 + mi2 * f3,
+                mi3 * f1 + mi4 * f2 + mi5 * f3,
+                mi6 * f1 + mi7 * f2 + mi8 * f3,
+            )
+
+        x, y, psi, u, v, r = own
+        half = 0.5 * dt
+        a = rhs(psi, u, v, r)
+        b = rhs(psi + half * a[2], u + half * a[3], v + half * a[4], r + half * a[5])
+        c = rhs(psi + half * b[2], u + half * b[3], v + half * b[4], r + half * b[5])
+        d = rhs(psi + dt * c[2], u + dt * c[3], v + dt * c[4], r + dt * c[5])
+        h = dt / 6.0
+        return (
+            x + h * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
+            y + h * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
+            psi + h * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]),
+            u + h * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3]),
+            v + h * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4]),
+            r + h * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]),
+        )
 
 
 class VesselPlant:
@@ -357,6 +441,7 @@ class VesselPlant:
         self._current.setflags(write=False)
         # memo of the last forces(): step() of the same (state, command) reuses them
         self._memo: tuple[object, object, tuple[float, float, float]] = (None, None, _NO_TAU)
+        self._kernel = _GunnerusKernel(self.gunnerus, self.gains, self.current_ne_mps)
 
     def forces(self, state: VesselState, command: VesselCommand) -> tuple[float, float, float]:
         """``tau = (X [N], Y [N], N [N m])`` the autopilot applies (NaN for the kinematic)."""
@@ -365,17 +450,19 @@ class VesselPlant:
         memo = self._memo
         if memo[0] is state and memo[1] is command:
             return memo[2]
-        tau = gunnerus_control(
-            state.own, command.surge_mps, command.heading_rad, self.gunnerus, self.gains
-        )
+        tau = self._kernel.control(state.own, command.surge_mps, command.heading_rad)
         self._memo = (state, command, tau)
         return tau
 
     def step(self, state: VesselState, command: VesselCommand, dt_s: float, /) -> VesselState:
         """The state ``dt_s`` later: autopilot forces held over one RK4 step."""
         if self.dynamic:
-            tau = self.forces(state, command)
-            own = gunnerus_step(state.own, tau, dt_s, self.gunnerus, self.current_ne_mps)
+            memo = self._memo
+            if memo[0] is state and memo[1] is command:
+                tau = memo[2]
+            else:
+                tau = self.forces(state, command)
+            own = self._kernel.step(state.own, tau, dt_s)
         else:
             own = kinematic_step(
                 state.own,
@@ -396,11 +483,15 @@ class VesselPlant:
         x, y, psi, u_r, v_r, r = state.own
         cn, ce = self.current_ne_mps
         c, s = math.cos(psi), math.sin(psi)
-        return VesselObservation(
-            t_s,
-            np.array((x, y, psi)),
-            np.array((u_r + c * cn + s * ce, v_r - s * cn + c * ce, r)),
-            self.target_p0_ne_m + self.target_v_ne_mps * t_s,
-            self._v_array,
-            self._current,
+        # the frozen dataclass's generated __init__ sets each field through
+        # object.__setattr__; filling __dict__ directly makes the same record in half the time
+        obs = _new(VesselObservation)
+        obs.__dict__.update(
+            t_s=t_s,
+            eta=_array((x, y, psi)),
+            nu=_array((u_r + c * cn + s * ce, v_r - s * cn + c * ce, r)),
+            target_positions_ne_m=self.target_p0_ne_m + self.target_v_ne_mps * t_s,
+            target_velocities_ne_mps=self._v_array,
+            current_ne_mps=self._current,
         )
+        return obs

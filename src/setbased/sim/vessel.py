@@ -5,7 +5,7 @@
   set-based :class:`~setbased.vessel.VesselGuidanceController` (or the baseline named by the
   scenario's ``controller`` key, resolved lazily with ``setbased.baselines.make_controller``,
   or a controller given by the caller) and a :class:`~setbased.platforms.vessel.VesselPlant`.
-* :func:`simulate` runs it, recording every step into preallocated arrays
+* :func:`simulate` runs it, recording every step into preallocated buffers
   (:class:`VesselRecorder`), and stops at ``duration_s`` or when the path parameter reaches
   the path's end. See ``docs/vessel.md``.
 """
@@ -62,6 +62,7 @@ VesselAssembly = Assembly[VesselState, VesselObservation, VesselCommand, Any]
 _NAN = math.nan
 _COL = {name: i for i, name in enumerate(SERIES)}
 _PROGRESS_EVERY = 500
+_BLOCK = 256  # steps staged per copy into the recorder's arrays
 
 
 def start_state(sc: VesselScenario, path: Path) -> tuple[State, float]:
@@ -211,6 +212,15 @@ class VesselRecorder:
         self.rec = np.full((steps, len(SERIES)), np.nan)
         self.obs_xy = np.empty((steps, n, 2))
         self.dist = np.empty((steps, n))
+        # a block of _BLOCK steps is staged in flat Python lists (a slice assignment per step
+        # is several times cheaper than writing a NumPy row from a tuple) and copied into the
+        # arrays when full and by result()
+        self._width = w = len(SERIES)
+        self._buf_rec = [_NAN] * (_BLOCK * w)
+        self._buf_xy = [_NAN] * (_BLOCK * n * 2)
+        self._buf_dist = [_NAN] * (_BLOCK * n)
+        self._k0 = 0  # the step of the block's first row
+        self._rows = 0  # rows staged in the block
         self.k = 0
         self.theta = path.theta_start
         self._theta_own: float | None = None
@@ -228,10 +238,16 @@ class VesselRecorder:
         """Store step ``k``."""
         x, y, psi, u_r, v_r, r = state.own
         tau = self.plant.forces(state, command)
+        i = k - self._k0
+        if not 0 <= i < _BLOCK:
+            self._flush()
+            self._k0, i = k, 0
+        w = self._width
+        row = i * w
         if isinstance(decision, VesselGuidanceRecord):
             d = decision
             self.theta = d.theta
-            self.rec[k] = (
+            self._buf_rec[row : row + w] = (
                 t_s, x, y, psi, u_r, v_r, r, command.surge_mps, command.heading_rad,
                 d.psi_pf_rad, d.theta, d.cross_track_m, d.mode, d.active, d.lam,
                 d.situation.code, d.k_m, d.k_feasible, *tau,
@@ -242,28 +258,44 @@ class VesselRecorder:
             theta = self._theta_own if self._theta_own is not None else path.project(x, y)
             theta = self._theta_own = self.theta = path.update_theta(theta, x, y)
             _, y_e = path.cross_track_xy(theta, x, y)
-            self.rec[k] = (
+            self._buf_rec[row : row + w] = (
                 t_s, x, y, psi, u_r, v_r, r, command.surge_mps, command.heading_rad,
                 _NAN, theta, y_e, 0, -1, 0, Situation.NO_CONFLICT.code, _NAN, 1, *tau,
                 _NAN, _NAN, _NAN,
             )  # fmt: skip
-        oxy, dst = self.obs_xy[k], self.dist[k]
-        j = 0
+        oxy, dst = self._buf_xy, self._buf_dist
+        j = i * self.n
+        hypot = math.hypot
         for ox, oy in self._islands:
-            oxy[j, 0], oxy[j, 1] = ox, oy
-            dst[j] = math.hypot(x - ox, y - oy)
+            oxy[2 * j], oxy[2 * j + 1] = ox, oy
+            dst[j] = hypot(x - ox, y - oy)
             j += 1
         for ox, oy in observation.target_positions_ne_m.tolist():
-            oxy[j, 0], oxy[j, 1] = ox, oy
-            dst[j] = math.hypot(x - ox, y - oy)
+            oxy[2 * j], oxy[2 * j + 1] = ox, oy
+            dst[j] = hypot(x - ox, y - oy)
             j += 1
         for area in self._land:  # the nearest point of the edge, the signed distance
-            oxy[j, 0], oxy[j, 1], dst[j] = area.nearest_point(x, y)
+            oxy[2 * j], oxy[2 * j + 1], dst[j] = area.nearest_point(x, y)
             j += 1
+        if i >= self._rows:
+            self._rows = i + 1
         self.k = k + 1
+
+    def _flush(self) -> None:
+        """Copy the staged block into the arrays."""
+        m, k0, n, w = self._rows, self._k0, self.n, self._width
+        if m:
+            self.rec[k0 : k0 + m] = np.array(self._buf_rec[: m * w], dtype=float).reshape(m, w)
+            self.obs_xy[k0 : k0 + m] = np.array(self._buf_xy[: m * n * 2], dtype=float).reshape(
+                m, n, 2
+            )
+            self.dist[k0 : k0 + m] = np.array(self._buf_dist[: m * n], dtype=float).reshape(m, n)
+        self._rows = 0
 
     def result(self, controller_name: str) -> VesselResult:
         """The recorded steps as a :class:`VesselResult` (views, no copies)."""
+        self._flush()
+        self._k0 = self.k
         sc, steps = self.scenario, self.k
         rec = self.rec[:steps]
         items: list[Any] = [*sc.islands, *sc.targets]
