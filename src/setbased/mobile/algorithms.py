@@ -77,16 +77,18 @@ def _evaluate(
 ) -> tuple[list[ObstacleGeometry], tuple[float, ...], tuple[bool, ...], bool]:
     """Geometry, PF distance rates, engaged flags and the tangent-cone verdict ``a``."""
     geos = [obstacle_geometry(x_m, y_m, o) for o in obstacles]
-    rates = tuple(
-        speed * math.cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps for g in geos
-    )  # eq. (42) under path following
-    engaged = tuple(g.distance_m <= o.mode_radius_m for g, o in zip(geos, obstacles))
-    ok = all(
-        in_tangent_cone(g.distance_m, r, o.mode_radius_m, _INF)  # Algorithm 1
-        for g, r, o, e in zip(geos, rates, obstacles, engaged)
-        if e
-    )
-    return geos, rates, engaged, ok
+    rates: list[float] = []
+    engaged: list[bool] = []
+    ok = True
+    cos = math.cos
+    for g, o in zip(geos, obstacles):  # one pass (this runs every control step)
+        rate = speed * cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps  # eq. (42), PF
+        e = g.distance_m <= o.mode_radius_m
+        rates.append(rate)
+        engaged.append(e)
+        if e and ok:
+            ok = in_tangent_cone(g.distance_m, rate, o.mode_radius_m, _INF)  # Algorithm 1
+    return geos, tuple(rates), tuple(engaged), ok
 
 
 def _path_following(

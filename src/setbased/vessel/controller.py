@@ -53,6 +53,7 @@ __all__ = [
 ]
 
 _NAN = math.nan
+_new = object.__new__
 
 
 @dataclass(frozen=True)
@@ -373,36 +374,10 @@ class VesselGuidanceController:
             self._groups = merged.members
             considered = merged.obstacles
             memory = memory._replace(active=remap_active(self._active_members, merged.members))
-        slip = self._use_slip
+        trial = self._use_slip and (cur_n != 0.0 or cur_e != 0.0)
         rules = self._rules
-
-        def guide(psi_pf_rad: float, sway_mps: float, surge_mps: float) -> GuidanceOutput:
-            if rules is not None:
-                u = surge_mps if slip else u_des
-                return rules.step(
-                    x_m=x,
-                    y_m=y,
-                    psi_rad=psi,
-                    psi_pf_rad=psi_pf_rad,
-                    speed_mps=math.hypot(u, sway_mps),
-                    beta_rad=math.atan2(sway_mps, u),
-                    obstacles=considered,
-                )
-            return algorithm4(
-                x_m=x,
-                y_m=y,
-                psi_rad=psi,
-                psi_pf_rad=psi_pf_rad,
-                sway_mps=sway_mps,
-                obstacles=considered,
-                memory=memory,
-                params=self._algo,
-                surge_mps=surge_mps if slip else None,
-            )
-
-        trial = slip and (cur_n != 0.0 or cur_e != 0.0)
         saved = rules.snapshot() if rules is not None and trial else None
-        out = guide(psi_pf, sway, surge)
+        out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory)
         if trial:
             if rules is not None and saved is not None:
                 rules.restore(saved)
@@ -414,7 +389,7 @@ class VesselGuidanceController:
             psi_pf = los_heading(
                 gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
             )
-            out = guide(psi_pf, sway, surge)
+            out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory)
         active = out.active
         vx = vy = vr = _NAN
         if merged is not None:
@@ -443,4 +418,45 @@ class VesselGuidanceController:
             vy,
             vr,
         )
-        return VesselCommand(u_des, out.psi_des_rad), record
+        # the frozen dataclass's generated __init__ sets each field through
+        # object.__setattr__; filling __dict__ directly makes the same record faster
+        command = _new(VesselCommand)
+        command.__dict__.update(surge_mps=u_des, heading_rad=out.psi_des_rad)
+        return command, record
+
+    def _guide(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        psi_pf_rad: float,
+        sway_mps: float,
+        surge_mps: float,
+        considered: Sequence[ObstacleState],
+        memory: GuidanceMemory,
+    ) -> GuidanceOutput:
+        """Algorithm 4 (or the COLREGs rules extension) at this LOS heading and velocity."""
+        slip = self._use_slip
+        rules = self._rules
+        if rules is not None:
+            u = surge_mps if slip else self.params.surge_des_mps
+            return rules.step(
+                x_m=x,
+                y_m=y,
+                psi_rad=psi,
+                psi_pf_rad=psi_pf_rad,
+                speed_mps=math.hypot(u, sway_mps),
+                beta_rad=math.atan2(sway_mps, u),
+                obstacles=considered,
+            )
+        return algorithm4(
+            x_m=x,
+            y_m=y,
+            psi_rad=psi,
+            psi_pf_rad=psi_pf_rad,
+            sway_mps=sway_mps,
+            obstacles=considered,
+            memory=memory,
+            params=self._algo,
+            surge_mps=surge_mps if slip else None,
+        )
