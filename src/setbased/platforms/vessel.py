@@ -318,7 +318,8 @@ class _GunnerusKernel:
 
     The same floating-point operations in the same order (bit-identical results, tested over
     whole runs against the reference functions); only the attribute and tuple look-ups are
-    hoisted and the RK4 stage positions, which the right-hand side never reads, are skipped.
+    hoisted, the four stages are written out (no calls) and the RK4 stage positions, which the
+    right-hand side never reads, are skipped.
     """
 
     def __init__(self, p: GunnerusParams, g: AutopilotGains, current: tuple[float, float]) -> None:
@@ -361,36 +362,63 @@ class _GunnerusKernel:
         cn, ce = self.current
         t0, t1, t2 = tau
         cos, sin = math.cos, math.sin
-
-        def rhs(psi: float, u: float, v: float, r: float) -> State:
-            c, s = cos(psi), sin(psi)
-            a13 = yv * v + yr * r
-            f1 = m * v * r - a13 * r - (dl0 + dq0 * abs(u)) * u + t0
-            f2 = neg_m * u * r + xu * u * r - (dl1 + dq1 * abs(v)) * v + t1
-            f3 = a13 * u - xu * u * v - (dl2 + dq2 * abs(r)) * r + t2
-            return (
-                c * u - s * v + cn,
-                s * u + c * v + ce,
-                r,
-                mi0 * f1 + mi1 * f2 + mi2 * f3,
-                mi3 * f1 + mi4 * f2 + mi5 * f3,
-                mi6 * f1 + mi7 * f2 + mi8 * f3,
-            )
-
         x, y, psi, u, v, r = own
         half = 0.5 * dt
-        a = rhs(psi, u, v, r)
-        b = rhs(psi + half * a[2], u + half * a[3], v + half * a[4], r + half * a[5])
-        c = rhs(psi + half * b[2], u + half * b[3], v + half * b[4], r + half * b[5])
-        d = rhs(psi + dt * c[2], u + dt * c[3], v + dt * c[4], r + dt * c[5])
+        # stage 1 (the psi rate of a stage is its r)
+        c, s = cos(psi), sin(psi)
+        a13 = yv * v + yr * r
+        f1 = m * v * r - a13 * r - (dl0 + dq0 * abs(u)) * u + t0
+        f2 = neg_m * u * r + xu * u * r - (dl1 + dq1 * abs(v)) * v + t1
+        f3 = a13 * u - xu * u * v - (dl2 + dq2 * abs(r)) * r + t2
+        x1 = c * u - s * v + cn
+        y1 = s * u + c * v + ce
+        u1 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v1 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r1 = mi6 * f1 + mi7 * f2 + mi8 * f3
+        # stage 2 at own + dt/2 k1
+        p2, ua, va, ra = psi + half * r, u + half * u1, v + half * v1, r + half * r1
+        c, s = cos(p2), sin(p2)
+        a13 = yv * va + yr * ra
+        f1 = m * va * ra - a13 * ra - (dl0 + dq0 * abs(ua)) * ua + t0
+        f2 = neg_m * ua * ra + xu * ua * ra - (dl1 + dq1 * abs(va)) * va + t1
+        f3 = a13 * ua - xu * ua * va - (dl2 + dq2 * abs(ra)) * ra + t2
+        x2 = c * ua - s * va + cn
+        y2 = s * ua + c * va + ce
+        u2 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v2 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r2 = mi6 * f1 + mi7 * f2 + mi8 * f3
+        # stage 3 at own + dt/2 k2
+        p3, ub, vb, rb = psi + half * ra, u + half * u2, v + half * v2, r + half * r2
+        c, s = cos(p3), sin(p3)
+        a13 = yv * vb + yr * rb
+        f1 = m * vb * rb - a13 * rb - (dl0 + dq0 * abs(ub)) * ub + t0
+        f2 = neg_m * ub * rb + xu * ub * rb - (dl1 + dq1 * abs(vb)) * vb + t1
+        f3 = a13 * ub - xu * ub * vb - (dl2 + dq2 * abs(rb)) * rb + t2
+        x3 = c * ub - s * vb + cn
+        y3 = s * ub + c * vb + ce
+        u3 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v3 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r3 = mi6 * f1 + mi7 * f2 + mi8 * f3
+        # stage 4 at own + dt k3
+        p4, uc, vc, rc = psi + dt * rb, u + dt * u3, v + dt * v3, r + dt * r3
+        c, s = cos(p4), sin(p4)
+        a13 = yv * vc + yr * rc
+        f1 = m * vc * rc - a13 * rc - (dl0 + dq0 * abs(uc)) * uc + t0
+        f2 = neg_m * uc * rc + xu * uc * rc - (dl1 + dq1 * abs(vc)) * vc + t1
+        f3 = a13 * uc - xu * uc * vc - (dl2 + dq2 * abs(rc)) * rc + t2
+        x4 = c * uc - s * vc + cn
+        y4 = s * uc + c * vc + ce
+        u4 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v4 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r4 = mi6 * f1 + mi7 * f2 + mi8 * f3
         h = dt / 6.0
         return (
-            x + h * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
-            y + h * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
-            psi + h * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]),
-            u + h * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3]),
-            v + h * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4]),
-            r + h * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]),
+            x + h * (x1 + 2.0 * x2 + 2.0 * x3 + x4),
+            y + h * (y1 + 2.0 * y2 + 2.0 * y3 + y4),
+            psi + h * (r + 2.0 * ra + 2.0 * rb + rc),
+            u + h * (u1 + 2.0 * u2 + 2.0 * u3 + u4),
+            v + h * (v1 + 2.0 * v2 + 2.0 * v3 + v4),
+            r + h * (r1 + 2.0 * r2 + 2.0 * r3 + r4),
         )
 
 

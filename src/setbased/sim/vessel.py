@@ -221,6 +221,7 @@ class VesselRecorder:
         self._buf_dist = [_NAN] * (_BLOCK * n)
         self._k0 = 0  # the step of the block's first row
         self._rows = 0  # rows staged in the block
+        self._situation, self._situation_code = Situation.NO_CONFLICT, Situation.NO_CONFLICT.code
         self.k = 0
         self.theta = path.theta_start
         self._theta_own: float | None = None
@@ -245,13 +246,18 @@ class VesselRecorder:
         w = self._width
         row = i * w
         if isinstance(decision, VesselGuidanceRecord):
-            d = decision
-            self.theta = d.theta
+            # one unpacking instead of 14 attribute look-ups (the fields in declaration order)
+            _, _, psi_pf, theta, y_e, mode, active, lam, situation, k_m, feasible, vx, vy, vr = (
+                decision
+            )
+            self.theta = theta
+            if situation is not self._situation:  # it rarely changes; Enum hashing is slow
+                self._situation, self._situation_code = situation, situation.code
             self._buf_rec[row : row + w] = (
                 t_s, x, y, psi, u_r, v_r, r, command.surge_mps, command.heading_rad,
-                d.psi_pf_rad, d.theta, d.cross_track_m, d.mode, d.active, d.lam,
-                d.situation.code, d.k_m, d.k_feasible, *tau,
-                d.virtual_x_m, d.virtual_y_m, d.virtual_safe_radius_m,
+                psi_pf, theta, y_e, mode, active, lam,
+                self._situation_code, k_m, feasible, *tau,
+                vx, vy, vr,
             )  # fmt: skip
         else:  # a baseline: track the path here
             path = self.path
