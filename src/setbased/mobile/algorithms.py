@@ -74,21 +74,24 @@ def _evaluate(
     speed: float,
     beta: float,
     obstacles: Sequence[ObstacleState],
-) -> tuple[list[ObstacleGeometry], tuple[float, ...], tuple[bool, ...], bool]:
-    """Geometry, PF distance rates, engaged flags and the tangent-cone verdict ``a``."""
+) -> tuple[list[ObstacleGeometry], tuple[float, ...], tuple[float, ...], tuple[bool, ...], bool]:
+    """Geometry, distances ``sigma_a``, PF distance rates, engaged flags, the verdict ``a``."""
     geos = [obstacle_geometry(x_m, y_m, o) for o in obstacles]
+    sigmas: list[float] = []
     rates: list[float] = []
     engaged: list[bool] = []
     ok = True
     cos = math.cos
     for g, o in zip(geos, obstacles):  # one pass (this runs every control step)
         rate = speed * cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps  # eq. (42), PF
-        e = g.distance_m <= o.mode_radius_m
+        sigma = g.distance_m
+        e = sigma <= o.mode_radius_m
+        sigmas.append(sigma)
         rates.append(rate)
         engaged.append(e)
         if e and ok:
-            ok = in_tangent_cone(g.distance_m, rate, o.mode_radius_m, _INF)  # Algorithm 1
-    return geos, tuple(rates), tuple(engaged), ok
+            ok = in_tangent_cone(sigma, rate, o.mode_radius_m, _INF)  # Algorithm 1
+    return geos, tuple(sigmas), tuple(rates), tuple(engaged), ok
 
 
 def _path_following(
@@ -143,7 +146,7 @@ def algorithm3(
             vessel in a current, ``docs/vessel.md``).
     """
     speed, beta = _speed_beta(sway_mps, surge_mps, params)
-    geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, (obstacle,))
+    geos, _, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, (obstacle,))
     geo = geos[0]
     if ok:  # lines 5-8
         return _path_following(psi_pf_rad, memory, (geo.distance_m,), rates, engaged)
@@ -190,8 +193,7 @@ def algorithm4(
     Args: as :func:`algorithm3`, with ``obstacles`` a sequence (may be empty).
     """
     speed, beta = _speed_beta(sway_mps, surge_mps, params)
-    geos, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, obstacles)
-    sigmas = tuple(g.distance_m for g in geos)
+    geos, sigmas, rates, engaged, ok = _evaluate(x_m, y_m, psi_pf_rad, speed, beta, obstacles)
     if ok:  # lines 15-17
         return _path_following(psi_pf_rad, memory, sigmas, rates, engaged)
     idx = [i for i, e in enumerate(engaged) if e]
