@@ -202,3 +202,44 @@ def test_bearing_classifier_field_is_used_by_the_loop():
     ][0]["situations"]
     assert by_omega == ["crossing-from-right"]
     assert by_bearing == ["no-conflict"]
+
+
+def test_recorder_blocks_match_a_direct_numpy_recording_mid_run_and_at_the_end():
+    """The recorder stages steps in blocks; the arrays equal a row-by-row NumPy recording."""
+    from setbased.scenarios.base import read_scenario
+    from setbased.scenarios.vessel import VesselScenario
+    from setbased.sim.vessel import _BLOCK, VesselRecorder, _build
+
+    sc = read_scenario("gunnerus-head-on", VesselScenario)
+    asm, plant = _build(sc, None)
+    steps = 18 * _BLOCK + 37  # into the avoidance (from step 4400), not a multiple of the block
+    recorder = VesselRecorder(sc, plant, steps, sc.path.build())
+    ref_rows, ref_dist = [], []
+    asm.controller.reset()
+    state = asm.state0
+    for k in range(steps):
+        obs = plant.observe(state, k * asm.dt_s)
+        cmd, dec = asm.controller.step(obs)
+        recorder.record(k, k * asm.dt_s, state, obs, cmd, dec)
+        x, y = state.own[0], state.own[1]
+        ref_rows.append(
+            (k * asm.dt_s, *state.own, cmd.surge_mps, cmd.heading_rad, dec.theta, dec.mode)
+        )
+        ref_dist.append([math.hypot(x - p[0], y - p[1]) for p in obs.target_positions_ne_m])
+        state = plant.step(state, cmd, asm.dt_s)
+        if k in (_BLOCK - 1, _BLOCK + 5):  # a result mid-run, at and off a block boundary
+            mid = recorder.result("setbased")
+            assert len(mid.t_s) == k + 1
+            assert np.array_equal(mid.distance_m, np.array(ref_dist))
+    res = recorder.result("setbased")
+    ref = np.array(ref_rows)
+    got = np.column_stack(
+        [res.t_s, res.x_m, res.y_m, res.psi_rad, res.u_r_mps, res.v_r_mps, res.r_radps]
+    )
+    assert np.array_equal(got, ref[:, :7])
+    assert np.array_equal(res.surge_des_mps, ref[:, 7])
+    assert np.array_equal(res.psi_des_rad, ref[:, 8])
+    assert np.array_equal(res.theta, ref[:, 9])
+    assert np.array_equal(res.distance_m, np.array(ref_dist))
+    assert np.array_equal(res.mode, ref[:, 10])
+    assert res.mode.sum() > 100  # the encounter reached avoidance within the recorded steps
