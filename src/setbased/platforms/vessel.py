@@ -516,8 +516,8 @@ class VesselPlant:
         obs = _new(VesselObservation)
         obs.__dict__.update(
             t_s=t_s,
-            eta=_array((x, y, psi)),
-            nu=_array((u_r + c * cn + s * ce, v_r - s * cn + c * ce, r)),
+            eta=_array([x, y, psi]),
+            nu=_array([u_r + c * cn + s * ce, v_r - s * cn + c * ce, r]),
             target_positions_ne_m=self.target_p0_ne_m + self.target_v_ne_mps * t_s,
             target_velocities_ne_mps=self._v_array,
             current_ne_mps=self._current,

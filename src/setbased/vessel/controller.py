@@ -54,6 +54,7 @@ __all__ = [
 
 _NAN = math.nan
 _new = object.__new__
+_AVOIDING = Mode.OBSTACLE_AVOIDANCE
 
 
 @dataclass(frozen=True)
@@ -282,6 +283,7 @@ class VesselGuidanceController:
             for i in self.islands
         ]
         self._target_radii = [(t.safe_radius_m, t.mode_radius_m) for t in self.targets]
+        self._n_targets = len(self._target_radii)
         self._merge = (
             params.overlap_handling == "merge" and len(self._islands) + len(self._target_radii) > 1
         )
@@ -320,14 +322,13 @@ class VesselGuidanceController:
         """The obstacle list of this observation (islands first, then targets)."""
         pos = observation.target_positions_ne_m.tolist()
         vel = observation.target_velocities_ne_mps.tolist()
-        if len(pos) != len(self._target_radii):
+        if len(pos) != self._n_targets:
             raise InvalidParameterError(
                 "observation.target_positions_ne_m",
                 len(pos),
-                f"rows must match the {len(self._target_radii)} configured targets",
+                f"rows must match the {self._n_targets} configured targets",
             )
-        out = list(self._islands)
-        out += [
+        out = self._islands + [
             ObstacleState(p[0], p[1], v[0], v[1], rs, rm)
             for p, v, (rs, rm) in zip(pos, vel, self._target_radii)
         ]
@@ -408,7 +409,7 @@ class VesselGuidanceController:
             psi_pf,
             theta,
             y_e,
-            int(out.mode is Mode.OBSTACLE_AVOIDANCE),
+            1 if out.mode is _AVOIDING else 0,
             active,
             out.lam,
             out.situation,
