@@ -308,6 +308,118 @@ class VesselState(NamedTuple):
 
 
 _NO_TAU = (math.nan, math.nan, math.nan)
+_TWO_PI = 2.0 * math.pi
+_new = object.__new__
+_array = np.array
+
+
+class _GunnerusKernel:
+    """:func:`gunnerus_control` and :func:`gunnerus_step` with the parameters unpacked once.
+
+    The same floating-point operations in the same order (bit-identical results, tested over
+    whole runs against the reference functions); only the attribute and tuple look-ups are
+    hoisted, the four stages are written out (no calls) and the RK4 stage positions, which the
+    right-hand side never reads, are skipped.
+    """
+
+    def __init__(self, p: GunnerusParams, g: AutopilotGains, current: tuple[float, float]) -> None:
+        ma = p.added_mass
+        m11 = p.mass_kg + ma[0]
+        m33 = p.inertia_kgm2 + ma[8]
+        self.m11_ku = m11 * g.surge_bandwidth_radps
+        self.m33_kr = m33 * g.yaw_rate_gain_radps
+        self.k_psi, self.r_max = g.heading_gain_radps, g.max_yaw_rate_radps
+        self.x_max, self.y_max = p.max_surge_force_n, p.max_sway_force_n
+        self.x_thr = p.thruster_x_m
+        self.m, self.neg_m = p.mass_kg, -p.mass_kg
+        self.xu, self.yv, self.yr, self.ma5 = -ma[0], -ma[4], -ma[5], ma[5]
+        self.dl, self.dq = p.linear_damping, p.quadratic_damping
+        self.mi = p.m_inv
+        self.current = current
+
+    def control(self, own: State, u_des: float, psi_des: float) -> tuple[float, float, float]:
+        """:func:`gunnerus_control`."""
+        _, _, psi, u, v, r = own
+        dl0, _, dl2 = self.dl
+        dq0, _, dq2 = self.dq
+        coriolis_1 = self.neg_m * v * r + (self.yv * v - self.ma5 * r) * r
+        x_force = _clip(
+            self.m11_ku * (u_des - u) + coriolis_1 + (dl0 + dq0 * abs(u)) * u, self.x_max
+        )
+        err = math.remainder(psi_des - psi, _TWO_PI)
+        r_ref = _clip(self.k_psi * err, self.r_max)
+        n_req = self.m33_kr * (r_ref - r) + (dl2 + dq2 * abs(r)) * r
+        x_thr = self.x_thr
+        y_force = _clip(n_req / x_thr, self.y_max)
+        return x_force, y_force, x_thr * y_force
+
+    def step(self, own: State, tau: tuple[float, float, float], dt: float) -> State:
+        """:func:`gunnerus_step` (one RK4 step, ``tau`` held)."""
+        m, neg_m, xu, yv, yr = self.m, self.neg_m, self.xu, self.yv, self.yr
+        dl0, dl1, dl2 = self.dl
+        dq0, dq1, dq2 = self.dq
+        mi0, mi1, mi2, mi3, mi4, mi5, mi6, mi7, mi8 = self.mi
+        cn, ce = self.current
+        t0, t1, t2 = tau
+        cos, sin = math.cos, math.sin
+        x, y, psi, u, v, r = own
+        half = 0.5 * dt
+        # stage 1 (the psi rate of a stage is its r)
+        c, s = cos(psi), sin(psi)
+        a13 = yv * v + yr * r
+        f1 = m * v * r - a13 * r - (dl0 + dq0 * abs(u)) * u + t0
+        f2 = neg_m * u * r + xu * u * r - (dl1 + dq1 * abs(v)) * v + t1
+        f3 = a13 * u - xu * u * v - (dl2 + dq2 * abs(r)) * r + t2
+        x1 = c * u - s * v + cn
+        y1 = s * u + c * v + ce
+        u1 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v1 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r1 = mi6 * f1 + mi7 * f2 + mi8 * f3
+        # stage 2 at own + dt/2 k1
+        p2, ua, va, ra = psi + half * r, u + half * u1, v + half * v1, r + half * r1
+        c, s = cos(p2), sin(p2)
+        a13 = yv * va + yr * ra
+        f1 = m * va * ra - a13 * ra - (dl0 + dq0 * abs(ua)) * ua + t0
+        f2 = neg_m * ua * ra + xu * ua * ra - (dl1 + dq1 * abs(va)) * va + t1
+        f3 = a13 * ua - xu * ua * va - (dl2 + dq2 * abs(ra)) * ra + t2
+        x2 = c * ua - s * va + cn
+        y2 = s * ua + c * va + ce
+        u2 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v2 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r2 = mi6 * f1 + mi7 * f2 + mi8 * f3
+        # stage 3 at own + dt/2 k2
+        p3, ub, vb, rb = psi + half * ra, u + half * u2, v + half * v2, r + half * r2
+        c, s = cos(p3), sin(p3)
+        a13 = yv * vb + yr * rb
+        f1 = m * vb * rb - a13 * rb - (dl0 + dq0 * abs(ub)) * ub + t0
+        f2 = neg_m * ub * rb + xu * ub * rb - (dl1 + dq1 * abs(vb)) * vb + t1
+        f3 = a13 * ub - xu * ub * vb - (dl2 + dq2 * abs(rb)) * rb + t2
+        x3 = c * ub - s * vb + cn
+        y3 = s * ub + c * vb + ce
+        u3 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v3 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r3 = mi6 * f1 + mi7 * f2 + mi8 * f3
+        # stage 4 at own + dt k3
+        p4, uc, vc, rc = psi + dt * rb, u + dt * u3, v + dt * v3, r + dt * r3
+        c, s = cos(p4), sin(p4)
+        a13 = yv * vc + yr * rc
+        f1 = m * vc * rc - a13 * rc - (dl0 + dq0 * abs(uc)) * uc + t0
+        f2 = neg_m * uc * rc + xu * uc * rc - (dl1 + dq1 * abs(vc)) * vc + t1
+        f3 = a13 * uc - xu * uc * vc - (dl2 + dq2 * abs(rc)) * rc + t2
+        x4 = c * uc - s * vc + cn
+        y4 = s * uc + c * vc + ce
+        u4 = mi0 * f1 + mi1 * f2 + mi2 * f3
+        v4 = mi3 * f1 + mi4 * f2 + mi5 * f3
+        r4 = mi6 * f1 + mi7 * f2 + mi8 * f3
+        h = dt / 6.0
+        return (
+            x + h * (x1 + 2.0 * x2 + 2.0 * x3 + x4),
+            y + h * (y1 + 2.0 * y2 + 2.0 * y3 + y4),
+            psi + h * (r + 2.0 * ra + 2.0 * rb + rc),
+            u + h * (u1 + 2.0 * u2 + 2.0 * u3 + u4),
+            v + h * (v1 + 2.0 * v2 + 2.0 * v3 + v4),
+            r + h * (r1 + 2.0 * r2 + 2.0 * r3 + r4),
+        )
 
 
 class VesselPlant:
@@ -357,6 +469,7 @@ class VesselPlant:
         self._current.setflags(write=False)
         # memo of the last forces(): step() of the same (state, command) reuses them
         self._memo: tuple[object, object, tuple[float, float, float]] = (None, None, _NO_TAU)
+        self._kernel = _GunnerusKernel(self.gunnerus, self.gains, self.current_ne_mps)
 
     def forces(self, state: VesselState, command: VesselCommand) -> tuple[float, float, float]:
         """``tau = (X [N], Y [N], N [N m])`` the autopilot applies (NaN for the kinematic)."""
@@ -365,17 +478,19 @@ class VesselPlant:
         memo = self._memo
         if memo[0] is state and memo[1] is command:
             return memo[2]
-        tau = gunnerus_control(
-            state.own, command.surge_mps, command.heading_rad, self.gunnerus, self.gains
-        )
+        tau = self._kernel.control(state.own, command.surge_mps, command.heading_rad)
         self._memo = (state, command, tau)
         return tau
 
     def step(self, state: VesselState, command: VesselCommand, dt_s: float, /) -> VesselState:
         """The state ``dt_s`` later: autopilot forces held over one RK4 step."""
         if self.dynamic:
-            tau = self.forces(state, command)
-            own = gunnerus_step(state.own, tau, dt_s, self.gunnerus, self.current_ne_mps)
+            memo = self._memo
+            if memo[0] is state and memo[1] is command:
+                tau = memo[2]
+            else:
+                tau = self.forces(state, command)
+            own = self._kernel.step(state.own, tau, dt_s)
         else:
             own = kinematic_step(
                 state.own,
@@ -396,11 +511,15 @@ class VesselPlant:
         x, y, psi, u_r, v_r, r = state.own
         cn, ce = self.current_ne_mps
         c, s = math.cos(psi), math.sin(psi)
-        return VesselObservation(
-            t_s,
-            np.array((x, y, psi)),
-            np.array((u_r + c * cn + s * ce, v_r - s * cn + c * ce, r)),
-            self.target_p0_ne_m + self.target_v_ne_mps * t_s,
-            self._v_array,
-            self._current,
+        # the frozen dataclass's generated __init__ sets each field through
+        # object.__setattr__; filling __dict__ directly makes the same record in half the time
+        obs = _new(VesselObservation)
+        obs.__dict__.update(
+            t_s=t_s,
+            eta=_array([x, y, psi]),
+            nu=_array([u_r + c * cn + s * ce, v_r - s * cn + c * ce, r]),
+            target_positions_ne_m=self.target_p0_ne_m + self.target_v_ne_mps * t_s,
+            target_velocities_ne_mps=self._v_array,
+            current_ne_mps=self._current,
         )
+        return obs

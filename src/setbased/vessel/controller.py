@@ -53,6 +53,8 @@ __all__ = [
 ]
 
 _NAN = math.nan
+_new = object.__new__
+_AVOIDING = Mode.OBSTACLE_AVOIDANCE
 
 
 @dataclass(frozen=True)
@@ -281,6 +283,7 @@ class VesselGuidanceController:
             for i in self.islands
         ]
         self._target_radii = [(t.safe_radius_m, t.mode_radius_m) for t in self.targets]
+        self._n_targets = len(self._target_radii)
         self._merge = (
             params.overlap_handling == "merge" and len(self._islands) + len(self._target_radii) > 1
         )
@@ -319,14 +322,13 @@ class VesselGuidanceController:
         """The obstacle list of this observation (islands first, then targets)."""
         pos = observation.target_positions_ne_m.tolist()
         vel = observation.target_velocities_ne_mps.tolist()
-        if len(pos) != len(self._target_radii):
+        if len(pos) != self._n_targets:
             raise InvalidParameterError(
                 "observation.target_positions_ne_m",
                 len(pos),
-                f"rows must match the {len(self._target_radii)} configured targets",
+                f"rows must match the {self._n_targets} configured targets",
             )
-        out = list(self._islands)
-        out += [
+        out = self._islands + [
             ObstacleState(p[0], p[1], v[0], v[1], rs, rm)
             for p, v, (rs, rm) in zip(pos, vel, self._target_radii)
         ]
@@ -373,36 +375,10 @@ class VesselGuidanceController:
             self._groups = merged.members
             considered = merged.obstacles
             memory = memory._replace(active=remap_active(self._active_members, merged.members))
-        slip = self._use_slip
+        trial = self._use_slip and (cur_n != 0.0 or cur_e != 0.0)
         rules = self._rules
-
-        def guide(psi_pf_rad: float, sway_mps: float, surge_mps: float) -> GuidanceOutput:
-            if rules is not None:
-                u = surge_mps if slip else u_des
-                return rules.step(
-                    x_m=x,
-                    y_m=y,
-                    psi_rad=psi,
-                    psi_pf_rad=psi_pf_rad,
-                    speed_mps=math.hypot(u, sway_mps),
-                    beta_rad=math.atan2(sway_mps, u),
-                    obstacles=considered,
-                )
-            return algorithm4(
-                x_m=x,
-                y_m=y,
-                psi_rad=psi,
-                psi_pf_rad=psi_pf_rad,
-                sway_mps=sway_mps,
-                obstacles=considered,
-                memory=memory,
-                params=self._algo,
-                surge_mps=surge_mps if slip else None,
-            )
-
-        trial = slip and (cur_n != 0.0 or cur_e != 0.0)
         saved = rules.snapshot() if rules is not None and trial else None
-        out = guide(psi_pf, sway, surge)
+        out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory)
         if trial:
             if rules is not None and saved is not None:
                 rules.restore(saved)
@@ -414,7 +390,7 @@ class VesselGuidanceController:
             psi_pf = los_heading(
                 gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
             )
-            out = guide(psi_pf, sway, surge)
+            out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory)
         active = out.active
         vx = vy = vr = _NAN
         if merged is not None:
@@ -433,7 +409,7 @@ class VesselGuidanceController:
             psi_pf,
             theta,
             y_e,
-            int(out.mode is Mode.OBSTACLE_AVOIDANCE),
+            1 if out.mode is _AVOIDING else 0,
             active,
             out.lam,
             out.situation,
@@ -443,4 +419,45 @@ class VesselGuidanceController:
             vy,
             vr,
         )
-        return VesselCommand(u_des, out.psi_des_rad), record
+        # the frozen dataclass's generated __init__ sets each field through
+        # object.__setattr__; filling __dict__ directly makes the same record faster
+        command = _new(VesselCommand)
+        command.__dict__.update(surge_mps=u_des, heading_rad=out.psi_des_rad)
+        return command, record
+
+    def _guide(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        psi_pf_rad: float,
+        sway_mps: float,
+        surge_mps: float,
+        considered: Sequence[ObstacleState],
+        memory: GuidanceMemory,
+    ) -> GuidanceOutput:
+        """Algorithm 4 (or the COLREGs rules extension) at this LOS heading and velocity."""
+        slip = self._use_slip
+        rules = self._rules
+        if rules is not None:
+            u = surge_mps if slip else self.params.surge_des_mps
+            return rules.step(
+                x_m=x,
+                y_m=y,
+                psi_rad=psi,
+                psi_pf_rad=psi_pf_rad,
+                speed_mps=math.hypot(u, sway_mps),
+                beta_rad=math.atan2(sway_mps, u),
+                obstacles=considered,
+            )
+        return algorithm4(
+            x_m=x,
+            y_m=y,
+            psi_rad=psi,
+            psi_pf_rad=psi_pf_rad,
+            sway_mps=sway_mps,
+            obstacles=considered,
+            memory=memory,
+            params=self._algo,
+            surge_mps=surge_mps if slip else None,
+        )
