@@ -1,4 +1,4 @@
-"""``setbased bench core``: the general TaskStack with a user's stack (no compiled path).
+"""``setbased bench core``: the general TaskStack with a user's stack (compiled path and reference).
 
 The UR5 column stack of ``ur5-column`` written against the public API (``TaskStack`` over
 ``ArmState``, ``ColumnTask``, ``PositionFovTask``, the arm predictor ``ArmPredictor``,
@@ -7,14 +7,15 @@ total time of one step (forward kinematics included), the time of the tasks' own
 step (the state, every task's value and Jacobian, and the predictor's state and task values for
 each prediction the step made), and the stack's own time (the difference: mode selection,
 damped pseudo-inverses, null-space products, drift correction, guard). Medians over the
-replayed configurations.
+replayed configurations. The default (compiled, numba) backend is timed, and the numpy reference
+(``backend="numpy"``) on the same configurations in the same run (``reference_*`` keys).
 """
 
 from __future__ import annotations
 
 import platform
 import time
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -62,18 +63,23 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     controller = build_controller(scenario, backend="reference")
     chain, levels = controller.chain, controller.stack.levels
     predictor = _CountingPredictor(chain)
-    stack: TaskStack[ArmState] = TaskStack(
-        levels,
-        chain.n,
-        damping=scenario.solver.damping,
-        band=scenario.solver.band_m,
-        dt_s=scenario.dt_s,
-        velocity_limits=np.full(chain.n, np.pi),
-        predict=predictor,
-    )
+
+    def make(backend: Literal["compiled", "numpy"]) -> TaskStack[ArmState]:
+        return TaskStack(
+            levels,
+            chain.n,
+            damping=scenario.solver.damping,
+            band=scenario.solver.band_m,
+            dt_s=scenario.dt_s,
+            velocity_limits=np.full(chain.n, np.pi),
+            predict=predictor,
+            backend=backend,
+        )
+
+    stack, reference = make("compiled"), make("numpy")
     sets = stack.set_tasks
     count = configs.shape[0]
-    total, tasks, predictions = [], [], []
+    total, tasks, predictions, ref_total, ref_tasks = [], [], [], [], []
     clock = time.perf_counter_ns
     for k in range(n_steps + 50):
         q = configs[k % count]
@@ -82,6 +88,11 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         stack.step(ArmState.compute(chain, q))
         t1 = clock()
         calls = predictor.calls
+        predictor.calls = 0
+        t6 = clock()
+        reference.step(ArmState.compute(chain, q))
+        t7 = clock()
+        ref_calls = predictor.calls
         # the tasks' own code of that step, timed alone: the state and every task once...
         t2 = clock()
         stack.evaluate(ArmState.compute(chain, q))
@@ -96,12 +107,16 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
             total.append(t1 - t0)
             tasks.append((t3 - t2) + calls * (t5 - t4))
             predictions.append(calls)
+            ref_total.append(t7 - t6)
+            ref_tasks.append((t3 - t2) + ref_calls * (t5 - t4))
     total_us = np.array(total) / 1000.0
     tasks_us = np.array(tasks) / 1000.0
     own_us = total_us - tasks_us
+    ref_total_us = np.array(ref_total) / 1000.0
+    ref_own_us = ref_total_us - np.array(ref_tasks) / 1000.0
     return {
         "target": "core",
-        "backend": "reference (numpy TaskStack)",
+        "backend": "compiled (numba TaskStack, the default)",
         "median_us": float(np.median(total_us)),
         "total_median_us": float(np.median(total_us)),
         "total_p99_us": float(np.percentile(total_us, 99)),
@@ -109,6 +124,8 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         "stack_median_us": float(np.median(own_us)),
         "stack_p99_us": float(np.percentile(own_us, 99)),
         "predictions_per_step": float(np.mean(predictions)),
+        "reference_total_median_us": float(np.median(ref_total_us)),
+        "reference_stack_median_us": float(np.median(ref_own_us)),
         "steps": n_steps,
         "tasks": len(levels),
         "joints": chain.n,

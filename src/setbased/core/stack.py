@@ -47,7 +47,7 @@ import itertools
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Generic, Literal, TypeVar
+from typing import TYPE_CHECKING, Generic, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -61,6 +61,9 @@ from setbased.core.tangent_cone import (
 )
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError
+
+if TYPE_CHECKING:
+    from setbased.core._compiled import StackedSolver
 
 __all__ = [
     "DEFAULT_HOLD_GAIN_PER_S",
@@ -244,6 +247,11 @@ class TaskStack(Generic[S]):
             ``state + dt_s q_dot``; otherwise the linear prediction is used. ``"linear"``
             forces the linear prediction ``sigma + sigma_dot dt`` (and turns off the drift
             correction and the step guard, which need a predictor).
+        backend: ``"compiled"`` (the default): each mode is solved by the numba solver of
+            :mod:`setbased.core._compiled` over the step's stacked Jacobians (the same
+            numbers as the reference to rounding: q_dot within 1e-12 and identical modes
+            over whole runs, ``tests/core/test_compiled.py``); ``"numpy"``: the reference,
+            :func:`solve_mode` / :func:`~setbased.core.priority.solve_priority`.
     """
 
     def __init__(
@@ -259,6 +267,7 @@ class TaskStack(Generic[S]):
         hold_gain_per_s: float | None = None,
         velocity_limits: ArrayLike | None = None,
         predict: Predictor[S] | Literal["linear"] | None = None,
+        backend: Literal["compiled", "numpy"] = "compiled",
     ) -> None:
         if not levels:
             raise InvalidParameterError("levels", levels, "must hold at least one task")
@@ -293,6 +302,9 @@ class TaskStack(Generic[S]):
                 )
             self.velocity_limits = limits
         self.predict = predict
+        if backend not in ("compiled", "numpy"):
+            raise InvalidParameterError("backend", backend, 'must be "compiled" or "numpy"')
+        self.backend = backend
         self.set_tasks = tuple(t for t in levels if isinstance(t, SetBasedTask))
         self.equality_tasks = tuple(t for t in levels if isinstance(t, EqualityTask))
         self.bands = tuple(self.band if t.band is None else t.band for t in self.set_tasks)
@@ -321,6 +333,8 @@ class TaskStack(Generic[S]):
         self.high_priority = tuple(
             i < first_eq for i, t in enumerate(levels) if isinstance(t, SetBasedTask)
         )
+        self._set_levels = tuple(i for i, t in enumerate(levels) if isinstance(t, SetBasedTask))
+        self._solver: StackedSolver | None = None
 
     def evaluate(self, state: S) -> EvaluatedStack:
         """Evaluate every task at ``state``."""
@@ -398,6 +412,14 @@ class TaskStack(Generic[S]):
                 return tuple(float(t.value(nxt)) for t in tasks)
 
         refs = self.hold_references(ev)
+        solver: Callable[[tuple[bool, ...], Sequence[float]], FloatArray] | None = None
+        if self.backend == "compiled":
+            if self._solver is None:
+                from setbased.core._compiled import StackedSolver
+
+                self._solver = StackedSolver(self._set_levels, self.damping, self.n)
+            self._solver.load(ev.jacobians, ev.references)
+            solver = self._solver.solve
         out = _select(
             ev,
             self.n,
@@ -411,6 +433,7 @@ class TaskStack(Generic[S]):
             next_values=next_values,
             high_priority=self.high_priority,
             cancel_drift=self.hold is HoldRule.TRACK,
+            solver=solver,
         )
         self._held = out.frozen
         return out
@@ -475,6 +498,7 @@ def _select(
     next_values: Callable[[FloatArray], tuple[float, ...]] | None,
     high_priority: Sequence[bool],
     cancel_drift: bool,
+    solver: Callable[[tuple[bool, ...], Sequence[float]], FloatArray] | None = None,
 ) -> StackStep:
     j = len(ev.set_values)
     set_jac = [jac[0] for kind, jac in zip(ev.kinds, ev.jacobians) if kind == "set"]
@@ -484,7 +508,10 @@ def _select(
         if offsets is None and frozen in solved:
             return solved[frozen]
         refs = hold_refs if offsets is None else [r + o for r, o in zip(hold_refs, offsets)]
-        raw = solve_mode(ev, frozen, n, damping=damping, hold_references=refs)
+        if solver is None:
+            raw = solve_mode(ev, frozen, n, damping=damping, hold_references=refs)
+        else:
+            raw = solver(frozen, refs)
         scale = saturation_scale(raw, limits)
         q_dot = raw * scale if scale != 1.0 else raw
         nxt = next_values(q_dot) if next_values is not None else None
