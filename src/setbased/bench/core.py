@@ -4,10 +4,11 @@ The UR5 column stack of ``ur5-column`` written against the public API (``TaskSta
 ``ArmState``, ``ColumnTask``, ``PositionFovTask``, the arm predictor ``ArmPredictor``,
 saturation at pi rad/s), replayed over the configurations of a ur5-column run. It reports the
 total time of one step (forward kinematics included), the time of the tasks' own code in that
-step (the state, every task's value and Jacobian, and the predictor's state and task values for
-each prediction the step made), and the stack's own time (the difference: mode selection,
-damped pseudo-inverses, null-space products, drift correction, guard). Medians over the
-replayed configurations. The default (compiled, numba) backend is timed, and the numpy reference
+step (the state, and every call of a task's value, Jacobian or error and of the predictor,
+timed inside the step by wrappers), and the stack's own time (the difference: mode selection,
+damped pseudo-inverses, null-space products, drift correction, guard; the wrappers' call
+overhead, about 0.1 us per callback, falls on this side). Medians over the replayed
+configurations. The default (compiled, numba) backend is timed, and the numpy reference
 (``backend="numpy"``) on the same configurations in the same run (``reference_*`` keys).
 """
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import platform
 import time
+from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -45,6 +47,37 @@ class _CountingPredictor(ArmPredictor):
         return super().__call__(state, q_dot, dt_s)
 
 
+class _TaskClock:
+    """Times the task callbacks and the predictor inside a step (outermost call only, so a
+    task's ``error`` calling its own ``value`` is counted once)."""
+
+    def __init__(self) -> None:
+        self.ns = 0
+        self._depth = 0
+
+    def wrap(self, fn: Callable[..., Any]) -> Callable[..., Any]:
+        clock = time.perf_counter_ns
+
+        def timed(*args: Any) -> Any:
+            if self._depth:
+                return fn(*args)
+            self._depth = 1
+            t0 = clock()
+            try:
+                return fn(*args)
+            finally:
+                self.ns += clock() - t0
+                self._depth = 0
+
+        return timed
+
+    def instrument(self, tasks: Sequence[object]) -> None:
+        for task in tasks:
+            for method in ("value", "jacobian", "error"):
+                if hasattr(task, method):
+                    setattr(task, method, self.wrap(getattr(task, method)))
+
+
 def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any]:
     """Time the general TaskStack on the UR5 column stack.
 
@@ -63,6 +96,8 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     controller = build_controller(scenario, backend="reference")
     chain, levels = controller.chain, controller.stack.levels
     predictor = _CountingPredictor(chain)
+    watch = _TaskClock()
+    watch.instrument(levels)
 
     def make(backend: Literal["compiled", "numpy"]) -> TaskStack[ArmState]:
         return TaskStack(
@@ -72,48 +107,35 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
             band=scenario.solver.band_m,
             dt_s=scenario.dt_s,
             velocity_limits=np.full(chain.n, np.pi),
-            predict=predictor,
+            predict=watch.wrap(predictor),
             backend=backend,
         )
 
     stack, reference = make("compiled"), make("numpy")
-    sets = stack.set_tasks
     count = configs.shape[0]
-    total, tasks, predictions, ref_total, ref_tasks = [], [], [], [], []
     clock = time.perf_counter_ns
+    runs: dict[str, tuple[list[int], list[int]]] = {"compiled": ([], []), "numpy": ([], [])}
+    predictions = []
     for k in range(n_steps + 50):
         q = configs[k % count]
-        predictor.calls = 0
-        t0 = clock()
-        stack.step(ArmState.compute(chain, q))
-        t1 = clock()
-        calls = predictor.calls
-        predictor.calls = 0
-        t6 = clock()
-        reference.step(ArmState.compute(chain, q))
-        t7 = clock()
-        ref_calls = predictor.calls
-        # the tasks' own code of that step, timed alone: the state and every task once...
-        t2 = clock()
-        stack.evaluate(ArmState.compute(chain, q))
-        t3 = clock()
-        # ... and one prediction (the predicted state and every set task's value) per call
-        t4 = clock()
-        nxt = predictor(ArmState.compute(chain, q), np.zeros(chain.n), scenario.dt_s)
-        for task in sets:
-            task.value(nxt)
-        t5 = clock()
-        if k >= 50:  # warm-up
-            total.append(t1 - t0)
-            tasks.append((t3 - t2) + calls * (t5 - t4))
-            predictions.append(calls)
-            ref_total.append(t7 - t6)
-            ref_tasks.append((t3 - t2) + ref_calls * (t5 - t4))
-    total_us = np.array(total) / 1000.0
-    tasks_us = np.array(tasks) / 1000.0
+        for name, timed in (("compiled", stack), ("numpy", reference)):
+            predictor.calls = 0
+            watch.ns = 0
+            t0 = clock()
+            here = ArmState.compute(chain, q)
+            t1 = clock()
+            timed.step(here)
+            t2 = clock()
+            if k >= 50:  # warm-up
+                runs[name][0].append(t2 - t0)
+                # the tasks' own code: the state, every task callback and every prediction
+                runs[name][1].append((t1 - t0) + watch.ns)
+                if name == "compiled":
+                    predictions.append(predictor.calls)
+    total_us, tasks_us = (np.array(v) / 1000.0 for v in runs["compiled"])
     own_us = total_us - tasks_us
-    ref_total_us = np.array(ref_total) / 1000.0
-    ref_own_us = ref_total_us - np.array(ref_tasks) / 1000.0
+    ref_total_us, ref_tasks_us = (np.array(v) / 1000.0 for v in runs["numpy"])
+    ref_own_us = ref_total_us - ref_tasks_us
     return {
         "target": "core",
         "backend": "compiled (numba TaskStack, the default)",
@@ -126,6 +148,7 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         "predictions_per_step": float(np.mean(predictions)),
         "reference_total_median_us": float(np.median(ref_total_us)),
         "reference_stack_median_us": float(np.median(ref_own_us)),
+        "reference_tasks_median_us": float(np.median(ref_tasks_us)),
         "steps": n_steps,
         "tasks": len(levels),
         "joints": chain.n,
