@@ -1,4 +1,4 @@
-"""Random arena crowds and dense open-plane crowds: safety, arrival and cost (issue 10 item 5).
+"""Random arena crowds and dense open-plane crowds: safety, arrival and cost.
 
     python docs/scripts/crowds.py arena --runs 300 --out docs/crowds-arena.json
     python docs/scripts/crowds.py dense --agents 1000 --out docs/crowds-dense.json

@@ -1,4 +1,4 @@
-"""Issue 9 item 5: a 1 m/s current in 32 directions, both turn directions (docs/vessel.md).
+"""A 1 m/s current in 32 directions, both turn directions (docs/vessel.md).
 
 The Gunnerus encounters with an island (Munkholmen, centre 50 m to port or to starboard of
 the path: the less sharp turn is then clockwise or counter-clockwise) and a head-on ship

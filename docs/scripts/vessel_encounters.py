@@ -1,4 +1,4 @@
-"""Issue 9 study: seeded random encounters with 1-3 target ships (docs/vessel.md).
+"""Seeded random encounters with 1-3 target ships (docs/vessel.md).
 
 Runs ``--runs`` encounters from :func:`setbased.vessel.encounters.random_encounter` (seed =
 run index; 1, 2, 3 targets in turn) at one speed and model, with the derived defaults and the

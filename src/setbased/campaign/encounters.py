@@ -21,7 +21,7 @@ type's sector:
 faster than 95 % of the own ship's worst-case ground speed, since the avoidance law (37) cannot
 keep R_s from an obstacle that closes faster (``setbased.scenarios.vessel``). Each generated
 encounter is classified at its start with the Woerner/Minne sectors of
-``reference/marine.md`` and the class is stored (``start_situation``); the draw is repeated
+``setbased.mobile.colregs`` and the class is stored (``start_situation``); the draw is repeated
 (up to 50 times) until the class matches the type asked for.
 """
 
@@ -68,7 +68,7 @@ def classify(
     tgt_course_deg: float,
     tgt_speed: float,
 ) -> str:
-    """Woerner/Minne situation (``reference/marine.md``) of the own ship w.r.t. one target.
+    """Woerner/Minne situation (``setbased.mobile.colregs``) of the own ship w.r.t. one target.
 
     Returns one of :data:`ALL_ENCOUNTERS` or ``"none"``.
     """

@@ -47,7 +47,7 @@ CrowdParams = dict[str, float | int | str]
 
 #: Starts and goals lie on the rectangle this far inside the arena edge [m].
 START_INSET_M = 0.25
-#: Every path point stays at least this far inside the arena edge [m] (the issue's 0.15 m).
+#: Every path point stays at least this far inside the arena edge [m] (0.15 m).
 PATH_INSET_M = 0.15
 #: Starts (and goals) at least this far apart: the Robotarium's positioning reaches them [m].
 MIN_START_SEPARATION_M = 0.5

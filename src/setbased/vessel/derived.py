@@ -1,7 +1,7 @@
 """Guidance parameters derived from speed, turning ability and closing speed (extension).
 
 The paper tunes ``Delta_pf = 150 m``, ``Delta_oa = 100 m`` and ``R_m - R_s = 400 m`` for
-R/V Gunnerus at 4 m/s. Those values are unsafe at other speeds (issue 9), so defaults are
+R/V Gunnerus at 4 m/s. Those values are unsafe at other speeds (docs/vessel.md), so defaults are
 derived here from what the ship can do (``docs/vessel.md``, "Derived parameters"):
 
 * turning radius ``rho = U / r_max`` [m] (``r_max``: the largest yaw rate the ship reaches)

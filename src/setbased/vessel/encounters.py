@@ -1,6 +1,6 @@
-"""Seeded random multi-ship encounters (for campaigns and the issue-9 study).
+"""Seeded random multi-ship encounters (for campaigns and docs/scripts/vessel_encounters.py).
 
-:func:`random_encounter` draws an encounter the way issue 9 describes it: the own ship on a
+:func:`random_encounter` draws an encounter: the own ship on a
 straight northbound path at ``speed_mps``; each of ``n_targets`` target ships crosses the
 own ship's planned track with a random course (uniform over 360 deg), a random speed
 (uniform in 10-80 % of the own speed) and a random miss distance (uniform within
@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
 __all__ = ["SAFE_RADIUS_M", "random_encounter"]
 
-#: ``R_s`` of every target [m] (issue 9).
+#: ``R_s`` of every target [m].
 SAFE_RADIUS_M = 500.0
 #: ``R_m - R_s`` in units of the derived smallest margin.
 MARGIN_FACTOR = 1.25

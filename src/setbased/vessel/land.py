@@ -1,4 +1,4 @@
-"""Land as polygons: islands and shorelines of any shape (extension, issue 9 item 7).
+"""Land as polygons: islands and shorelines of any shape (extension).
 
 A land polygon (shapely, NED coordinates ``(north, east)`` [m]) enters the guidance as the
 set-based task ``sigma = signed distance from the own ship to the polygon's nearest edge``
