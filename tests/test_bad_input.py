@@ -363,3 +363,19 @@ def test_numbers_at_their_bound_validate_or_fail_cleanly(name: str) -> None:
                 outcomes["valid"] += 1
     assert outcomes["rejected"] > 0, outcomes
     assert not [m for m in messages if "\n" in m]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "ur5-column", "--no-figures", "--out", ""],
+        ["export-robotarium", "robotarium-straight-4", "--out", " "],
+        ["campaign", "arena-crowds", "--out", ""],
+    ],
+)
+def test_an_empty_out_is_refused_and_writes_nothing_in_the_current_folder(
+    argv: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # an empty --out used to mean this folder
+    _rejected(argv, "--out", "empty")
+    assert not list(tmp_path.iterdir())

@@ -196,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run a scenario; write metrics, series and figures")
     p.add_argument("scenario", help="built-in scenario name or path to a .toml file")
-    p.add_argument("--out", help="output directory (default: runs/NAME)")
+    p.add_argument("--out", type=_out_dir, help="output directory (default: runs/NAME)")
     p.add_argument("--animate", action="store_true", help="also write animation.gif")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(func=_cmd_run)
@@ -213,20 +213,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("campaign", help="run a campaign: many scenarios, a table, a report")
     p.add_argument("spec", help="campaign file (.toml) or built-in campaign name")
-    p.add_argument("--out", required=True, help="output directory (resumed if it has a table)")
+    p.add_argument(
+        "--out", type=_out_dir, required=True, help="output directory (resumed if it has a table)"
+    )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
     p.set_defaults(func=_cmd_campaign)
 
     p = sub.add_parser("export-robotarium", help="write an uploadable Robotarium script")
     p.add_argument("scenario")
-    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--out", type=_out_dir, required=True, help="output directory")
     p.set_defaults(func=_cmd_export_robotarium)
 
     p = sub.add_parser("robotarium-check", help="judge a simulated run as the Robotarium would")
     p.add_argument("run_dir", help="directory written by 'setbased run' for a unicycle scenario")
     p.set_defaults(func=_cmd_robotarium_check)
     return parser
+
+
+def _out_dir(text: str) -> str:
+    """``--out``: a non-empty path (an empty string would silently mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a directory (got an empty string)")
+    return text
 
 
 def main(argv: Sequence[str] | None = None) -> int:
