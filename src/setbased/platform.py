@@ -21,6 +21,7 @@ them, lazily) and below the shells (``sim.runner``, ``scenarios`` loading, ``env
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
@@ -56,6 +57,7 @@ __all__ = [
     "arm_model_platform",
     "arm_platform",
     "get_platform",
+    "lazy_bench",
     "platform_names",
     "platform_of",
     "unicycle_platform",
@@ -226,14 +228,25 @@ class RegisteredPlatform(Protocol):
     ) -> RunOutput: ...
 
 
+def lazy_bench(module: str) -> BenchFn:
+    """The ``setbased bench`` target ``module.run``, imported only when the benchmark runs."""
+
+    def run(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
+        figures: dict[str, JsonValue] = importlib.import_module(module).run(
+            steps=steps, agents=agents
+        )
+        return figures
+
+    return run
+
+
 # --- the three platforms -------------------------------------------------------------------
 # Each loader imports its platform's simulation module and schema on first call; figures and
 # benchmarks go through small wrappers that import matplotlib and the bench code only when
 # they run.
 
 if TYPE_CHECKING:
-    # Each platform's Assembly until its ``build`` is wired; at merge the owner's concrete
-    # Assembly type (its own plant state and controller record) replaces ``object``.
+    # Each platform's concrete Assembly type (its own plant state and controller record).
     from setbased.sim.arm import ArmAssembly
     from setbased.sim.multiagent import FleetAssembly
     from setbased.sim.vessel import VesselAssembly
@@ -243,12 +256,6 @@ def _arm_figures(result: ArmResult, out_dir: Path, /, *, animate: bool) -> list[
     from setbased.plotting.arm import write_figures
 
     return write_figures(result, out_dir, animate=animate)
-
-
-def _bench_ur5_column(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
-    from setbased.bench.arm import run
-
-    return run(steps=steps, agents=agents)
 
 
 @cache
@@ -265,7 +272,10 @@ def arm_platform() -> Platform[ArmScenario, ArmResult, ArmAssembly]:
         compute_metrics=arm.compute_metrics,
         save_series=arm.save_series,
         write_figures=_arm_figures,
-        benchmarks={"ur5-column": _bench_ur5_column, "arm-model": _bench_arm_model},
+        benchmarks={
+            "ur5-column": lazy_bench("setbased.bench.arm"),
+            "arm-model": lazy_bench("setbased.bench.arm_model"),
+        },
         build=arm.build,
     )
 
@@ -274,13 +284,6 @@ def _arm_model_figures(result: MjArmResult, out_dir: Path, /, *, animate: bool) 
     from setbased.plotting.arm_model import write_figures
 
     return write_figures(result, out_dir, animate=animate)
-
-
-def _bench_arm_model(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
-    from setbased.bench.arm_model import run
-
-    figures: dict[str, JsonValue] = run(steps=steps, agents=agents)
-    return figures
 
 
 @cache
@@ -307,12 +310,6 @@ def _vessel_figures(result: VesselResult, out_dir: Path, /, *, animate: bool) ->
     return write_figures(result, out_dir, animate=animate)
 
 
-def _bench_vessel(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
-    from setbased.bench.vessel import run
-
-    return run(steps=steps, agents=agents)
-
-
 @cache
 def vessel_platform() -> Platform[VesselScenario, VesselResult, VesselAssembly]:
     """The surface vessel (Sections 5-7)."""
@@ -327,7 +324,7 @@ def vessel_platform() -> Platform[VesselScenario, VesselResult, VesselAssembly]:
         compute_metrics=vessel.compute_metrics,
         save_series=vessel.save_series,
         write_figures=_vessel_figures,
-        benchmarks={"vessel": _bench_vessel},
+        benchmarks={"vessel": lazy_bench("setbased.bench.vessel")},
         build=vessel.build,
     )
 
@@ -336,12 +333,6 @@ def _unicycle_figures(result: MultiAgentResult, out_dir: Path, /, *, animate: bo
     from setbased.plotting.unicycle import write_figures
 
     return write_figures(result, out_dir, animate=animate)
-
-
-def _bench_swarm(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
-    from setbased.bench.swarm import run
-
-    return run(steps=steps, agents=agents)
 
 
 @cache
@@ -358,7 +349,7 @@ def unicycle_platform() -> Platform[UnicycleScenario, MultiAgentResult, FleetAss
         compute_metrics=multiagent.compute_metrics,
         save_series=multiagent.save_series,
         write_figures=_unicycle_figures,
-        benchmarks={"swarm": _bench_swarm},
+        benchmarks={"swarm": lazy_bench("setbased.bench.swarm")},
         build=multiagent.build,
     )
 

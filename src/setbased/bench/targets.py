@@ -11,21 +11,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from setbased.errors import InvalidParameterError
-from setbased.platform import PLATFORMS, BenchFn
+from setbased.platform import PLATFORMS, BenchFn, lazy_bench
 from setbased.sim.results import JsonValue
 
 __all__ = ["STANDALONE_TARGETS", "bench_targets", "run_bench"]
 
 
-def _bench_core(*, steps: int | None, agents: int | None) -> dict[str, JsonValue]:
-    from setbased.bench.core import run
-
-    figures: dict[str, JsonValue] = run(steps=steps, agents=agents)
-    return figures
-
-
 #: Benchmarks of no platform, name -> function (the core solver alone).
-STANDALONE_TARGETS: Mapping[str, BenchFn] = {"core": _bench_core}
+STANDALONE_TARGETS: Mapping[str, BenchFn] = {"core": lazy_bench("setbased.bench.core")}
 
 
 def bench_targets() -> dict[str, BenchFn]:
