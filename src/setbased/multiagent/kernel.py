@@ -324,7 +324,7 @@ def _engaged(
     new = np.ones(i.shape[0], dtype=bool)
     new[1:] = i[1:] != i[:-1]
     heads = np.flatnonzero(new)
-    sizes = np.diff(np.append(heads, i.shape[0]))
+    sizes = np.diff(np.append(heads, i.shape[0])).astype(np.int64)
     start = np.repeat(heads, sizes)
     size = np.repeat(sizes, sizes)
     return _Pairs(i, j, sigma, phi, np.cos(phi), np.sin(phi), start, size)

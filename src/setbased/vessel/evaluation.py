@@ -107,7 +107,8 @@ class TargetJudgement:
 
 
 def _wrap_deg(a: np.ndarray) -> np.ndarray:
-    return np.degrees(np.remainder(a + np.pi, 2.0 * np.pi) - np.pi)
+    out: np.ndarray = np.degrees(np.remainder(a + np.pi, 2.0 * np.pi) - np.pi)
+    return out
 
 
 def judge_target(
