@@ -29,12 +29,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from setbased._validation import FloatArray, positive_float
+from setbased.arm import mjkernel
 from setbased.arm.collision import (
+    DISTMAX_M,
     BroadPhase,
     CollisionPairTask,
     GeomPair,
     pair_distance,
-    pair_jacobian,
 )
 from setbased.arm.mjmodel import MjArm, MjArmState
 from setbased.arm.mjmotion import ObstacleMotion
@@ -91,24 +92,40 @@ class MjArmRecord:
     overflow: int
 
 
-class _PairSlot(SetBasedTask[MjArmState]):
-    """A stack slot holding one near pair's clearance d - d_safe (bound 0) and Jacobian."""
+class _SlotTable:
+    """The slots' shared arrays: the item each slot holds and its value and gradient.
 
-    def __init__(self, index: int, *, width: int) -> None:
+    ``values`` and ``gradients`` are fresh arrays every step (a slot's Jacobian is a row of
+    ``gradients``, so an evaluated stack kept by a caller is not changed by the next step).
+    """
+
+    def __init__(self, count: int, width: int) -> None:
+        self.items = np.full(count, -1, dtype=np.int64)
+        self.values: FloatArray = np.full(count, _EMPTY_CLEARANCE_M)
+        self.gradients: FloatArray = np.zeros((count, width))
+        self.obstacle_rate_mps: FloatArray = np.zeros(count)
+
+
+class _PairSlot(SetBasedTask[MjArmState]):
+    """A stack slot holding one near item's value (clearance d - d_safe for a pair, q - bound
+    for a joint-limit side; bound 0) and its gradient, read from the :class:`_SlotTable`."""
+
+    def __init__(self, index: int, table: _SlotTable) -> None:
         super().__init__(f"pair-slot-{index}", lower=0.0, upper=math.inf)
-        self.pair: int = -1
-        self.clearance_m = _EMPTY_CLEARANCE_M
-        self.width = width
-        self.gradient: FloatArray = np.zeros(width)
-        self.obstacle_rate_mps = 0.0
+        self.index = index
+        self.table = table
+
+    @property
+    def pair(self) -> int:
+        """The item in this slot (-1: empty)."""
+        return int(self.table.items[self.index])
 
     def value(self, state: MjArmState) -> float:
-        return self.clearance_m
+        return float(self.table.values[self.index])
 
     def jacobian(self, state: MjArmState) -> FloatArray:
-        if self.pair < 0:
-            return np.zeros(self.width)
-        return self.gradient
+        out: FloatArray = self.table.gradients[self.index]
+        return out
 
 
 class MjArmController:
@@ -200,6 +217,7 @@ class MjArmController:
         self._slots: list[_PairSlot] = []
         self._pair_tasks: list[CollisionPairTask] = []
         self._broad: BroadPhase | None = None
+        self._table = _SlotTable(0, width)
         collision: list[SetBasedTask[MjArmState]]
         if pruning == "none" or not self.pairs:
             self._pair_tasks = [CollisionPairTask(p) for p in self.pairs]
@@ -208,7 +226,8 @@ class MjArmController:
             if slots < 1:
                 raise InvalidParameterError("slots", slots, "must be at least 1")
             self._broad = BroadPhase(arm, list(self.pairs), activation_m=activation_m)
-            self._slots = [_PairSlot(k, width=width) for k in range(int(slots))]
+            self._table = _SlotTable(int(slots), width)
+            self._slots = [_PairSlot(k, self._table) for k in range(int(slots))]
             collision = list(self._slots)
         # pruned: the joint limits' sides join the pairs in the slot pool
         joint_levels: list[SetBasedTask[MjArmState]] = (
@@ -225,12 +244,39 @@ class MjArmController:
         limits = arm.speed_limits_rps if speed_limits_rps is None else speed_limits_rps
         self.speed_limits_rps = finite_array_inf("speed_limits_rps", limits, arm.n)
         self.activation_rad = positive_float("activation_rad", activation_rad)
-        items = len(self.pairs) + 2 * len(self.joint_tasks)
+        npairs = len(self.pairs)
+        items = npairs + 2 * len(self.joint_tasks)
         self._slot_of = np.full(items, -1, dtype=np.int64)
         self._last_frozen = np.zeros(items, dtype=np.bool_)
+        self._occupied = np.zeros(items, dtype=np.bool_)
         self._limit_joint = np.array([t.joint for t in self.joint_tasks], dtype=np.int64)
         self._limit_lower = np.array([t.lower for t in self.joint_tasks])
         self._limit_upper = np.array([t.upper for t in self.joint_tasks])
+        # the hot path's preallocated kernel inputs (see setbased.arm.mjkernel)
+        m = arm.model
+        self._g1 = np.array([p.geom1 for p in self.pairs], dtype=np.int64)
+        self._g2 = np.array([p.geom2 for p in self.pairs], dtype=np.int64)
+        self._body1 = np.array(m.geom_bodyid[self._g1], dtype=np.int64)
+        self._body2 = np.array(m.geom_bodyid[self._g2], dtype=np.int64)
+        self._safe = np.array([p.safe_distance_m for p in self.pairs], dtype=np.float64)
+        self._mocap2 = np.full(npairs, -1, dtype=np.int64)
+        self._mocap_velocity = np.zeros((max(1, m.nmocap), 3))
+        if self._feedforward and obstacle_motion is not None:
+            self._mocap2[:] = m.body_mocapid[self._body2]
+            self._mocap_velocity = np.ascontiguousarray(obstacle_motion.velocity_mps, dtype=float)
+        self._bounds = np.zeros(npairs)
+        self._gap = np.zeros(items)
+        self._near = np.zeros(items, dtype=np.bool_)
+        count = len(self._slots)
+        self._distance = np.zeros(count)
+        self._fromto = np.zeros((count, 6))
+        self._fromto_rows = [self._fromto[k] for k in range(count)]
+        self._jacp = np.zeros((2, 3, arm.n))
+        self._jacr = np.zeros((2, 3, arm.n))
+        self._anchor = np.zeros((arm.n, 3))
+        self._axis = np.zeros((arm.n, 3))
+        self._geom_xpos: FloatArray = arm.data.geom_xpos
+        self._geom_xmat: FloatArray = arm.data.geom_xmat
 
     def set_goal(self, goal_m: ArrayLike) -> None:
         """Move the site's goal [m], shape (3,)."""
@@ -239,10 +285,14 @@ class MjArmController:
     def reset(self) -> None:
         """Forget frozen tasks and slot assignments."""
         self.stack.reset()
-        for slot in self._slots:
-            slot.pair, slot.clearance_m = -1, _EMPTY_CLEARANCE_M
+        table = self._table
+        table.items[:] = -1
+        table.values = np.full(len(self._slots), _EMPTY_CLEARANCE_M)
+        table.gradients = np.zeros_like(table.gradients)
+        table.obstacle_rate_mps[:] = 0.0
         self._slot_of[:] = -1
-        self._last_frozen[:] = False
+        self._occupied[:] = False
+        self._last_frozen = np.zeros_like(self._last_frozen)  # records keep the old one
 
     def state(self, q: ArrayLike, t_s: float = 0.0) -> MjArmState:
         """The arm's kinematics at ``q`` with the moving obstacles where they are at ``t_s``."""
@@ -269,23 +319,51 @@ class MjArmController:
                     task.name, float(qv[task.joint]), f"outside [{task.lower}, {task.upper}]"
                 )
 
-    def _assign_slots(self, state: MjArmState) -> tuple[FloatArray, NDArray[np.bool_], int]:
-        """Give the near (or frozen) pairs and joint-limit sides a slot and fill the slots.
-
-        Items 0..P-1 are the pairs, then each joint-limit task's lower and upper side.
-        """
+    def _screen(self, q: FloatArray) -> None:
+        """Broad phase and joint-limit gaps at the arm's current kinematics (kernel)."""
         broad = self._broad
         if broad is None:  # pragma: no cover - only called with pruning
             raise RuntimeError("no broad phase")
-        bounds = broad.lower_bounds_m()
-        npairs = len(self.pairs)
-        q = state.q[self._limit_joint]
-        sides = np.empty(2 * len(self.joint_tasks))
-        sides[0::2] = q - self._limit_lower
-        sides[1::2] = self._limit_upper - q
-        gap = np.concatenate([bounds - broad.safe_m, sides])
-        near = np.concatenate([gap[:npairs] < broad.activation_m, sides < self.activation_rad])
-        last = self._last_frozen
+        finite = mjkernel.screen(
+            self._geom_xpos,
+            self._geom_xmat,
+            self._g1,
+            self._g2,
+            broad.offsets,
+            broad.r1,
+            broad.box_center,
+            broad.box_half,
+            broad.plane2,
+            self._safe,
+            broad.activation_m,
+            q,
+            self._limit_joint,
+            self._limit_lower,
+            self._limit_upper,
+            self.activation_rad,
+            self._bounds,
+            self._gap,
+            self._near,
+        )
+        if not finite:
+            raise InvalidParameterError("q", q.tolist(), "must contain only finite values")
+
+    def _assign_slots(self) -> int:
+        """Give the near (or frozen) items a slot; returns how many found none.
+
+        Items 0..P-1 are the pairs, then each joint-limit task's lower and upper side. A
+        frozen item keeps its slot; the other near items take the free slots nearest first.
+        """
+        near, last = self._near, self._last_frozen
+        room = len(self._slots) - int(np.count_nonzero(last))
+        others = near & ~last
+        if np.count_nonzero(others) <= room and np.array_equal(near | last, self._occupied):
+            return 0  # every wanted item already holds a slot: nothing moves
+        return self._reassign()
+
+    def _reassign(self) -> int:
+        """The slot assignment of :meth:`_assign_slots` (also when nothing changes)."""
+        near, last, gap = self._near, self._last_frozen, self._gap
         frozen = np.flatnonzero(last)
         others = [int(p) for p in np.flatnonzero(near & ~last)]
         others.sort(key=lambda p: gap[p])
@@ -294,90 +372,150 @@ class MjArmController:
         overflow = max(0, len(others) - room) + max(0, len(frozen) - len(self._slots))
         if overflow:
             log.debug("%d near items found no slot (slots=%d)", overflow, len(self._slots))
-        for slot in self._slots:  # release the slots of items no longer wanted
-            if slot.pair >= 0 and slot.pair not in wanted:
-                self._slot_of[slot.pair] = -1
-                slot.pair, slot.clearance_m = -1, _EMPTY_CLEARANCE_M
-        free = [s for s in self._slots if s.pair < 0]
+        items = self._table.items
+        for k in range(len(self._slots)):  # release the slots of items no longer wanted
+            item = int(items[k])
+            if item >= 0 and item not in wanted:
+                self._slot_of[item] = -1
+                self._occupied[item] = False
+                items[k] = -1
+        free = [k for k in range(len(self._slots)) if items[k] < 0]
         waiting = sorted((p for p in wanted if self._slot_of[p] < 0), key=lambda p: gap[p])
-        for slot, p in zip(free, waiting):
-            slot.pair = p
-            self._slot_of[p] = self._slots.index(slot)
-        measured = np.zeros(npairs, dtype=np.bool_)
-        for slot in self._slots:
-            item = slot.pair
-            slot.obstacle_rate_mps = 0.0
-            if item < 0:
-                continue
-            if item >= npairs:  # a joint-limit side: clearance to the bound, gradient +-e_i
-                side = item - npairs
-                gradient = np.zeros(self.arm.n)
-                gradient[self._limit_joint[side // 2]] = 1.0 if side % 2 == 0 else -1.0
-                slot.clearance_m, slot.gradient = float(sides[side]), gradient
-                continue
-            pair = self.pairs[item]
-            witness = pair_distance(self.arm, pair)
-            slot.clearance_m = witness.distance_m - pair.safe_distance_m
-            slot.gradient = pair_jacobian(self.arm, pair, witness)
-            if self._feedforward and self.obstacle_motion is not None:
-                mocap = int(self.arm.model.body_mocapid[self.arm.model.geom_bodyid[pair.geom2]])
-                if mocap >= 0:  # d sigma / dt = n . v of the obstacle
-                    velocity = self.obstacle_motion.velocity_mps[mocap]
-                    slot.obstacle_rate_mps = float(witness.normal @ velocity)
-                    slot.clearance_m += slot.obstacle_rate_mps * self.dt_s
-            bounds[item] = witness.distance_m
-            measured[item] = True
-        return bounds, measured, overflow
+        for k, p in zip(free, waiting):
+            items[k] = p
+            self._slot_of[p] = k
+            self._occupied[p] = True
+        return overflow
+
+    def _fill_slots(self) -> None:
+        """Measure the pairs in slots (MuJoCo's narrow phase) and fill values and gradients."""
+        arm, table = self.arm, self._table
+        m, d = arm.model, arm.data
+        distance_fn = arm.mujoco.mj_geomDistance
+        npairs = len(self.pairs)
+        items, distance, rows = table.items, self._distance, self._fromto_rows
+        g1, g2 = self._g1, self._g2
+        for k in range(items.shape[0]):
+            item = int(items[k])
+            if 0 <= item < npairs:
+                distance[k] = distance_fn(m, d, g1[item], g2[item], DISTMAX_M, rows[k])
+        table.values = np.empty(items.shape[0])
+        table.gradients = np.empty((items.shape[0], arm.n))
+        mjkernel.fill_slots(
+            items,
+            distance,
+            self._fromto,
+            g1,
+            g2,
+            self._body1,
+            self._body2,
+            self._safe,
+            self._mocap2,
+            self._mocap_velocity,
+            self.dt_s,
+            self._geom_xpos,
+            arm.xanchor_view,
+            arm.xaxis_view,
+            arm.joint_ids,
+            arm.kinds,
+            arm.moves,
+            self._gap,
+            self._limit_joint,
+            _EMPTY_CLEARANCE_M,
+            table.values,
+            table.gradients,
+            table.obstacle_rate_mps,
+            self._jacp,
+            self._jacr,
+            self._anchor,
+            self._axis,
+        )
 
     def _give_way(self, q_dot: FloatArray, frozen: tuple[bool, ...]) -> FloatArray:
         """Correct q_dot so that every frozen set task's total rate is zero (extension)."""
-        rows: list[FloatArray] = []
-        targets: list[float] = []
-        for k, slot in enumerate(self._slots):
-            if slot.pair >= 0 and frozen[k]:
-                rows.append(slot.gradient)
-                targets.append(-slot.obstacle_rate_mps)
-        if not any(targets):
+        table = self._table
+        mask = (table.items >= 0) & np.array(frozen[: len(self._slots)], dtype=np.bool_)
+        targets = -table.obstacle_rate_mps[mask]
+        if not np.any(targets):
             return q_dot
-        jac = np.array(rows)
-        residual = np.array(targets) - jac @ q_dot
+        jac = table.gradients[mask]
+        residual = targets - jac @ q_dot
         out: FloatArray = q_dot + damped_pinv(jac, self.damping) @ residual
         return out
 
     def step(self, observation: ArmObservation, /) -> tuple[ArmCommand, MjArmRecord]:
         """One control period at the observed joints (contract :class:`Controller`)."""
-        state = self.state(observation.q_rad, observation.t_s)
-        overflow = 0
-        if self._broad is not None:
-            distances, measured, overflow = self._assign_slots(state)
+        if self._broad is None:
+            return self._step_reference(observation)
+        q = np.asarray(observation.q_rad, dtype=np.float64)
+        if q.shape != (self.arm.n,):
+            raise InvalidParameterError("q", q.tolist(), f"must have shape ({self.arm.n},)")
+        mocap = None if self.obstacle_motion is None else self.obstacle_motion(observation.t_s)
+        state = self.arm.state_unchecked(q, mocap_pos_m=mocap)
+        self._screen(q)
+        overflow = self._assign_slots()
+        self._fill_slots()
         out = self.stack.step(state)
         joints = out.q_dot
         if self._feedforward:
             joints = self._give_way(joints, out.frozen)
+        npairs = len(self.pairs)
+        table = self._table
+        q_dot = np.empty(self.arm.n)
+        frozen_items = np.empty(self._last_frozen.shape[0], dtype=np.bool_)
+        distances = np.empty(npairs)
+        measured = np.empty(npairs, dtype=np.bool_)
+        rates = np.empty(npairs)
+        scale = mjkernel.finish(
+            joints,
+            self.speed_limits_rps,
+            table.items,
+            np.array(out.frozen, dtype=np.bool_),
+            npairs,
+            table.gradients,
+            table.obstacle_rate_mps,
+            self._bounds,
+            self._distance,
+            q_dot,
+            frozen_items,
+            distances,
+            measured,
+            rates,
+        )
+        self._last_frozen = frozen_items
+        error = out.equality_errors[0] if len(out.equality_errors) == 1 else np.zeros(0)
+        record = MjArmRecord(
+            t_s=observation.t_s,
+            q_dot=q_dot,
+            scale=scale,
+            mode=out.mode,
+            pair_distance_m=distances,
+            pair_rate_mps=rates,
+            measured=measured,
+            pair_frozen=frozen_items[:npairs],
+            joint_frozen=frozen_items[npairs::2] | frozen_items[npairs + 1 :: 2],
+            position_error_m=float(np.linalg.norm(error[:3])),
+            equality_error=error,
+            fallback=out.fallback,
+            overflow=overflow,
+        )
+        return ArmCommand(q_dot_radps=q_dot), record
+
+    def _step_reference(self, observation: ArmObservation) -> tuple[ArmCommand, MjArmRecord]:
+        """``pruning="none"``: every pair and joint limit is its own task in the stack."""
+        state = self.state(observation.q_rad, observation.t_s)
+        out = self.stack.step(state)
+        joints = out.q_dot
         ratio = np.abs(joints) / self.speed_limits_rps
         scale = 1.0 if not np.any(ratio > 1.0) else float(1.0 / np.max(ratio))
         q_dot = joints * scale
         npairs = len(self.pairs)
-        frozen_pairs = np.zeros(npairs, dtype=np.bool_)
-        rates = np.zeros(npairs)
         statuses = out.set_tasks
-        if self._broad is not None:
-            items = np.zeros(self._last_frozen.shape[0], dtype=np.bool_)
-            for k, slot in enumerate(self._slots):
-                if slot.pair >= 0:
-                    items[slot.pair] = out.frozen[k]
-                    if slot.pair < npairs:
-                        rate = float(slot.gradient @ q_dot) + slot.obstacle_rate_mps
-                        rates[slot.pair] = rate
-            self._last_frozen = items
-            frozen_pairs = items[:npairs].copy()
-            joint_frozen = items[npairs::2] | items[npairs + 1 :: 2]
-        else:
-            distances = np.array([s.value for s in statuses[:npairs]])
-            rates = np.array([s.rate * scale for s in statuses[:npairs]])
-            frozen_pairs = np.array(out.frozen[:npairs], dtype=np.bool_)
-            measured = np.ones(npairs, dtype=np.bool_)
-            joint_frozen = np.array(out.frozen[npairs:], dtype=np.bool_)
+        distances = np.array([s.value for s in statuses[:npairs]])
+        rates = np.array([s.rate * scale for s in statuses[:npairs]])
+        frozen_pairs = np.array(out.frozen[:npairs], dtype=np.bool_)
+        measured = np.ones(npairs, dtype=np.bool_)
+        joint_frozen = np.array(out.frozen[npairs:], dtype=np.bool_)
         error = np.concatenate(out.equality_errors) if out.equality_errors else np.zeros(0)
         record = MjArmRecord(
             t_s=observation.t_s,
@@ -392,7 +530,7 @@ class MjArmController:
             position_error_m=float(np.linalg.norm(error[:3])),
             equality_error=error,
             fallback=out.fallback,
-            overflow=overflow,
+            overflow=0,
         )
         return ArmCommand(q_dot_radps=q_dot), record
 

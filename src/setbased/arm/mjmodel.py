@@ -13,9 +13,13 @@ the arm tasks what they need:
 Columns of every Jacobian are the controlled joints in model order; joints that are not
 controlled (a gripper's fingers) stay at their ``qpos0``.
 
-A state is computed once per control step (``MjArm.state(q)``: ``mj_kinematics`` and
-``mj_comPos`` on the arm's own ``MjData``) and shared by every task of that step. It is a view
-of that ``MjData``: valid until the next ``state`` call.
+A state is computed once per control step (``MjArm.state(q)``: one ``mj_kinematics`` on the
+arm's own ``MjData``) and shared by every task of that step. It is a view of that ``MjData``:
+valid until the next ``state`` call. Point Jacobians come from the joint anchors and axes that
+``mj_kinematics`` leaves (``MjArm.point_jacobians``, the compiled kernel of
+:mod:`setbased.arm.mjkernel`; the same numbers as ``mj_jac`` to rounding);
+``MjArm.jacobian_columns`` is ``mj_jac`` itself (the reference), and runs ``mj_comPos`` on its
+first use after a ``state`` call.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from __future__ import annotations
 import logging
 import re
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from setbased._validation import FloatArray, finite_array
+from setbased.arm import mjkernel
 from setbased.errors import InvalidParameterError, SetbasedError
 
 __all__ = ["MjArm", "MjArmState", "ModelLoadError", "Pose", "load_spec", "urdf_velocity_limits"]
@@ -220,6 +225,34 @@ class MjArm:
         self.speed_limits_rps: FloatArray = speed
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
+        self._com_valid = False
+        # the hot path's views of MjData (its buffers never move) and kernel inputs
+        self.kinds: NDArray[np.int64] = np.array(
+            [mjkernel.HINGE if model.jnt_type[j] == hinge else mjkernel.SLIDE for j in ids],
+            dtype=np.int64,
+        )
+        self.moves: NDArray[np.bool_] = self._moves_matrix()
+        self.qpos_view: FloatArray = self.data.qpos
+        self.xanchor_view: FloatArray = self.data.xanchor
+        self.xaxis_view: FloatArray = self.data.xaxis
+        self._anchor = np.zeros((self.n, 3))
+        self._axis = np.zeros((self.n, 3))
+        self._one_body = np.zeros(1, dtype=np.int64)
+        self._one_point = np.zeros((1, 3))
+
+    def _moves_matrix(self) -> NDArray[np.bool_]:
+        """``moves[b, k]``: controlled joint k sits on body b or one of its ancestors."""
+        m = self.model
+        out = np.zeros((m.nbody, self.n), dtype=np.bool_)
+        owner = [int(m.jnt_bodyid[j]) for j in self.joint_ids]
+        for b in range(1, m.nbody):
+            cur = b
+            while cur > 0:
+                for k, body in enumerate(owner):
+                    if body == cur:
+                        out[b, k] = True
+                cur = int(m.body_parentid[cur])
+        return out
 
     @classmethod
     def from_file(
@@ -304,22 +337,90 @@ class MjArm:
                 (moving obstacles); None keeps the current ones.
         """
         qv = self.check_q(q)
-        d = self.data
-        d.qpos[:] = self.qpos0
-        d.qpos[self.qpos_adr] = qv
+        return self.state_unchecked(qv, mocap_pos_m=mocap_pos_m)
+
+    def state_unchecked(
+        self, q: FloatArray, *, mocap_pos_m: FloatArray | None = None
+    ) -> MjArmState:
+        """:meth:`state` without the check of ``q`` (a float64 (n,) array the caller checked
+        or will check: the controller's screen kernel refuses a non-finite ``q``)."""
+        qpos = self.qpos_view
+        qpos[:] = self.qpos0
+        qpos[self.qpos_adr] = q
         if mocap_pos_m is not None:
-            d.mocap_pos[:] = mocap_pos_m
-        self.mujoco.mj_kinematics(self.model, d)
-        self.mujoco.mj_comPos(self.model, d)
-        return MjArmState(arm=self, q=qv)
+            self.data.mocap_pos[:] = mocap_pos_m
+        self.mujoco.mj_kinematics(self.model, self.data)
+        self._com_valid = False
+        return MjArmState(arm=self, q=q)
 
     def jacobian_columns(self, body: int, point_m: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Linear and angular Jacobians of a world point fixed on ``body``, shape (3, n) each.
+        """Linear and angular Jacobians of a world point fixed on ``body``, shape (3, n) each,
+        by ``mj_jac`` (the reference of :meth:`point_jacobians`).
 
         Reads the arm's ``MjData`` as left by the last :meth:`state` call.
         """
+        if not self._com_valid:
+            self.mujoco.mj_comPos(self.model, self.data)
+            self._com_valid = True
         self.mujoco.mj_jac(self.model, self.data, self._jacp, self._jacr, point_m, body)
         return self._jacp[:, self.dof_adr].copy(), self._jacr[:, self.dof_adr].copy()
+
+    def point_jacobians(
+        self, bodies: NDArray[np.int64], points_m: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Linear and angular Jacobians of world points fixed on bodies, (k, 3, n) each.
+
+        The compiled :func:`~setbased.arm.mjkernel.point_jacobians` (hinge: axis x (p -
+        anchor), slide: axis) over the controlled joints; reads the arm's ``MjData`` as left
+        by the last :meth:`state` call.
+
+        Args:
+            bodies: Body of each point, shape (k,).
+            points_m: World points [m], shape (k, 3).
+        """
+        b = np.ascontiguousarray(bodies, dtype=np.int64)
+        p = np.ascontiguousarray(points_m, dtype=np.float64)
+        if b.ndim != 1 or p.shape != (b.shape[0], 3):
+            raise InvalidParameterError("points_m", p.shape, "must be (k, 3) for k bodies")
+        if b.size and (b.min() < 0 or b.max() >= self.model.nbody):
+            raise InvalidParameterError("bodies", b.tolist(), "must be body indices")
+        jacp = np.empty((b.shape[0], 3, self.n))
+        jacr = np.empty((b.shape[0], 3, self.n))
+        mjkernel.point_jacobians(
+            self.xanchor_view,
+            self.xaxis_view,
+            self.joint_ids,
+            self.kinds,
+            self.moves,
+            b,
+            p,
+            jacp,
+            jacr,
+            self._anchor,
+            self._axis,
+        )
+        return jacp, jacr
+
+    def _point_jacobian(self, body: int, point_m: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """One point's :meth:`point_jacobians`, shape (3, n) each (no argument checks)."""
+        self._one_body[0] = body
+        self._one_point[0] = point_m
+        jacp = np.empty((1, 3, self.n))
+        jacr = np.empty((1, 3, self.n))
+        mjkernel.point_jacobians(
+            self.xanchor_view,
+            self.xaxis_view,
+            self.joint_ids,
+            self.kinds,
+            self.moves,
+            self._one_body,
+            self._one_point,
+            jacp,
+            jacr,
+            self._anchor,
+            self._axis,
+        )
+        return jacp[0], jacr[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -333,6 +434,9 @@ class MjArmState:
 
     arm: MjArm
     q: FloatArray
+    _site_jacobians: dict[int, tuple[FloatArray, FloatArray]] = field(
+        default_factory=dict, repr=False, init=False
+    )
 
     @property
     def n(self) -> int:
@@ -355,13 +459,32 @@ class MjArmState:
         out: FloatArray = pose.rotation @ offset_m + pose.position_m
         return out
 
+    def site_position(self, site: int) -> FloatArray:
+        """World position of a site frame [m], shape (3,)."""
+        out: FloatArray = self.arm.data.site_xpos[site].copy()
+        return out
+
+    def site_axis(self, site: int) -> FloatArray:
+        """World direction of a site frame's z axis, shape (3,)."""
+        out: FloatArray = self.arm.data.site_xmat[site][[2, 5, 8]]
+        return out
+
     def point_jacobian(self, body: int, point_m: FloatArray) -> FloatArray:
         """Linear-velocity Jacobian of a world point fixed on ``body``, shape (3, n)."""
-        jac: FloatArray = self.arm.jacobian_columns(body, np.asarray(point_m, dtype=np.float64))[0]
-        return jac
+        bodies = np.array([body], dtype=np.int64)
+        jacp = self.arm.point_jacobians(bodies, np.asarray(point_m, dtype=np.float64).reshape(1, 3))
+        out: FloatArray = jacp[0][0]
+        return out
 
     def site_jacobian(self, site: int) -> tuple[FloatArray, FloatArray]:
-        """Linear and angular Jacobians of a site, shape (3, n) each (world frame)."""
-        arm = self.arm
-        body = int(arm.model.site_bodyid[site])
-        return arm.jacobian_columns(body, arm.data.site_xpos[site].copy())
+        """Linear and angular Jacobians of a site, shape (3, n) each (world frame).
+
+        Computed once per state (the position and axis tasks share it); do not modify.
+        """
+        cached = self._site_jacobians.get(site)
+        if cached is None:
+            arm = self.arm
+            body = int(arm.model.site_bodyid[site])
+            cached = arm._point_jacobian(body, arm.data.site_xpos[site])
+            self._site_jacobians[site] = cached
+        return cached

@@ -53,7 +53,7 @@ class SitePositionTask(EqualityTask[MjArmState]):
 
     def value(self, state: MjArmState) -> FloatArray:
         """p [m], shape (3,)."""
-        return state.site_pose(self.site).position_m
+        return state.site_position(self.site)
 
     def jacobian(self, state: MjArmState) -> FloatArray:
         """dp/dq, shape (3, n)."""
@@ -80,12 +80,11 @@ class SiteAxisTask(EqualityTask[MjArmState]):
 
     def value(self, state: MjArmState) -> FloatArray:
         """nu, shape (3,)."""
-        axis: FloatArray = state.site_pose(self.site).rotation[:, 2].copy()
-        return axis
+        return state.site_axis(self.site)
 
     def jacobian(self, state: MjArmState) -> FloatArray:
         """omega x nu per column, shape (3, n)."""
-        nu = state.site_pose(self.site).rotation[:, 2]
+        nu = state.site_axis(self.site)
         jr = state.site_jacobian(self.site)[1]
         out: FloatArray = cross_rows(jr.T, nu).T
         return out
