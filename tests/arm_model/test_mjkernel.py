@@ -165,7 +165,7 @@ def test_slot_kernel_equals_the_reference_functions_over_a_run(name: str) -> Non
 
 
 class _AlwaysReassign(MjArmController):
-    def _assign_slots(self) -> int:
+    def _assign_slots(self, screened: int) -> int:
         return self._reassign()
 
 

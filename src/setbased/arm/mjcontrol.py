@@ -277,6 +277,8 @@ class MjArmController:
         self._axis = np.zeros((arm.n, 3))
         self._geom_xpos: FloatArray = arm.data.geom_xpos
         self._geom_xmat: FloatArray = arm.data.geom_xmat
+        #: (slot, geom 1, geom 2, witness row) of each pair slot, rebuilt by _reassign
+        self._measure: list[tuple[int, int, int, FloatArray]] = []
 
     def set_goal(self, goal_m: ArrayLike) -> None:
         """Move the site's goal [m], shape (3,)."""
@@ -293,6 +295,7 @@ class MjArmController:
         self._slot_of[:] = -1
         self._occupied[:] = False
         self._last_frozen = np.zeros_like(self._last_frozen)  # records keep the old one
+        self._measure = []
 
     def state(self, q: ArrayLike, t_s: float = 0.0) -> MjArmState:
         """The arm's kinematics at ``q`` with the moving obstacles where they are at ``t_s``."""
@@ -319,12 +322,13 @@ class MjArmController:
                     task.name, float(qv[task.joint]), f"outside [{task.lower}, {task.upper}]"
                 )
 
-    def _screen(self, q: FloatArray) -> None:
-        """Broad phase and joint-limit gaps at the arm's current kinematics (kernel)."""
+    def _screen(self, q: FloatArray) -> int:
+        """Broad phase and joint-limit gaps at the arm's current kinematics (kernel); returns
+        :data:`~setbased.arm.mjkernel.UNCHANGED` or :data:`~setbased.arm.mjkernel.REASSIGN`."""
         broad = self._broad
         if broad is None:  # pragma: no cover - only called with pruning
             raise RuntimeError("no broad phase")
-        finite = mjkernel.screen(
+        outcome = mjkernel.screen(
             self._geom_xpos,
             self._geom_xmat,
             self._g1,
@@ -341,24 +345,26 @@ class MjArmController:
             self._limit_lower,
             self._limit_upper,
             self.activation_rad,
+            self._last_frozen,
+            self._occupied,
+            len(self._slots),
             self._bounds,
             self._gap,
             self._near,
         )
-        if not finite:
+        if outcome == mjkernel.NOT_FINITE:
             raise InvalidParameterError("q", q.tolist(), "must contain only finite values")
+        return int(outcome)
 
-    def _assign_slots(self) -> int:
+    def _assign_slots(self, screened: int) -> int:
         """Give the near (or frozen) items a slot; returns how many found none.
 
         Items 0..P-1 are the pairs, then each joint-limit task's lower and upper side. A
         frozen item keeps its slot; the other near items take the free slots nearest first.
+        When the screen found that this would move nothing, nothing is done.
         """
-        near, last = self._near, self._last_frozen
-        room = len(self._slots) - int(np.count_nonzero(last))
-        others = near & ~last
-        if np.count_nonzero(others) <= room and np.array_equal(near | last, self._occupied):
-            return 0  # every wanted item already holds a slot: nothing moves
+        if screened == mjkernel.UNCHANGED:
+            return 0
         return self._reassign()
 
     def _reassign(self) -> int:
@@ -385,6 +391,12 @@ class MjArmController:
             items[k] = p
             self._slot_of[p] = k
             self._occupied[p] = True
+        npairs = len(self.pairs)
+        self._measure = [
+            (k, int(self._g1[p]), int(self._g2[p]), self._fromto_rows[k])
+            for k, p in enumerate(items.tolist())
+            if 0 <= p < npairs
+        ]
         return overflow
 
     def _fill_slots(self) -> None:
@@ -392,21 +404,17 @@ class MjArmController:
         arm, table = self.arm, self._table
         m, d = arm.model, arm.data
         distance_fn = arm.mujoco.mj_geomDistance
-        npairs = len(self.pairs)
-        items, distance, rows = table.items, self._distance, self._fromto_rows
-        g1, g2 = self._g1, self._g2
-        for k in range(items.shape[0]):
-            item = int(items[k])
-            if 0 <= item < npairs:
-                distance[k] = distance_fn(m, d, g1[item], g2[item], DISTMAX_M, rows[k])
+        items, distance = table.items, self._distance
+        for k, g1, g2, fromto in self._measure:
+            distance[k] = distance_fn(m, d, g1, g2, DISTMAX_M, fromto)
         table.values = np.empty(items.shape[0])
         table.gradients = np.empty((items.shape[0], arm.n))
         mjkernel.fill_slots(
             items,
             distance,
             self._fromto,
-            g1,
-            g2,
+            self._g1,
+            self._g2,
             self._body1,
             self._body2,
             self._safe,
@@ -452,8 +460,7 @@ class MjArmController:
             raise InvalidParameterError("q", q.tolist(), f"must have shape ({self.arm.n},)")
         mocap = None if self.obstacle_motion is None else self.obstacle_motion(observation.t_s)
         state = self.arm.state_unchecked(q, mocap_pos_m=mocap)
-        self._screen(q)
-        overflow = self._assign_slots()
+        overflow = self._assign_slots(self._screen(q))
         self._fill_slots()
         out = self.stack.step(state)
         joints = out.q_dot
@@ -461,11 +468,12 @@ class MjArmController:
             joints = self._give_way(joints, out.frozen)
         npairs = len(self.pairs)
         table = self._table
-        q_dot = np.empty(self.arm.n)
-        frozen_items = np.empty(self._last_frozen.shape[0], dtype=np.bool_)
-        distances = np.empty(npairs)
-        measured = np.empty(npairs, dtype=np.bool_)
-        rates = np.empty(npairs)
+        n, nitems = self.arm.n, self._last_frozen.shape[0]
+        floats = np.empty(n + 2 * npairs)  # the record's fresh arrays, two allocations
+        flags = np.empty(nitems + npairs + len(self.joint_tasks), dtype=np.bool_)
+        q_dot, distances, rates = floats[:n], floats[n : n + npairs], floats[n + npairs :]
+        frozen_items, measured = flags[:nitems], flags[nitems : nitems + npairs]
+        joint_frozen = flags[nitems + npairs :]
         scale = mjkernel.finish(
             joints,
             self.speed_limits_rps,
@@ -481,6 +489,7 @@ class MjArmController:
             distances,
             measured,
             rates,
+            joint_frozen,
         )
         self._last_frozen = frozen_items
         error = out.equality_errors[0] if len(out.equality_errors) == 1 else np.zeros(0)
@@ -493,8 +502,8 @@ class MjArmController:
             pair_rate_mps=rates,
             measured=measured,
             pair_frozen=frozen_items[:npairs],
-            joint_frozen=frozen_items[npairs::2] | frozen_items[npairs + 1 :: 2],
-            position_error_m=float(np.linalg.norm(error[:3])),
+            joint_frozen=joint_frozen,
+            position_error_m=math.hypot(*error[:3].tolist()),
             equality_error=error,
             fallback=out.fallback,
             overflow=overflow,

@@ -29,13 +29,29 @@ import numba
 
 from setbased._validation import FloatArray
 
-__all__ = ["HINGE", "SLIDE", "TINY_M", "fill_slots", "finish", "point_jacobians", "screen"]
+__all__ = [
+    "HINGE",
+    "NOT_FINITE",
+    "REASSIGN",
+    "SLIDE",
+    "TINY_M",
+    "UNCHANGED",
+    "fill_slots",
+    "finish",
+    "point_jacobians",
+    "screen",
+]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 #: Joint kinds in the kernels' ``kind`` arrays.
 HINGE = 0
 SLIDE = 1
+
+#: Results of :func:`screen`.
+NOT_FINITE = 0
+UNCHANGED = 1
+REASSIGN = 2
 
 #: Witness segments shorter than this use the geom centres for the normal [m].
 TINY_M = 1e-9
@@ -146,13 +162,22 @@ def screen(
     limit_lower: FloatArray,
     limit_upper: FloatArray,
     activation_rad: float,
+    last_frozen: Any,
+    occupied: Any,
+    slots: int,
     bounds: FloatArray,
     gap: FloatArray,
     near: Any,
-) -> bool:  # pragma: no cover - compiled
-    """Broad phase and joint-limit sides; False when ``q`` is not finite.
+) -> int:  # pragma: no cover - compiled
+    """Broad phase and joint-limit sides, and whether the slots must be reassigned.
 
     Items 0..P-1 are the pairs, then each limited joint's lower and upper side.
+
+    Returns:
+        :data:`NOT_FINITE` when ``q`` is not finite; :data:`UNCHANGED` when every near or
+        frozen item already holds a slot, no other item does and the near items that are not
+        frozen fit the free slots (the assignment would not move anything);
+        :data:`REASSIGN` otherwise.
 
     Args:
         geom_xpos: ``MjData.geom_xpos``, shape (ngeom, 3).
@@ -165,13 +190,16 @@ def screen(
         q: Controlled joints [rad], shape (n,).
         limit_joint, limit_lower, limit_upper: Joint-limit tasks' columns and bounds.
         activation_rad: Margin of a near joint-limit side [rad].
+        last_frozen: Item frozen at the previous step, shape (P + 2 L,).
+        occupied: Item holding a slot, shape (P + 2 L,).
+        slots: Number of slots.
         bounds: Out: lower bound of each pair's distance [m], shape (P,).
         gap: Out: distance of each item to its bound, shape (P + 2 L,).
         near: Out: item within its activation margin, shape (P + 2 L,).
     """
     for k in range(q.shape[0]):
         if not math.isfinite(q[k]):
-            return False
+            return NOT_FINITE
     npairs = g1.shape[0]
     for p in range(npairs):
         a, b = g1[p], g2[p]
@@ -203,7 +231,14 @@ def screen(
         gap[lo + 1] = limit_upper[t] - value
         near[lo] = gap[lo] < activation_rad
         near[lo + 1] = gap[lo + 1] < activation_rad
-    return True
+    frozen = 0
+    others = 0
+    same = True
+    for i in range(near.shape[0]):
+        frozen += last_frozen[i]
+        others += near[i] and not last_frozen[i]
+        same = same and (near[i] or last_frozen[i]) == occupied[i]
+    return UNCHANGED if same and others <= slots - frozen else REASSIGN
 
 
 @_jit
@@ -350,6 +385,7 @@ def finish(
     distances: FloatArray,
     measured: Any,
     rates: FloatArray,
+    joint_frozen: Any,
 ) -> float:  # pragma: no cover - compiled
     """Saturate the stack's velocity and map the slots back to the pairs; returns the scale.
 
@@ -366,6 +402,7 @@ def finish(
         distances: Out: measured distance where measured, else the bound [m], shape (P,).
         measured: Out: pair measured this step, shape (P,).
         rates: Out: J q_dot (+ n . v) of the measured pairs, else 0 [m/s], shape (P,).
+        joint_frozen: Out: either side of each joint-limit task frozen, shape (L,).
     """
     n = joints.shape[0]
     ratio = 0.0
@@ -392,4 +429,6 @@ def finish(
             for k in range(n):
                 rate += gradients[s, k] * q_dot[k]
             rates[item] = rate
+    for t in range(joint_frozen.shape[0]):
+        joint_frozen[t] = frozen_items[npairs + 2 * t] or frozen_items[npairs + 2 * t + 1]
     return scale
