@@ -12,7 +12,10 @@ Three parts, all on the project's 7-DOF arm (``arm7``, table plane, self pairs):
 2. **Pairs**: the step with 200 collision pairs of which at most 3 are near their bounds
    against the step with 10 pairs (same configurations replayed), medians.
 3. **Physics**: the set-based controller on the MuJoCo physics plant (gravity, position
-   servos) over the same placements: its minimum clearance next to the kinematic one.
+   servos) over the same placements: its minimum clearance next to the kinematic one, the
+   tracking error and the peak joint torque, with the servo extensions (per-joint gains
+   from a 30 Hz bandwidth, velocity feed-forward, gravity compensation) and without them
+   (the plain 3000 N m/rad servo, ``physics_plain_*``).
 
 The benchmark reports; it asserts nothing.
 """
@@ -103,8 +106,14 @@ def _placements(count: int) -> dict[str, Any]:
         "scaled_err": [],
         "physics_min": [],
         "physics_track": [],
+        "physics_torque": [],
+        "physics_gap": [],
+        "physics_plain_min": [],
+        "physics_plain_track": [],
+        "physics_plain_torque": [],
+        "physics_plain_gap": [],
     }
-    violations = {"ours": 0, "mink": 0, "scaled": 0, "physics": 0}
+    violations = {"ours": 0, "mink": 0, "scaled": 0, "physics": 0, "physics_plain": 0}
     done = 0
     while done < count:
         sc = placement_scenario(rng)
@@ -117,6 +126,7 @@ def _placements(count: int) -> dict[str, Any]:
         done += 1
         ours.inner = controller
         result = arm_model.simulate(sc, controller=ours)
+        kinematic_min = result.min_clearance_m
         m = arm_model.compute_metrics(result)
         figures["ours_min"].append(m["min_clearance_m"])
         figures["ours_err"].append(m["final_position_error_m"])
@@ -136,13 +146,20 @@ def _placements(count: int) -> dict[str, Any]:
         figures["scaled_min"].append(m["min_clearance_m"])
         figures["scaled_err"].append(m["final_position_error_m"])
         violations["scaled"] += int(m["safe_set_violations"] > 0)
-        physics = sc.model_copy(update={"model": sc.model.model_copy(update={"plant": "physics"})})
-        m = arm_model.compute_metrics(arm_model.simulate(physics))
-        figures["physics_min"].append(m["min_clearance_m"])
-        figures["physics_track"].append(m["max_tracking_error_rad"])
-        violations["physics"] += int(m["safe_set_violations"] > 0)
+        plain = {"servo_bandwidth_hz": None, "servo_feedforward": False}
+        plain["gravity_compensation"] = False  # the servo before the extensions
+        for label, extra in (("physics", {}), ("physics_plain", plain)):
+            model = sc.model.model_copy(update={"plant": "physics", **extra})
+            physics = arm_model.simulate(sc.model_copy(update={"model": model}))
+            m = arm_model.compute_metrics(physics)
+            figures[f"{label}_min"].append(m["min_clearance_m"])
+            figures[f"{label}_track"].append(m["max_tracking_error_rad"])
+            figures[f"{label}_torque"].append(m["max_joint_torque_nm"])
+            gap = np.max(np.abs(physics.min_clearance_m - kinematic_min))
+            figures[f"{label}_gap"].append(float(gap))
+            violations[label] += int(m["safe_set_violations"] > 0)
     tol = 0.01
-    return {
+    out: dict[str, Any] = {
         "placements": count,
         "ours_step_median_us": float(np.median(ours.samples_us)),
         "ours_step_p99_us": float(np.percentile(ours.samples_us, 99)),
@@ -162,11 +179,17 @@ def _placements(count: int) -> dict[str, Any]:
         "mink_dt_gain_median_min_clearance_m": float(np.median(figures["scaled_min"])),
         "mink_dt_gain_runs_with_violation": violations["scaled"],
         "mink_dt_gain_runs_converged": int(np.sum(np.array(figures["scaled_err"]) < tol)),
-        "physics_min_clearance_m": float(np.min(figures["physics_min"])),
-        "physics_median_min_clearance_m": float(np.median(figures["physics_min"])),
-        "physics_runs_with_violation": violations["physics"],
-        "physics_max_tracking_error_rad": float(np.max(figures["physics_track"])),
     }
+    for label in ("physics", "physics_plain"):
+        out[f"{label}_min_clearance_m"] = float(np.min(figures[f"{label}_min"]))
+        out[f"{label}_median_min_clearance_m"] = float(np.median(figures[f"{label}_min"]))
+        out[f"{label}_runs_below_safe"] = int(np.sum(np.array(figures[f"{label}_min"]) < 0.0))
+        out[f"{label}_runs_with_violation"] = violations[label]
+        out[f"{label}_max_tracking_error_rad"] = float(np.max(figures[f"{label}_track"]))
+        out[f"{label}_max_clearance_gap_m"] = float(np.max(figures[f"{label}_gap"]))
+        out[f"{label}_max_joint_torque_nm"] = float(np.max(figures[f"{label}_torque"]))
+        out[f"{label}_median_peak_joint_torque_nm"] = float(np.median(figures[f"{label}_torque"]))
+    return out
 
 
 def _pair_scaling(steps: int) -> dict[str, Any]:

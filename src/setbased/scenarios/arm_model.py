@@ -156,6 +156,10 @@ class ModelConfig(StrictModel):
     actuation: Literal["position", "velocity"] = "position"
     servo_kp: PositiveFloat = 3000.0
     servo_damping_ratio: PositiveFloat = 1.0
+    # physics-plant servo extensions (docs/arm_model.md); null / false: the uniform servo_kp
+    servo_bandwidth_hz: PositiveFloat | None = 30.0
+    servo_feedforward: bool = True
+    gravity_compensation: bool = True
     gravity: bool = True
 
     @field_validator("self_collision")

@@ -92,7 +92,11 @@ def build(
             controller = build_controller(scenario, scene)
     plant: MjKinematicPlant | MjPhysicsPlant
     if scenario.model.plant == "physics":
-        plant = MjPhysicsPlant(scene, actuation=scenario.model.actuation)
+        plant = MjPhysicsPlant(
+            scene,
+            actuation=scenario.model.actuation,
+            feedforward=scenario.model.servo_feedforward,
+        )
     else:
         plant = MjKinematicPlant(scene)
     q0 = np.array(scenario.model.start_q_rad, dtype=np.float64)
@@ -147,6 +151,9 @@ class MjArmResult:
         mode: Stack mode number, shape (T,) (0 for a baseline).
         tracking_error_rad: max_i |q_des_i - q_i| [rad], shape (T,).
         contacts: Robot-obstacle contacts in the physics engine, shape (T,).
+        joint_torque_nm: Largest |actuation| of each joint over each period in the physics
+            engine (servo plus gravity compensation) [N m; N for a slide joint], shape
+            (T, n) (zeros for the kinematic plant).
         saturation: Joint-speed scale factor, shape (T,).
         overflow: Near pairs or joint-limit sides that found no stack slot, shape (T,).
         body_positions_m: World positions of every body at q [m], shape (T, nbody, 3).
@@ -170,6 +177,7 @@ class MjArmResult:
     mode: NDArray[np.int64]
     tracking_error_rad: FloatArray
     contacts: NDArray[np.int64]
+    joint_torque_nm: FloatArray
     saturation: FloatArray
     overflow: NDArray[np.int64]
     body_positions_m: FloatArray
@@ -223,6 +231,7 @@ class _Recorder:
             "mode": np.zeros(steps, dtype=np.int64),
             "tracking_error_rad": np.zeros(steps),
             "contacts": np.zeros(steps, dtype=np.int64),
+            "joint_torque_nm": np.zeros((steps, n)),
             "saturation": np.ones(steps),
             "overflow": np.zeros(steps, dtype=np.int64),
             "body_positions_m": np.zeros((steps, nb, 3)),
@@ -259,6 +268,8 @@ class _Recorder:
             r["overflow"][k] = decision.overflow
         r["tracking_error_rad"][k] = float(np.max(np.abs(state.q_des_rad - q)))
         r["contacts"][k] = state.contacts
+        if state.peak_force is not None:
+            r["joint_torque_nm"][k] = state.peak_force
         r["body_positions_m"][k] = probe.data.xpos
         r["mocap_positions_m"][k] = probe.data.mocap_pos
         self.count = k + 1
@@ -339,6 +350,7 @@ def compute_metrics(result: MjArmResult) -> dict[str, Any]:
         "safe_set_violation_tolerance_m": VIOLATION_M,
         "contact_steps": int(np.count_nonzero(result.contacts)),
         "max_tracking_error_rad": float(np.max(result.tracking_error_rad)),
+        "max_joint_torque_nm": float(np.max(result.joint_torque_nm)),
         "mode_switches": count_mode_switches(result.mode),
         "pairs_ever_frozen": int(np.count_nonzero(ever_frozen)),
         "min_saturation_scale": float(np.min(result.saturation)),
@@ -367,5 +379,6 @@ def save_series(result: MjArmResult, out_dir: Path) -> list[Path]:
         mode=result.mode,
         tracking_error_rad=result.tracking_error_rad,
         contacts=result.contacts,
+        joint_torque_nm=result.joint_torque_nm,
     )
     return [path]

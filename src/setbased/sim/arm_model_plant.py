@@ -6,6 +6,12 @@ sets q = q_des (the paper's assumption); the physics plant makes the robot's ser
 (position: ctrl = q_des; velocity: ctrl = q_dot) drive the MuJoCo model with gravity for
 ``dt_s / timestep`` physics steps, so q lags q_des, sags under gravity and touches what it
 hits. The state is an immutable record; ``step`` copies it into the plant's own ``MjData``.
+
+Velocity feed-forward (extension, ``feedforward=True``): the position servo's reference is
+led by ``(kv / kp) q_dot``, so its force ``kp (q_ref + (kv / kp) q_dot - q) - kv q_dot_meas``
+is the PD law ``kp (q_ref - q) + kv (q_dot - q_dot_meas)`` that tracks a moving reference
+without the steady lag ``(kv / kp) q_dot`` of a plain position servo. The engine still
+integrates every force: nothing is set to the reference.
 """
 
 from __future__ import annotations
@@ -32,6 +38,9 @@ class MjPlantState:
         qpos: The model's full generalised positions, shape (nq,).
         qvel: The model's full generalised velocities, shape (nv,).
         contacts: Robot-obstacle contacts at the end of the last physics step.
+        peak_force: Largest |actuation| of each controlled joint over the last period (servo
+            plus gravity compensation, ``qfrc_actuator``) [N m; N for a slide joint],
+            shape (n,); None for the kinematic plant.
     """
 
     t_s: float
@@ -39,6 +48,7 @@ class MjPlantState:
     qpos: FloatArray
     qvel: FloatArray
     contacts: int = 0
+    peak_force: FloatArray | None = None
 
 
 def robot_obstacle_contacts(scene: Scene, data: object) -> int:
@@ -86,6 +96,8 @@ class MjPhysicsPlant:
         actuation: ``"position"`` (ctrl = q_des) or ``"velocity"`` (ctrl = q_dot).
         observe: ``"reference"`` (the controller sees q_des, Fig. 4b) or ``"measured"``
             (it sees the simulated q).
+        feedforward: Lead a position servo's reference by ``(kv / kp) q_dot`` (extension,
+            see the module docstring); False: ctrl = q_des.
     """
 
     def __init__(
@@ -94,6 +106,7 @@ class MjPhysicsPlant:
         *,
         actuation: Literal["position", "velocity"] = "position",
         observe: Literal["reference", "measured"] = "reference",
+        feedforward: bool = True,
     ) -> None:
         import mujoco
 
@@ -104,6 +117,11 @@ class MjPhysicsPlant:
         self.actuation = actuation
         self.observed = observe
         self._act = np.array(scene.actuators, dtype=np.int64)
+        self.feedforward = bool(feedforward)
+        self._dofs = np.array(scene.arm.dof_adr, dtype=np.int64)
+        kp = self.model.actuator_gainprm[self._act, 0]
+        kv = -self.model.actuator_biasprm[self._act, 2]
+        self._lead_s: FloatArray = np.where(kp > 0.0, kv / np.where(kp > 0.0, kp, 1.0), 0.0)
 
     def initial_state(self, q0_rad: FloatArray) -> MjPlantState:
         """At rest at ``q0_rad``."""
@@ -121,17 +139,22 @@ class MjPhysicsPlant:
         substeps = max(1, round(dt / m.opt.timestep))
         d.ctrl[:] = 0.0
         motion = self.scene.motion
+        lead = self._lead_s * command.q_dot_radps if self.feedforward else 0.0
+        peak = np.zeros(self._act.shape[0])
         for k in range(substeps):
             frac = (k + 1) / substeps
             if self.actuation == "position":  # reference ramps over the period
-                d.ctrl[self._act] = state.q_des_rad + command.q_dot_radps * dt * frac
+                d.ctrl[self._act] = state.q_des_rad + command.q_dot_radps * dt * frac + lead
             else:
                 d.ctrl[self._act] = command.q_dot_radps
             if motion is not None:
                 d.mocap_pos[:] = motion(state.t_s + dt * k / substeps)
             self.mujoco.mj_step(m, d)
+            np.maximum(peak, np.abs(d.qfrc_actuator[self._dofs]), out=peak)
         contacts = robot_obstacle_contacts(self.scene, d)
-        return MjPlantState(state.t_s + dt, q_des, d.qpos.copy(), d.qvel.copy(), contacts)
+        return MjPlantState(
+            state.t_s + dt, q_des, d.qpos.copy(), d.qvel.copy(), contacts, peak_force=peak
+        )
 
     def observe(self, state: MjPlantState, t_s: float, /) -> ArmObservation:
         """q_des (``observe="reference"``) or the simulated q."""

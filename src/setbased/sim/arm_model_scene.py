@@ -6,6 +6,12 @@ names a body, and one servo actuator per controlled joint for the physics plant 
 ``kp``, ``kv`` from the damping ratio and the joint's inertia; velocity: ``kv``). Robot geoms
 collide only with obstacle geoms in the physics engine (contype 2 / conaffinity 1 against
 1 / 2); self-collision is the controller's and the metrics' business.
+
+Extensions for close tracking, each switched off by its key: per-joint gains from a servo
+bandwidth (``servo_bandwidth_hz``, see :func:`_servo_gains`; null uses the uniform
+``servo_kp`` and ``servo_damping_ratio``) and gravity compensation through the servos
+(``gravity_compensation``: MuJoCo's ``gravcomp`` on the moving bodies, applied as actuator
+force, ``actgravcomp``, so a joint's actuator force limit bounds it).
 """
 
 from __future__ import annotations
@@ -148,6 +154,50 @@ def _add_obstacle(mujoco: Any, spec: Any, obstacle: Any) -> None:
         )
 
 
+def _servo_gains(mujoco: Any, probe: MjArm, cfg: Any) -> tuple[Any, Any, Any] | None:
+    """Per-joint servo gains from ``servo_bandwidth_hz`` (extension), or None (uniform kp).
+
+    With I_i the i-th diagonal entry of the joint-space inertia (armature included) at the
+    start configuration and w = 2 pi f: kp_i = I_i w^2 and kv_i = 2 zeta I_i w for a position
+    servo (each joint alone a second-order loop of natural frequency w, damping ratio zeta),
+    kv_i = I_i w for a velocity servo (a first-order loop of bandwidth w). A joint whose
+    actuator force the model limits (``actuatorfrcrange``, a URDF's ``effort``) keeps the
+    uniform servo (NaN entries): a stiffer servo saturates against the limit and overshoots
+    (measured on ``panda-crate``, docs/arm_model.md).
+
+    Returns:
+        (kp, kv of the position servo, kv of the velocity servo), each shape (n,).
+
+    Raises:
+        InvalidParameterError: w times the physics timestep exceeds 1 (too fast to integrate).
+    """
+    if cfg.servo_bandwidth_hz is None or len(cfg.start_q_rad) != probe.n:
+        return None  # (a wrong start length is reported by the caller)
+    model = probe.model
+    omega = 2.0 * math.pi * float(cfg.servo_bandwidth_hz)
+    if omega * model.opt.timestep > 1.0:
+        raise InvalidParameterError(
+            "model.servo_bandwidth_hz",
+            cfg.servo_bandwidth_hz,
+            f"must be at most 1 / (2 pi timestep) = "
+            f"{1.0 / (2.0 * math.pi * model.opt.timestep):.4g} Hz",
+        )
+    data = mujoco.MjData(model)
+    data.qpos[:] = probe.qpos(np.array(cfg.start_q_rad, dtype=np.float64))
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    inertia = np.diag(full)[probe.dof_adr]
+    zeta = float(cfg.servo_damping_ratio)
+    kp = inertia * omega**2
+    kv = 2.0 * zeta * inertia * omega
+    # a joint whose actuator force the model limits keeps the uniform servo (NaN here)
+    limited = model.jnt_actfrclimited[probe.joint_ids].astype(bool)
+    kp[limited] = np.nan
+    kv[limited] = np.nan
+    return kp, kv, np.where(limited, np.nan, inertia * omega)
+
+
 def build_scene(scenario: ArmModelScenario) -> Scene:
     """Load the robot, add obstacles, site and servos, compile, and list the pairs.
 
@@ -184,6 +234,13 @@ def build_scene(scenario: ArmModelScenario) -> Scene:
         if moving[body_id]:
             geom.contype, geom.conaffinity = 2, 1
             geom.rgba = [0.55, 0.65, 0.8, 1.0]
+    if cfg.gravity_compensation:  # the servos carry the moving bodies' weight (extension)
+        for body in spec.bodies:
+            if body.name and moving[probe.body_id(body.name)]:
+                body.gravcomp = 1.0
+        for jname in probe.joint_names:
+            spec.joint(jname).actgravcomp = True
+    gains = _servo_gains(mujoco, probe, cfg)
     for name in cfg.obstacle_geoms:
         own = spec.geom(name)
         if own is None:
@@ -201,12 +258,17 @@ def build_scene(scenario: ArmModelScenario) -> Scene:
     spec.visual.headlight.diffuse = [0.7, 0.7, 0.7]
     if not cfg.gravity:
         spec.option.gravity = [0.0, 0.0, 0.0]
-    for jname in probe.joint_names:
+    for k, jname in enumerate(probe.joint_names):
         act = spec.add_actuator(
             name=f"setbased_{jname}", target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT
         )
-        if cfg.actuation == "position":
+        tuned = gains is not None and bool(np.isfinite(gains[0][k]))
+        if cfg.actuation == "position" and tuned and gains is not None:
+            act.set_to_position(kp=float(gains[0][k]), kv=float(gains[1][k]))
+        elif cfg.actuation == "position":
             act.set_to_position(kp=cfg.servo_kp, dampratio=cfg.servo_damping_ratio)
+        elif tuned and gains is not None:
+            act.set_to_velocity(kv=float(gains[2][k]))
         else:
             act.set_to_velocity(kv=cfg.servo_kp / 10.0)
     try:
