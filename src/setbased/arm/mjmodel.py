@@ -329,7 +329,7 @@ class MjArm:
         return out
 
     def state(self, q: ArrayLike, *, mocap_pos_m: FloatArray | None = None) -> MjArmState:
-        """Forward kinematics at ``q`` [rad], shape (n,) (``mj_kinematics`` + ``mj_comPos``).
+        """Forward kinematics at ``q`` [rad], shape (n,) (one ``mj_kinematics``).
 
         Args:
             q: Controlled joint positions.
