@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from setbased.mobile.paths import StraightPath
 from setbased.multiagent.crowds import (
     MIN_START_SEPARATION_M,
     PATH_INSET_M,
@@ -26,7 +27,7 @@ from setbased.multiagent.kernel import (
 )
 from setbased.multiagent.presets import PRESETS
 from setbased.multiagent.reference import ReferenceController
-from setbased.multiagent.setup import build
+from setbased.multiagent.setup import build, path_arrays
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios.unicycle import ControllerOverrides
 from setbased.sim.multiagent import robotarium_verdict, simulate_setup
@@ -51,7 +52,7 @@ def test_kernel_equals_reference_step_for_step_in_crowds(velocities):
     fast = SwarmController(setup.path_arrays, p, setup.theta0)
     slow = ReferenceController(setup.paths, p, setup.theta0)
     poses = setup.poses0
-    braked = flips = reverse = 0
+    braked = flips = reverse = yielded = 0
     for _ in range(900):
         a, b = fast.step(poses), slow.step(poses)
         np.testing.assert_allclose(a.dxi, b.dxi, rtol=0, atol=1e-12)
@@ -63,11 +64,13 @@ def test_kernel_equals_reference_step_for_step_in_crowds(velocities):
         braked += int(np.count_nonzero((a.speed_factor < 1.0) & ~a.arrived))
         flips += int(np.count_nonzero((fast.stall % STALL_STEPS == 0) & (fast.stall > 0)))
         reverse += int(np.count_nonzero(a.active > np.arange(a.active.size)))
+        yielded += int(np.count_nonzero((fast.stall > STALL_STEPS) & ~a.arrived))
         cmd = si_to_uni(a.dxi, poses, angular_velocity_limit=setup.angular_velocity_limit)
         poses = integrate(poses, cmd, setup.preset.robot)
     assert braked > 100  # the speed task acted
     assert flips > 0  # stalls were reached
     assert reverse > 0  # higher-priority agents avoided stalled or parked lower ones
+    assert yielded > 0  # yields (escape headings) were held
 
 
 @settings(max_examples=300, deadline=None)
@@ -230,3 +233,17 @@ def test_fleet_controller_keeps_wheels_legal_with_the_extension():
             else:
                 np.testing.assert_array_equal(uni, raw)
     assert scaled > 20  # the paper preset's pi/2 turn limit would saturate the GRITSBot wheels
+
+
+@pytest.mark.parametrize("crowd", [False, True])
+def test_arrival_within_the_radius_just_short_of_the_path_end(crowd):
+    """Crowd extension: an agent within ARRIVAL_RADIUS_M of its end point arrives although its
+    projection is still a little short of the end (it was stuck 1 cm from its goal behind a
+    neighbour); the paper's agents arrive only at the end of the path."""
+    line = (StraightPath((0.0, 0.0), (1.0, 0.0)),)
+    p = replace(PRESETS["gternal"].params, crowd=crowd, arena_m=(-1.6, 1.6, -1.0, 1.0))
+    pose = np.array([[1.0 - 0.01], [0.005], [0.0]])  # 1 cm short of the end, 5 mm off
+    kernel = SwarmController(path_arrays(line), p, np.zeros(1))
+    assert bool(kernel.step(pose).arrived[0]) is crowd
+    reference = ReferenceController(line, p, np.zeros(1))
+    assert bool(reference.step(pose).arrived[0]) is crowd

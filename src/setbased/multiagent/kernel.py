@@ -52,6 +52,7 @@ __all__ = [
     "SwarmController",
     "avoidance_heading",
     "crowd_speed_factors",
+    "escape_headings",
     "in_tangent_cone_lower",
     "los_headings",
     "neighbour_pairs",
@@ -77,6 +78,13 @@ SPEED_FLOOR = 1e-9
 STALL_FACTOR = 0.05
 STALL_STEPS = 60
 STALL_ALIGN_RAD = 0.1
+#: Crowd extension, yielding: a stall lasts at least this many steps once it has begun
+#: (then as long as the agent stays slow); while it lasts the stalled agent also avoids every
+#: lower-priority agent near it (it gives up its right of way) [steps].
+YIELD_STEPS = 150
+#: Crowd extension, yielding: a yielding agent heads away from the agents closer than R_s +
+#: this and from the walls closer than their margin + this (its escape heading) [m].
+YIELD_REACH_M = 0.05
 #: Crowd extension, arrival: an agent whose path parameter has reached the end heads
 #: straight for the end point and arrives (stops) within this distance of it [m]; the
 #: paper's agents stop where the projection reaches the end, possibly far off their goal
@@ -309,12 +317,13 @@ def _engaged(
     params: ControllerParams,
     arrived: NDArray[np.bool_],
     fixed: NDArray[np.bool_],
+    yielding: NDArray[np.bool_],
     found: tuple[I, I, F] | None = None,
 ) -> _Pairs:
     i, j, sigma = neighbour_pairs(x, y, params.mode_radius_m) if found is None else found
     # a lower-priority agent has stopped (arrived, or stalled under the crowd extension)
     # near a moving one: the moving one avoids it too
-    parked = fixed[i] & ~arrived[j]
+    parked = (fixed[i] | yielding[j]) & ~arrived[j]
     if np.any(parked):
         i, j = np.concatenate((i, j[parked])), np.concatenate((j, i[parked]))
         sigma = np.concatenate((sigma, sigma[parked]))
@@ -324,7 +333,7 @@ def _engaged(
     new = np.ones(i.shape[0], dtype=bool)
     new[1:] = i[1:] != i[:-1]
     heads = np.flatnonzero(new)
-    sizes = np.diff(np.append(heads, i.shape[0]))
+    sizes: I = np.diff(np.append(heads, i.shape[0])).astype(np.int64)
     start = np.repeat(heads, sizes)
     size = np.repeat(sizes, sizes)
     return _Pairs(i, j, sigma, phi, np.cos(phi), np.sin(phi), start, size)
@@ -536,6 +545,29 @@ def crowd_speed_factors(
     return np.clip(limit, SPEED_FLOOR, 1.0)
 
 
+def escape_headings(x: F, y: F, found: tuple[I, I, F], params: ControllerParams) -> F:
+    """Crowd extension, yielding: the heading away from every agent closer than R_s +
+    ``YIELD_REACH_M`` and every wall closer than its margin + ``YIELD_REACH_M``, (N,).
+
+    The direction of the sum of the unit vectors from those agents to the agent and of those
+    walls' inward normals; NaN where nothing is that close or the sum vanishes (below 1e-6).
+    """
+    n = x.shape[0]
+    i, j, d = found
+    near = d < params.safe_radius_m + YIELD_REACH_M
+    i, j, d = i[near], j[near], d[near]
+    ux = (x[i] - x[j]) / np.maximum(d, 1e-12)
+    uy = (y[i] - y[j]) / np.maximum(d, 1e-12)
+    sx = np.bincount(i, weights=ux, minlength=n) - np.bincount(j, weights=ux, minlength=n)
+    sy = np.bincount(i, weights=uy, minlength=n) - np.bincount(j, weights=uy, minlength=n)
+    if params.arena_m is not None:
+        x0, x1, y0, y1 = params.arena_m
+        reach = params.wall_margin_m + YIELD_REACH_M
+        sx = sx + (x - x0 < reach) - (x1 - x < reach)
+        sy = sy + (y - y0 < reach) - (y1 - y < reach)
+    return np.where(np.hypot(sx, sy) > 1e-6, np.arctan2(sy, sx), np.nan)
+
+
 def _within(found: tuple[I, I, F] | None, radius: float) -> tuple[I, I, F] | None:
     """The pairs of ``found`` within ``radius`` (still sorted by i then j)."""
     if found is None:
@@ -545,9 +577,11 @@ def _within(found: tuple[I, I, F] | None, radius: float) -> tuple[I, I, F] | Non
 
 
 def _filter_pairs(x: F, y: F, params: ControllerParams) -> tuple[I, I, F]:
-    """The pairs the crowd extension must see (all within R_lo + 2 u_des / gamma, or R_m)."""
+    """The pairs the crowd extension must see (within R_lo + 2 u_des / gamma, R_s +
+    YIELD_REACH_M and R_m)."""
     reach = params.safe_radius_m + SAFETY_BAND_M
     reach += 2.0 * params.speed_mps * params.dt_s / params.brake_gain
+    reach = max(reach, params.safe_radius_m + YIELD_REACH_M)  # escape headings
     return neighbour_pairs(x, y, max(reach, params.mode_radius_m))
 
 
@@ -587,20 +621,25 @@ class SwarmController:
         psi_pf, y_e = los_headings(self.paths, self.theta, x, y, p.lookahead_m)
         if p.crowd:  # extension: arrive at the end point, heading for it past the path's end
             gx, gy, _, _ = self.paths.points(self.paths.theta_end)
-            self.arrived |= past_end & (np.hypot(gx - x, gy - y) <= ARRIVAL_RADIUS_M)
+            near_end = self.theta >= self.paths.theta_end - p.lookahead_m
+            self.arrived |= near_end & (np.hypot(gx - x, gy - y) <= ARRIVAL_RADIUS_M)
             homing = past_end & ~self.arrived
             psi_pf = np.where(homing, np.arctan2(gy - y, gx - x), psi_pf)
         else:
             self.arrived |= past_end
         fixed = self.arrived
+        stalled = np.zeros_like(fixed)
         found = None
         if p.crowd:
             stalled = self.stall >= STALL_STEPS
             fixed = self.arrived | stalled
-            flip = stalled & (self.stall % STALL_STEPS == 0) & (self.last_active >= 0)
+            flip = (self.stall == STALL_STEPS) & (self.last_active >= 0)
             self.lam = np.where(flip, -self.lam, self.lam)
             found = _filter_pairs(x, y, p)
-        pairs = _engaged(x, y, p, self.arrived, fixed, _within(found, p.mode_radius_m))
+            away = escape_headings(x, y, found, p)
+            backs = stalled & ~self.arrived & ~np.isnan(away)
+            psi_pf = np.where(backs, away, psi_pf)
+        pairs = _engaged(x, y, p, self.arrived, fixed, stalled, _within(found, p.mode_radius_m))
         moving = np.where(self.arrived, 0.0, p.speed_mps)
         sweeps = 1
         # crowd extension: the circles of eq. (30) ORBIT_BAND_M outside R_s
@@ -622,8 +661,9 @@ class SwarmController:
             factor = crowd_speed_factors(poses, plan.psi, self.arrived, *found, p)
             speed = moving * factor
             aligned = np.abs(_wrap(heading - plan.psi)) < STALL_ALIGN_RAD
-            slow = (factor < STALL_FACTOR) & ~self.arrived & aligned
-            self.stall = np.where(slow, self.stall + 1, 0)
+            slow = (factor < STALL_FACTOR) & ~self.arrived & aligned & ~stalled
+            hold = stalled & (self.stall + 1 < STALL_STEPS + YIELD_STEPS)
+            self.stall = np.where(slow | hold, self.stall + 1, 0)
         dxi = speed * np.stack((np.cos(plan.psi), np.sin(plan.psi)))  # eq. (50)-(51)
         n_engaged = np.bincount(pairs.i, minlength=x.shape[0]).astype(np.int64)
         return StepOutput(

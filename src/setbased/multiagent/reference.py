@@ -31,6 +31,8 @@ from setbased.multiagent.kernel import (
     STALL_ALIGN_RAD,
     STALL_FACTOR,
     STALL_STEPS,
+    YIELD_REACH_M,
+    YIELD_STEPS,
     ControllerParams,
     StepOutput,
 )
@@ -99,25 +101,32 @@ class ReferenceController:
             if p.crowd:  # extension: arrive at the end point, heading for it past the end
                 gx, gy = self.paths[i].point_xy(self.paths[i].theta_end)
                 close = math.hypot(gx - x, gy - y) <= ARRIVAL_RADIUS_M
-                self.arrived[i] = self.arrived[i] or (past_end and close)
+                near_end = los.theta >= self.paths[i].theta_end - p.lookahead_m
+                self.arrived[i] = self.arrived[i] or (near_end and close)
                 if past_end and not self.arrived[i]:
                     psi_pf = math.atan2(gy - y, gx - x)
             else:
                 self.arrived[i] = self.arrived[i] or past_end
             guidance.append(psi_pf)
         fixed = list(self.arrived)
-        if p.crowd:  # extension: stalled agents reverse lambda and are avoided by everyone
+        yielding = [False] * n
+        if p.crowd:  # extension: stalled agents reverse lambda, yield, and are avoided
             for i in range(n):
-                stalled = self.stall[i] >= STALL_STEPS
-                fixed[i] = fixed[i] or stalled
+                yielding[i] = self.stall[i] >= STALL_STEPS
+                fixed[i] = fixed[i] or yielding[i]
                 memory = self.memory[i]
-                if stalled and self.stall[i] % STALL_STEPS == 0 and memory.active >= 0:
+                if self.stall[i] == STALL_STEPS and memory.active >= 0:
                     self.memory[i] = memory._replace(lam=-memory.lam)
+                away = _escape_heading(poses, i, p)
+                if yielding[i] and not self.arrived[i] and away is not None:
+                    guidance[i] = away  # a yielding agent backs away from its neighbours
         # crowd extension: the circles of eq. (30) ORBIT_BAND_M outside R_s
         orbit_m = p.safe_radius_m + (ORBIT_BAND_M if p.crowd else 0.0)
         for i in range(n):
             x, y, heading = (float(v) for v in poses[:, i])
-            ids = list(range(i)) + [j for j in range(i + 1, n) if fixed[j] and not self.arrived[i]]
+            ids = list(range(i)) + [
+                j for j in range(i + 1, n) if (fixed[j] or yielding[i]) and not self.arrived[i]
+            ]
             obstacles = [
                 ObstacleState(
                     float(poses[0, j]),
@@ -162,7 +171,9 @@ class ReferenceController:
                 error = abs(angle_diff(float(poses[2, i]), float(psi_des[i])))
                 aligned = error < STALL_ALIGN_RAD
                 slow = limit < STALL_FACTOR and not self.arrived[i] and aligned
-                self.stall[i] = self.stall[i] + 1 if slow else 0
+                slow = slow and not yielding[i]
+                hold = yielding[i] and self.stall[i] + 1 < STALL_STEPS + YIELD_STEPS
+                self.stall[i] = self.stall[i] + 1 if slow or hold else 0
         return StepOutput(
             dxi=dxi,
             psi_des=psi_des,
@@ -185,6 +196,27 @@ def _local(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
 def _global(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
     """Memory with the active obstacle as an agent index."""
     return memory._replace(active=ids[memory.active] if memory.active >= 0 else -1)
+
+
+def _escape_heading(poses: FloatArray, i: int, p: ControllerParams) -> float | None:
+    """Crowd extension: agent i's escape heading, neighbour by neighbour and wall by wall (the
+    scalar form of :func:`setbased.multiagent.kernel.escape_headings`), or None."""
+    x, y = float(poses[0, i]), float(poses[1, i])
+    sx = sy = 0.0
+    for j in range(poses.shape[1]):
+        if j == i:
+            continue
+        dx, dy = x - float(poses[0, j]), y - float(poses[1, j])
+        sigma = math.hypot(dx, dy)
+        if sigma < p.safe_radius_m + YIELD_REACH_M:
+            sx += dx / max(sigma, 1e-12)
+            sy += dy / max(sigma, 1e-12)
+    if p.arena_m is not None:
+        x0, x1, y0, y1 = p.arena_m
+        reach = p.wall_margin_m + YIELD_REACH_M
+        sx += float(x - x0 < reach) - float(x1 - x < reach)
+        sy += float(y - y0 < reach) - float(y1 - y < reach)
+    return math.atan2(sy, sx) if math.hypot(sx, sy) > 1e-6 else None
 
 
 def _speed_limit(
