@@ -7,8 +7,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from setbased.campaign import flatten_metrics, wilson_interval
-from setbased.campaign.crowds import ARENA_X_M, ARENA_Y_M, arena_crowd, open_crowd
+from setbased.campaign.crowds import open_crowd
 from setbased.campaign.encounters import ENCOUNTERS, classify, standard_encounter
+from setbased.campaign.families import FAMILIES
+from setbased.multiagent.crowds import MIN_START_SEPARATION_M, PATH_INSET_M, random_arena_crowd
 from setbased.multiagent.setup import build
 
 
@@ -63,29 +65,43 @@ def test_classify_worked_examples():
     seed=st.integers(0, 2**32 - 1),
     agents=st.integers(2, 12),
     paths=st.sampled_from(["straight", "sine", "mixed"]),
+    duration_s=st.sampled_from([0.0, 10.0]),
 )
-def test_arena_paths_stay_inside_the_margin_and_starts_apart(seed, agents, paths):
+def test_arena_family_uses_the_library_generator(seed, agents, paths, duration_s):
+    """The family's crowd is the library's (same draws), with its stated time limit."""
     p = {
         "agents": agents,
         "preset": "gternal",
         "velocities": "planned",
+        "crowd": True,
         "paths": paths,
-        "duration_s": 10.0,
-        "margin_m": 0.15,
-        "start_separation_m": 0.4,
-        "sine_amplitude_m": 0.2,
+        "duration_s": duration_s,
     }
-    sc = arena_crowd(np.random.default_rng(seed), p, name="a")
+    sc, derived = FAMILIES["unicycle-arena"].generate(np.random.default_rng(seed), p, "a")
+    lib, lib_params = random_arena_crowd(
+        np.random.default_rng(seed),
+        n_agents=agents,
+        preset="gternal",
+        velocities="planned",
+        sine_fraction={"straight": 0.0, "sine": 1.0, "mixed": 0.5}[paths],
+    )
+    assert sc.agents == lib.agents
+    assert sc.name == "a"
+    assert derived["time_limit_s"] == lib_params["time_limit_s"]
+    assert sc.duration_s == (duration_s or lib_params["time_limit_s"])
+    if paths == "straight":
+        assert derived["sine_paths"] == 0
     setup = build(sc)  # the platform accepts it (starts outside R_s, valid paths)
+    (x0, x1), (y0, y1) = (-1.6, 1.6), (-1.0, 1.0)
     for path in setup.paths:
         pts = path.points(np.linspace(path.theta_start, path.theta_end, 400))
-        assert pts[:, 0].min() >= ARENA_X_M[0] + 0.15 - 1e-9
-        assert pts[:, 0].max() <= ARENA_X_M[1] - 0.15 + 1e-9
-        assert pts[:, 1].min() >= ARENA_Y_M[0] + 0.15 - 1e-9
-        assert pts[:, 1].max() <= ARENA_Y_M[1] - 0.15 + 1e-9
+        assert pts[:, 0].min() >= x0 + PATH_INSET_M - 1e-9
+        assert pts[:, 0].max() <= x1 - PATH_INSET_M + 1e-9
+        assert pts[:, 1].min() >= y0 + PATH_INSET_M - 1e-9
+        assert pts[:, 1].max() <= y1 - PATH_INSET_M + 1e-9
     starts = setup.poses0[:2].T
     d = np.hypot(*(starts[:, None] - starts[None]).transpose(2, 0, 1))
-    assert d[np.triu_indices(agents, 1)].min() >= 0.4 - 1e-9
+    assert d[np.triu_indices(agents, 1)].min() >= MIN_START_SEPARATION_M - 1e-9
 
 
 def test_open_crowd_density_and_separation():

@@ -41,7 +41,8 @@ def test_unknown_parameter_lists_the_family_parameters():
         ({"agents": 2.5}, "parameters.agents", "integer"),
         ({"preset": "robot"}, "parameters.preset", "not one of"),
         ({"paths": {"min": 1, "max": 2}}, "parameters.paths", "numeric"),
-        ({"margin_m": 0.1}, "parameters.margin_m", "0.15"),
+        ({"agents": 13}, "parameters.agents", "above the largest allowed 12"),
+        ({"duration_s": -1.0}, "parameters.duration_s", "below the smallest"),
         ({"agents": []}, "parameters.agents", "empty"),
     ],
 )

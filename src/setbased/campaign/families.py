@@ -89,10 +89,28 @@ _UNI_COMMON = (
 )
 
 
-def _arena(rng: np.random.Generator, p: dict[str, Any], name: str) -> tuple[Any, dict[str, Any]]:
-    from setbased.campaign.crowds import arena_crowd
+#: Share of sine paths per ``paths`` choice of the arena family.
+_SINE_FRACTION = {"straight": 0.0, "sine": 1.0, "mixed": 0.5}
 
-    return arena_crowd(rng, p, name=name), {}
+
+def _arena(rng: np.random.Generator, p: dict[str, Any], name: str) -> tuple[Any, dict[str, Any]]:
+    """The library's generator (:func:`setbased.multiagent.crowds.random_arena_crowd`); the run
+    lasts the crowd's stated time limit unless ``duration_s`` is set (> 0)."""
+    from setbased.multiagent.crowds import random_arena_crowd
+
+    scenario, derived = random_arena_crowd(
+        rng,
+        n_agents=int(p["agents"]),
+        preset=p["preset"],
+        velocities=p["velocities"],
+        sine_fraction=_SINE_FRACTION[str(p["paths"])],
+        crowd=bool(p["crowd"]),
+    )
+    update: dict[str, Any] = {"name": name}
+    if float(p["duration_s"]) > 0.0:
+        update["duration_s"] = float(p["duration_s"])
+    keep = ("sine_paths", "path_length_mean_m", "path_length_max_m", "time_limit_s")
+    return scenario.model_copy(update=update), {k: derived[k] for k in keep}
 
 
 def _open(rng: np.random.Generator, p: dict[str, Any], name: str) -> tuple[Any, dict[str, Any]]:
@@ -101,19 +119,28 @@ def _open(rng: np.random.Generator, p: dict[str, Any], name: str) -> tuple[Any, 
     return open_crowd(rng, p, name=name), {}
 
 
-def _unicycle_measure(result: Any, _params: dict[str, Any]) -> dict[str, Any]:
-    """Arrival time and path length per agent (from the recorded poses)."""
+def _unicycle_measure(result: Any, params: dict[str, Any]) -> dict[str, Any]:
+    """Arrival time and path length per agent (from the recorded poses); for a family that
+    states a time limit (``time_limit_s``), ``arrived_within_limit``: every agent arrived no
+    later than the limit."""
     poses = result.poses  # (T + 1, 3, N)
     dt = float(result.t_s[1] - result.t_s[0]) if len(result.t_s) > 1 else 0.0
     steps = np.hypot(np.diff(poses[:, 0, :], axis=0), np.diff(poses[:, 1, :], axis=0))
     arrived = result.arrived  # (T, N)
     first = np.where(arrived.any(axis=0), np.argmax(arrived, axis=0) + 1, -1)
     times = [float(k * dt) if k >= 0 else None for k in first.tolist()]
-    return {
+    all_arrived = bool(arrived[-1].all()) if arrived.size else False
+    out: dict[str, Any] = {
         "path_length_m": np.sum(steps, axis=0).tolist(),
         "arrival_time_s": times,
-        "all_arrived": bool(arrived[-1].all()) if arrived.size else False,
+        "all_arrived": all_arrived,
     }
+    if "time_limit_s" in params:
+        limit = float(params["time_limit_s"])
+        out["arrived_within_limit"] = all_arrived and all(
+            t is not None and t <= limit + 1e-9 for t in times
+        )
+    return out
 
 
 _ARENA = Family(
@@ -121,7 +148,7 @@ _ARENA = Family(
     platform="unicycle",
     description="random unicycle crowds crossing the Robotarium arena (straight and sine paths)",
     params=(
-        Param("agents", "int", (2, 12), low=1, high=20, doc="number of robots"),
+        Param("agents", "int", (2, 12), low=1, high=12, doc="number of robots"),
         *_UNI_COMMON,
         Param(
             "paths",
@@ -130,25 +157,13 @@ _ARENA = Family(
             ("straight", "sine", "mixed"),
             doc="path shape (mixed: drawn per agent)",
         ),
-        Param("duration_s", "float", 60.0, low=0.1, high=3600.0, doc="simulated time [s]"),
         Param(
-            "margin_m",
+            "duration_s",
             "float",
-            0.15,
-            low=0.15,
-            high=0.6,
-            doc="every path point at least this far inside the arena edge [m]",
-        ),
-        Param(
-            "start_separation_m",
-            "float",
-            0.4,
+            0.0,
             low=0.0,
-            high=2.0,
-            doc="starts (and goals) at least this far apart [m]",
-        ),
-        Param(
-            "sine_amplitude_m", "float", 0.2, low=0.0, high=0.5, doc="largest sine amplitude [m]"
+            high=3600.0,
+            doc="simulated time [s]; 0: the crowd's stated time limit (`time_limit_s`)",
         ),
     ),
     generate=_arena,
@@ -178,19 +193,19 @@ def _wrap_deg(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def colregs_compliance(result: Any, encounter: str) -> dict[str, Any]:
-    """Passing-side COLREGs check of a one-target encounter from the recorded trajectory.
+def colregs_compliance(result: Any) -> dict[str, Any]:
+    """COLREGs compliance of a one-target encounter: the vessel area's rule 8 and 13-17
+    evaluator (:func:`setbased.sim.vessel_outputs.judge_colregs`, one evaluator for every
+    controller, set-based or baseline), plus the closest point of approach.
 
-    An extension (a simple evaluator of ours, not Woerner's scores): at the closest point of
-    approach, head-on (rule 14) is compliant when the target is on the own port side
-    (port-to-port pass); crossing give-way (rules 15/16) when the own ship passes astern of the
-    target (the own ship's bearing from the target more than 90 deg off the target's bow);
-    crossing stand-on (rule 17(c)) when the own heading never turned more than 10 deg to port
-    of the path course before the CPA; overtaking (rule 13) when R_s was kept. Every type also
-    needs R_s kept (within the 1 m violation tolerance): one evaluator for every controller,
-    set-based or baseline (the vessel's own rule 13-17 evaluator, ``colregs`` in the metrics,
-    judges only the targets the set-based guidance engaged).
+    ``colregs_compliant`` is the evaluator's verdict on the target (``colregs_reasons`` the
+    failed rules, ``colregs_encounter`` the type it judged at first engagement, which may differ
+    from the generated ``encounter`` when the ships' geometry changed before engagement);
+    ``cpa_target_bearing_deg`` is the target's bearing from the own bow at the CPA and
+    ``cpa_own_aspect_deg`` the own ship's bearing from the target's bow.
     """
+    from setbased.sim.vessel_outputs import judge_colregs
+
     d = result.distance_m[:, 0]
     i = int(np.argmin(d))
     x, y = result.x_m, result.y_m
@@ -199,24 +214,15 @@ def colregs_compliance(result: Any, encounter: str) -> dict[str, Any]:
     target = result.scenario.targets[0]
     beta = _wrap_deg(math.degrees(math.atan2(ty - y[i], tx - x[i]) - psi[i]))
     alpha = _wrap_deg(math.degrees(math.atan2(y[i] - ty, x[i] - tx)) - target.course_deg)
-    port_turn = float(np.min(np.degrees(np.remainder(psi[: i + 1] + np.pi, 2 * np.pi) - np.pi)))
-    if encounter == "head-on":
-        ok = beta < 0.0
-    elif encounter == "crossing-give-way":
-        ok = abs(alpha) > 90.0
-    elif encounter == "crossing-stand-on":
-        ok = port_turn > -10.0
-    else:
-        ok = True
-    # a pass on the right side that enters R_s is no pass (tolerance as safe_set_violations)
-    ok = bool(ok) and bool(d[i] >= result.safe_radius_m[0] - 1.0)
+    judged = judge_colregs(result)[0]
     return {
-        "colregs_compliant": bool(ok),
+        "colregs_compliant": bool(judged.passed),
+        "colregs_encounter": judged.encounter,
+        "colregs_reasons": "; ".join(judged.reasons),
         "cpa_m": float(d[i]),
         "cpa_time_s": float(result.t_s[i]),
         "cpa_target_bearing_deg": beta,
         "cpa_own_aspect_deg": alpha,
-        "largest_port_turn_deg": -port_turn if port_turn < 0 else 0.0,
     }
 
 
@@ -228,8 +234,8 @@ def _encounter(
     return standard_encounter(rng, p, name=name)
 
 
-def _encounter_measure(result: Any, params: dict[str, Any]) -> dict[str, Any]:
-    return colregs_compliance(result, str(params["encounter"]))
+def _encounter_measure(result: Any, _params: dict[str, Any]) -> dict[str, Any]:
+    return colregs_compliance(result)
 
 
 _ENCOUNTERS = Family(

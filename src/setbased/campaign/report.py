@@ -165,25 +165,33 @@ def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
         lines += ["## Clearance", "", "![clearance](clearance.png)", ""]
     # unicycle extras
     if "robotarium.accepted" in ok:
+        within = "arrived_within_limit" in ok
+        arrival = (
+            "runs where every agent arrived within the stated limit (`param.time_limit_s`)"
+            if within
+            else "runs where every agent arrived"
+        )
         lines += [
             "## Robotarium verdict and arrival",
             "",
             "| controller | runs the Robotarium would accept | collision-pair steps (sum) | "
-            "boundary steps (sum) | runs where every agent arrived |",
-            "| --- | --- | --- | --- | --- |",
+            f"boundary steps (sum) | actuator warnings (sum) | {arrival} |",
+            "| --- | --- | --- | --- | --- | --- |",
         ]
         for c in controllers:
             sub = ok[ok["controller"] == c]
             acc = int(sub["robotarium.accepted"].astype(bool).sum())
-            arrived = (
-                f"{int(sub['all_arrived'].astype(bool).sum())}/{len(sub)}"
-                if "all_arrived" in sub
+            column = "arrived_within_limit" if within else "all_arrived"
+            arrived = f"{int(sub[column].astype(bool).sum())}/{len(sub)}" if column in sub else "-"
+            actuator = (
+                str(int(sub["robotarium.actuator_warnings"].sum()))
+                if "robotarium.actuator_warnings" in sub
                 else "-"
             )
             lines.append(
                 f"| {c} | {acc}/{len(sub)} | "
                 f"{int(sub['robotarium.collision_pair_steps'].sum())} | "
-                f"{int(sub['robotarium.boundary_steps'].sum())} | {arrived} |"
+                f"{int(sub['robotarium.boundary_steps'].sum())} | {actuator} | {arrived} |"
             )
         lines.append("")
     # compliance
