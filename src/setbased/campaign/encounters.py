@@ -122,39 +122,49 @@ def standard_encounter(
     top = 0.94 * (u - float(p["current_speed_mps"]))
     tcpa, dcpa = float(p["tcpa_s"]), float(p["dcpa_m"])
     jitter = min(float(p["course_jitter_deg"]), 5.0)
-    for _ in range(50):
-        if kind == "head-on":
-            course = 180.0 + float(rng.uniform(-jitter, jitter))
-            speed = float(p["target_speed_ratio"]) * u
-        elif kind == "crossing-give-way":
-            course = 270.0 + float(rng.uniform(-40.0, 40.0))
-            speed = float(p["target_speed_ratio"]) * u
-        elif kind == "crossing-stand-on":
-            course = 90.0 + float(rng.uniform(-40.0, 40.0))
-            speed = float(p["target_speed_ratio"]) * u
+    extra: dict[str, Any] = {}
+    if p.get("generator", "own") == "trafficgen":  # DNV's generator (optional extra)
+        from setbased.campaign.trafficgen import trafficgen_encounter
+
+        extra = trafficgen_encounter(rng, p)
+        course, speed = extra["target_course_deg"], extra["target_speed_mps"]
+        start_xy = (extra["target_start_north_m"], extra["target_start_east_m"])
+        sit = extra["start_situation"]
+        tcpa = max(extra["tcpa_generated_s"], 0.0)
+    if not extra:
+        for _ in range(50):
+            if kind == "head-on":
+                course = 180.0 + float(rng.uniform(-jitter, jitter))
+                speed = float(p["target_speed_ratio"]) * u
+            elif kind == "crossing-give-way":
+                course = 270.0 + float(rng.uniform(-40.0, 40.0))
+                speed = float(p["target_speed_ratio"]) * u
+            elif kind == "crossing-stand-on":
+                course = 90.0 + float(rng.uniform(-40.0, 40.0))
+                speed = float(p["target_speed_ratio"]) * u
+            else:
+                course = float(rng.uniform(-10.0, 10.0))
+                speed = float(rng.uniform(0.3, 0.6)) * u
+            speed = min(speed, top)
+            c = math.radians(course)
+            vt = np.array([speed * math.cos(c), speed * math.sin(c)])
+            vo = np.array([u, 0.0])
+            rel = vt - vo  # target velocity relative to the own ship
+            perp = np.array([-rel[1], rel[0]]) / max(float(np.hypot(*rel)), 1e-9)
+            axis = 0 if kind.startswith("crossing") else 1  # positive dcpa: ahead / starboard
+            if perp[axis] < 0.0:
+                perp = -perp
+            cpa_own = vo * tcpa
+            cpa_tgt = cpa_own + dcpa * perp
+            start = cpa_tgt - vt * tcpa
+            start_xy = (float(start[0]), float(start[1]))
+            sit = classify((0.0, 0.0), 0.0, u, start_xy, course, speed)
+            if sit == kind:
+                break
         else:
-            course = float(rng.uniform(-10.0, 10.0))
-            speed = float(rng.uniform(0.3, 0.6)) * u
-        speed = min(speed, top)
-        c = math.radians(course)
-        vt = np.array([speed * math.cos(c), speed * math.sin(c)])
-        vo = np.array([u, 0.0])
-        rel = vt - vo  # target velocity relative to the own ship
-        perp = np.array([-rel[1], rel[0]]) / max(float(np.hypot(*rel)), 1e-9)
-        axis = 0 if kind.startswith("crossing") else 1  # positive dcpa: ahead / starboard
-        if perp[axis] < 0.0:
-            perp = -perp
-        cpa_own = vo * tcpa
-        cpa_tgt = cpa_own + dcpa * perp
-        start = cpa_tgt - vt * tcpa
-        start_xy = (float(start[0]), float(start[1]))
-        sit = classify((0.0, 0.0), 0.0, u, start_xy, course, speed)
-        if sit == kind:
-            break
-    else:
-        raise InvalidParameterError(
-            "parameters", dict(p), f"no {kind} geometry found for these parameters"
-        )
+            raise InvalidParameterError(
+                "parameters", dict(p), f"no {kind} geometry found for these parameters"
+            )
     duration = 2.0 * tcpa + 300.0
     length = u * duration
     rs, rm = float(p["safe_radius_m"]), float(p["mode_radius_m"])
@@ -197,6 +207,7 @@ def standard_encounter(
         ],
     )
     derived = {
+        **extra,
         "target_course_deg": course,
         "target_speed_mps": speed,
         "target_start_north_m": start_xy[0],

@@ -9,6 +9,7 @@ families are listed in ``docs/campaign.md``.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -59,6 +60,7 @@ class Family:
     measure: Measure = _no_metrics
     requires: str = ""
     controllers: tuple[str, ...] = field(default=())
+    check: Callable[[Mapping[str, Any]], None] | None = None
 
     def __post_init__(self) -> None:
         if not self.controllers:
@@ -67,6 +69,8 @@ class Family:
     def check_parameters(self, values: Mapping[str, Any]) -> None:
         """Raise ``ValueError("parameters.NAME: ...")`` for an unknown or bad parameter."""
         check_values(self.params, values)
+        if self.check is not None:
+            self.check(values)
 
 
 # --- unicycle crowds ------------------------------------------------------------------------
@@ -234,6 +238,18 @@ def _encounter(
     return standard_encounter(rng, p, name=name)
 
 
+def _check_generator(values: Mapping[str, Any]) -> None:
+    """``generator = "trafficgen"`` needs the optional package: refused when the campaign file
+    is read, naming the extra that installs it."""
+    chosen = values.get("generator", "own")
+    wanted = "trafficgen" in (chosen if isinstance(chosen, list) else [chosen])
+    if wanted and importlib.util.find_spec("trafficgen") is None:
+        raise ValueError(
+            "parameters.generator: 'trafficgen' needs DNV's trafficgen package, "
+            'not installed (pip install "setbased[trafficgen]")'
+        )
+
+
 def _encounter_measure(result: Any, _params: dict[str, Any]) -> dict[str, Any]:
     return colregs_compliance(result)
 
@@ -241,7 +257,7 @@ def _encounter_measure(result: Any, _params: dict[str, Any]) -> dict[str, Any]:
 _ENCOUNTERS = Family(
     name="vessel-encounters",
     platform="vessel",
-    description="the standard COLREGs encounter types, one target (our own generator)",
+    description="the standard COLREGs encounter types, one target (our generator or trafficgen)",
     params=(
         Param(
             "encounter",
@@ -275,9 +291,17 @@ _ENCOUNTERS = Family(
         Param("safe_radius_m", "float", 200.0, low=1.0, high=5000.0, doc="R_s [m]"),
         Param("mode_radius_m", "float", 800.0, low=1.0, high=20_000.0, doc="R_m [m]"),
         Param("dt_s", "float", 0.5, low=0.01, high=1.0, doc="time step [s]"),
+        Param(
+            "generator",
+            "choice",
+            "own",
+            ("own", "trafficgen"),
+            doc="target placement: our generator or DNV's trafficgen (`setbased[trafficgen]`)",
+        ),
     ),
     generate=_encounter,
     measure=_encounter_measure,
+    check=_check_generator,
 )
 
 
