@@ -247,3 +247,23 @@ def test_arrival_within_the_radius_just_short_of_the_path_end(crowd):
     assert bool(kernel.step(pose).arrived[0]) is crowd
     reference = ReferenceController(line, p, np.zeros(1))
     assert bool(reference.step(pose).arrived[0]) is crowd
+
+
+@pytest.mark.parametrize(
+    ("seed", "n"),
+    [
+        (5, 7),  # four agents deadlocked at zero slack mid-arena (a stall lasted one step)
+        (85, 10),  # an agent 1 cm from its goal, projection 5 mm short of the end, blocked
+    ],
+)
+def test_liveness_regressions(seed, n):
+    """GTernal crowds in which agents did not arrive before yields were held, backed away and
+    arrival was judged by the distance to the goal (docs/multiagent.md, rules 2 and 4)."""
+    setup, params = _arena(seed, n, "gternal", "planned")
+    result = simulate_setup(setup, stop_when_arrived=True)
+    assert result.arrived[-1].all()
+    assert result.t_s[-1] <= params["time_limit_s"]
+    assert result.min_pair_distance_m.min() >= setup.params.safe_radius_m
+    verdict = robotarium_verdict(result)
+    assert verdict.accepted
+    assert verdict.actuator_warnings == 0
