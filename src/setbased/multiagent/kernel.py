@@ -72,23 +72,25 @@ SAFETY_BAND_M = 1e-4
 SPEED_FLOOR = 1e-9
 #: Crowd extension, yielding: an agent whose speed factor stays below STALL_FACTOR for
 #: STALL_STEPS consecutive steps while facing within STALL_ALIGN_RAD of its desired heading
-#: (blocked, not turning) is *stalled*; it reverses its direction lambda around its active
-#: obstacle, and every other moving agent avoids it (as if it had arrived) while the stall
-#: lasts; it reverses again every further STALL_STEPS steps of stall.
+#: (blocked, not turning) is *stalled*: it reverses its direction lambda around its active
+#: obstacle once and then yields for YIELD_STEPS steps (see YIELD_STEPS).
 STALL_FACTOR = 0.05
 STALL_STEPS = 60
 STALL_ALIGN_RAD = 0.1
-#: Crowd extension, yielding: a stall lasts at least this many steps once it has begun
-#: (then as long as the agent stays slow); while it lasts the stalled agent also avoids every
-#: lower-priority agent near it (it gives up its right of way) [steps].
+#: Crowd extension, yielding: a yield lasts this many steps, whatever the agent does
+#: meanwhile; while it lasts the agent heads for its escape heading (``escape_headings``)
+#: instead of its path, avoids every agent near it (lower priority included: it gives up its
+#: right of way), and every other moving agent avoids it (as if it had arrived); then its
+#: stall count starts again from zero [steps].
 YIELD_STEPS = 150
 #: Crowd extension, yielding: a yielding agent heads away from the agents closer than R_s +
 #: this and from the walls closer than their margin + this (its escape heading) [m].
 YIELD_REACH_M = 0.05
 #: Crowd extension, arrival: an agent whose path parameter has reached the end heads
-#: straight for the end point and arrives (stops) within this distance of it [m]; the
-#: paper's agents stop where the projection reaches the end, possibly far off their goal
-#: while avoiding, and then park in other agents' way.
+#: straight for the end point, and an agent within this distance of its end point arrives
+#: (stops) once its path parameter is within Delta of the end [m]; the paper's agents stop
+#: where the projection reaches the end, possibly far off their goal while avoiding, and then
+#: park in other agents' way.
 ARRIVAL_RADIUS_M = 0.03
 #: Crowd extension: agents circle their obstacles (eq. (30)) this far outside R_s, so that
 #: the speed task keeps some slack while they go round [m].
