@@ -91,7 +91,11 @@ def classify(
 
 
 def standard_encounter(
-    rng: np.random.Generator, p: dict[str, Any], *, name: str
+    rng: np.random.Generator,
+    p: dict[str, Any],
+    *,
+    name: str,
+    placed: dict[str, Any] | None = None,
 ) -> tuple[VesselScenario, dict[str, Any]]:
     """One encounter of type ``p["encounter"]`` (see the module docstring).
 
@@ -102,10 +106,14 @@ def standard_encounter(
             ``current_direction_deg``, ``vessel_model``, ``safe_radius_m``,
             ``mode_radius_m``, ``dt_s``.
         name: Scenario name.
+        placed: The target placed by another generator (``target_course_deg``,
+            ``target_speed_mps``, ``target_start_north_m``, ``target_start_east_m``,
+            ``start_situation``, ``tcpa_generated_s``, e.g. from
+            :func:`setbased.campaign.trafficgen.trafficgen_encounter`), or None: our own.
 
     Returns:
         The scenario and the derived parameters (target course, speed, start position,
-        start situation).
+        start situation; with ``placed``, its keys too).
 
     Raises:
         InvalidParameterError: ``overtaken`` asked for, or no draw matched the type.
@@ -122,11 +130,8 @@ def standard_encounter(
     top = 0.94 * (u - float(p["current_speed_mps"]))
     tcpa, dcpa = float(p["tcpa_s"]), float(p["dcpa_m"])
     jitter = min(float(p["course_jitter_deg"]), 5.0)
-    extra: dict[str, Any] = {}
-    if p.get("generator", "own") == "trafficgen":  # DNV's generator (optional extra)
-        from setbased.campaign.trafficgen import trafficgen_encounter
-
-        extra = trafficgen_encounter(rng, p)
+    extra = dict(placed or {})
+    if extra:  # placed by another generator (trafficgen)
         course, speed = extra["target_course_deg"], extra["target_speed_mps"]
         start_xy = (extra["target_start_north_m"], extra["target_start_east_m"])
         sit = extra["start_situation"]

@@ -235,7 +235,12 @@ def _encounter(
 ) -> tuple[Any, dict[str, Any]]:
     from setbased.campaign.encounters import standard_encounter
 
-    return standard_encounter(rng, p, name=name)
+    placed = None
+    if p.get("generator", "own") == "trafficgen":  # DNV's generator (optional extra)
+        from setbased.campaign.trafficgen import trafficgen_encounter
+
+        placed = trafficgen_encounter(rng, p)
+    return standard_encounter(rng, p, name=name, placed=placed)
 
 
 def _check_generator(values: Mapping[str, Any]) -> None:
