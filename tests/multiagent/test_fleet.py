@@ -192,7 +192,9 @@ def test_record_is_the_kernel_step():
 def test_paper_scenarios_reproduce_as_before(name, closest_m, switches, avoiding_s):
     m = compute_metrics(simulate(load_scenario(name)))
     assert m["crowd_extension"] is False
-    assert m["min_pair_distance_m"] == closest_m
+    # the distance is compared to 1e-12 relative: numpy 2.4's vectorised trigonometry moved
+    # it by one unit in the last place; the decisions below are compared exactly
+    assert m["min_pair_distance_m"] == pytest.approx(closest_m, rel=1e-12, abs=0.0)
     assert m["mode_switches"] == switches
     assert m["time_in_avoidance_s"] == avoiding_s
 
