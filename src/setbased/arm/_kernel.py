@@ -36,15 +36,16 @@ def _jit(fn: F) -> F:
 
 @_jit
 def forward_frames(q: FloatArray, dh: FloatArray, frames: FloatArray) -> None:
-    """Fill frames (n+1, 4, 4) with the base-frame poses; dh rows are (a, alpha, d, offset)."""
+    """Fill frames (n+1, 4, 4) with the base-frame poses; dh rows are (a, alpha, d, offset,
+    cos alpha, sin alpha) (the constant cosines precomputed once)."""
     n = q.shape[0]
     for r in range(4):
         for c in range(4):
             frames[0, r, c] = 1.0 if r == c else 0.0
     for i in range(n):
-        a, alpha, d = dh[i, 0], dh[i, 1], dh[i, 2]
+        a, d = dh[i, 0], dh[i, 2]
         ct, st = math.cos(q[i] + dh[i, 3]), math.sin(q[i] + dh[i, 3])
-        ca, sa = math.cos(alpha), math.sin(alpha)
+        ca, sa = dh[i, 4], dh[i, 5]
         for r in range(3):
             x, y, z, t = frames[i, r, 0], frames[i, r, 1], frames[i, r, 2], frames[i, r, 3]
             frames[i + 1, r, 0] = x * ct + y * st
@@ -691,20 +692,21 @@ def arm_step_packed(
     q: FloatArray,
     live: FloatArray,
     static: FloatArray,
-    kinds: Any,
     held: Any,
     out: FloatArray,
     out_frozen: Any,
-) -> tuple[int, bool, int]:
-    """:func:`arm_step` with its arguments packed into few arrays (a numba call pays per
-    argument): live = PositionFovTask.live; static = (damping, dt, hold_track, exact, n, k,
-    has_limits, dh (n x 4), limits (n), geom (k x 12), bands (k), hold gains (k), high (k));
-    out = (q_dot (n), error (4), values (k), rates (k), scale, backtracks)."""
+) -> tuple[int, bool, int, float, int]:
+    """:func:`arm_step` with its arguments packed into few arrays (a numba call pays about
+    0.1 us per argument): live = PositionFovTask.live; static = (damping, dt, hold_track,
+    exact, n, k, has_limits, dh (n x 6: a, alpha, d, offset, cos alpha, sin alpha), limits
+    (n), geom (k x 12), bands (k), hold gains (k), high (k), kinds (k x 2: kind, link or
+    joint)); out = (q_dot (n), error (4), values (k), rates (k)). Returns (mode, fallback,
+    modes_tried, scale, backtracks); mode 0 when q is not finite."""
     n = int(static[4])
     k = int(static[5])
     at = 7
-    dh = static[at : at + 4 * n].reshape((n, 4))
-    at += 4 * n
+    dh = static[at : at + 6 * n].reshape((n, 6))
+    at += 6 * n
     limits = static[at : at + n] if static[6] > 0.5 else static[at:at]
     at += n
     geom = static[at : at + 12 * k].reshape((k, 12))
@@ -714,7 +716,13 @@ def arm_step_packed(
     hold_gains = static[at : at + k]
     at += k
     high = static[at : at + k]
-    return arm_step(
+    at += k
+    kinds = np.empty((k, 2), dtype=np.int64)
+    for r in range(k):
+        kinds[r, 0] = int(static[at + 2 * r])
+        kinds[r, 1] = int(static[at + 2 * r + 1])
+    stats = np.zeros(2)
+    mode, fallback, tried = arm_step(
         q,
         dh,
         live[0:4],
@@ -738,8 +746,9 @@ def arm_step_packed(
         out[n + 4 + k : n + 4 + 2 * k],
         out_frozen,
         out[n : n + 4],
-        out[n + 4 + 2 * k : n + 6 + 2 * k],
+        stats,
     )
+    return mode, fallback, tried, stats[0], int(stats[1])
 
 
 @_jit

@@ -18,7 +18,8 @@ uses the fast path whenever the kernel implements the stack and logs why when it
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import fields
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -71,6 +72,30 @@ class ArmStep(NamedTuple):
     fallback: bool
     backtracks: int = 0
     modes_tried: int = 1
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+#: ``ArmStep`` from the fast path's field tuple (tuple.__new__ skips the keyword handling of
+#: the NamedTuple constructor; the fields are those of ``FastArmStep.step_fresh``).
+_record: Callable[[type[ArmStep], tuple[object, ...]], ArmStep] = tuple.__new__
+
+_new = object.__new__
+_set = object.__setattr__
+#: ArmCommand's dataclass __init__ only stores its one field: filled directly (a third of the
+#: cost at 1 kHz) unless the contract's class ever validates (gains a ``__post_init__``).
+_DIRECT_COMMAND = not hasattr(ArmCommand, "__post_init__") and [
+    f.name for f in fields(ArmCommand)
+] == ["q_dot_radps"]
+
+
+def _command(q_dot: FloatArray) -> ArmCommand:
+    """``ArmCommand(q_dot_radps=q_dot)``."""
+    if _DIRECT_COMMAND:
+        command = _new(ArmCommand)
+        _set(command, "q_dot_radps", q_dot)
+        return command
+    return ArmCommand(q_dot_radps=q_dot)  # pragma: no cover - depends on the contract
 
 
 class ArmController:
@@ -156,6 +181,7 @@ class ArmController:
             else:
                 log.info("arm controller: reference path (%s)", reason or "numba missing")
         self.backend: str = "fast" if self._fast is not None else "reference"
+        self._shape = (chain.n,)
         log.debug("arm controller backend: %s", self.backend)
 
     @property
@@ -185,7 +211,7 @@ class ArmController:
         """One control period (the platform contract): the joint-velocity command and the
         record of the decision, for the observed joint angles."""
         out = self.compute(observation.q_rad)
-        return ArmCommand(q_dot_radps=out.q_dot), out
+        return _command(out[0]), out
 
     def compute(self, q: ArrayLike) -> ArmStep:
         """One step at joint angles ``q`` [rad], shape (n,) (same as :meth:`step`)."""
@@ -193,12 +219,12 @@ class ArmController:
         if fast is not None:
             if not (
                 type(q) is np.ndarray
-                and q.dtype == np.float64
-                and q.shape == (self.chain.n,)
+                and q.dtype is _FLOAT64
+                and q.shape == self._shape
                 and q.flags.c_contiguous
             ):
                 q = np.ascontiguousarray(self.chain.check_q(q))  # raises, naming the field
-            return ArmStep(*fast.step_fresh(q))  # raises on NaN / inf
+            return _record(ArmStep, fast.step_fresh(q))  # raises on NaN / inf
         qv = self.chain.check_q(q)
         rec = self.stack.step(ArmState.compute(self.chain, qv))
         return ArmStep(

@@ -124,8 +124,11 @@ class FastArmStep:
         n = chain.n
         self.n = n
         self._eq_task = cast(PositionFovTask, stack.levels[-1])  # checked by supports()
+        alpha = np.asarray(chain.alpha_rad, dtype=np.float64)
         self._dh = np.ascontiguousarray(
-            np.column_stack([chain.a_m, chain.alpha_rad, chain.d_m, chain.offset_rad])
+            np.column_stack(
+                [chain.a_m, alpha, chain.d_m, chain.offset_rad, np.cos(alpha), np.sin(alpha)]
+            )
         )
         sets: Sequence[SetBasedTask[ArmState]] = stack.set_tasks
         self.set_names = tuple(t.name for t in sets)
@@ -168,29 +171,62 @@ class FastArmStep:
                 self._bands,
                 self._hold_gains,
                 self._high.astype(np.float64),
+                self._kinds.reshape(-1).astype(np.float64),
             ]
         )
-        self.q_dot = np.zeros(n)
-        self.values = np.zeros(k)
-        self.rates = np.zeros(k)
-        self.frozen: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
         self._k_tasks = k
-        self.error = np.zeros(4)
-        self._stats = np.zeros(2)
-        self.mode = 1
-        self.fallback = False
-        self.modes_tried = 0
+        # the last step's record: (out = q_dot, error, values, rates; frozen; mode,
+        # fallback, modes_tried, scale, backtracks); the attributes below read it
+        self._out = np.zeros(n + 4 + 2 * k)
+        self._out_size = n + 4 + 2 * k
+        self.frozen: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
+        self._last: tuple[int, bool, int, float, int] = (1, False, 0, 1.0, 0)
+
+    @property
+    def q_dot(self) -> FloatArray:
+        """Joint velocity of the last step [rad/s], shape (n,)."""
+        return self._out[: self.n]
+
+    @property
+    def error(self) -> FloatArray:
+        """sigma_tilde of the equality task at the last step, shape (4,)."""
+        return self._out[self.n : self.n + 4]
+
+    @property
+    def values(self) -> FloatArray:
+        """sigma of each set-based task at the last step, shape (k,)."""
+        return self._out[self.n + 4 : self.n + 4 + self._k_tasks]
+
+    @property
+    def rates(self) -> FloatArray:
+        """J sigma q_dot of each set-based task at the last step, shape (k,)."""
+        return self._out[self.n + 4 + self._k_tasks :]
+
+    @property
+    def mode(self) -> int:
+        """Mode number of the last step."""
+        return self._last[0]
+
+    @property
+    def fallback(self) -> bool:
+        """True when the last step used the all-frozen fallback."""
+        return self._last[1]
+
+    @property
+    def modes_tried(self) -> int:
+        """Distinct modes solved in the last step."""
+        return self._last[2]
 
     @property
     def scale(self) -> float:
         """Factor applied to the selected mode's velocity at the last step (velocity
         limits times the step guard's halvings)."""
-        return float(self._stats[0])
+        return self._last[3]
 
     @property
     def backtracks(self) -> int:
         """Halvings made by the step guard at the last step."""
-        return int(self._stats[1])
+        return self._last[4]
 
     def reset(self) -> None:
         """Forget which tasks were frozen (as :meth:`TaskStack.reset`)."""
@@ -226,31 +262,26 @@ class FastArmStep:
         """:meth:`step_inplace` into newly allocated arrays (a record the caller may keep):
         (q_dot, scale, mode, frozen, values, rates, error, fallback, backtracks, modes_tried).
         This object's ``q_dot``, ``frozen`` ... then refer to these arrays."""
-        k = self._k_tasks
-        n = self.n
-        out = np.empty(n + 6 + 2 * k)
+        n, k = self.n, self._k_tasks
+        out = np.empty(self._out_size)
         frozen = np.empty(k, dtype=np.bool_)
         # the previous step's flags are the held ones (a fresh array each step: never mutated)
-        mode, fallback, tried = self._k.arm_step_packed(
-            q, self._eq_task.live, self._static, self._kinds, self.frozen, out, frozen
-        )
+        live, static = self._eq_task.live, self._static
+        last = self._k.arm_step_packed(q, live, static, self.frozen, out, frozen)
+        mode, fallback, tried, scale, backtracks = last
         if mode == 0:
             raise InvalidParameterError("q", q, "must contain only finite values")
-        self.q_dot, self.error = out[:n], out[n : n + 4]
-        self.values, self.rates = out[n + 4 : n + 4 + k], out[n + 4 + k : n + 4 + 2 * k]
-        self.frozen = frozen
-        self.mode, self.fallback, self.modes_tried = mode, fallback, tried
-        self._stats = out[n + 4 + 2 * k :]
+        self.frozen, self._out, self._last = frozen, out, last
         return (
-            self.q_dot,
-            float(out[n + 4 + 2 * k]),
+            out[:n],
+            scale,
             mode,
             frozen,
-            self.values,
-            self.rates,
-            self.error,
+            out[n + 4 : n + 4 + k],
+            out[n + 4 + k :],
+            out[n : n + 4],
             fallback,
-            int(out[n + 5 + 2 * k]),
+            backtracks,
             tried,
         )
 

@@ -5,8 +5,10 @@ end-effector, field-of-view and column Jacobians, mode selection (Algorithm 2) a
 damped task-priority solution. The joint angles are replayed from a ur5-column run so the
 timed steps include both modes (free and frozen). The fast (numba) path is timed when numba
 is installed, both bare (``FastArmStep.step_inplace``: the kernel) and through the public
-``ArmController.step`` on the fast backend (what a user calls: input check, copies of the
-outputs, saturation, the :class:`~setbased.arm.controller.ArmStep` record); the reference
+``ArmController.step`` on the fast backend (what a user calls: input check, the fresh
+output arrays, the :class:`~setbased.contract.ArmCommand` and the
+:class:`~setbased.arm.controller.ArmStep` record; the observations are built before timing,
+they are the caller's input); the reference
 :class:`~setbased.core.stack.TaskStack` path is always timed, over fewer steps, for
 comparison. The benchmark reports; it asserts nothing.
 """
@@ -61,6 +63,8 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     trajectory = simulate(scenario, backend="auto").q  # replayed: both modes included
     configs = np.ascontiguousarray(trajectory[: min(trajectory.shape[0], 1500)])
     count = configs.shape[0]
+    # built before timing: the observation is the caller's input (as mink's configuration)
+    observations = [ArmObservation(t_s=0.0, q_rad=q) for q in configs]
     controller = build_controller(scenario, backend="reference")
     stack, chain = controller.stack, controller.chain
 
@@ -88,7 +92,7 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         wrapped = build_controller(scenario, backend="fast")
 
         def controller_step(k: int) -> object:
-            return wrapped.step(ArmObservation(t_s=0.0, q_rad=configs[k % count]))
+            return wrapped.step(observations[k % count])
 
         public = measure(controller_step, steps=n_steps, warmup=500)
         out.update(
@@ -103,7 +107,7 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
         wrapped = controller
 
         def controller_step(k: int) -> object:
-            return wrapped.step(ArmObservation(t_s=0.0, q_rad=configs[k % count]))
+            return wrapped.step(observations[k % count])
 
         public = measure(controller_step, steps=ref_steps, warmup=20)
         out.update(controller_backend="reference")
