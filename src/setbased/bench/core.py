@@ -1,19 +1,32 @@
 """``setbased bench core``: the general TaskStack with a user's stack (compiled path and reference).
 
-The UR5 column stack of ``ur5-column`` written against the public API (``TaskStack`` over
-``ArmState``, ``ColumnTask``, ``PositionFovTask``, the arm predictor ``ArmPredictor``,
-saturation at pi rad/s), replayed over the configurations of a ur5-column run. It reports the
-total time of one step (forward kinematics included), the time of the tasks' own code in that
-step (the state, and every call of a task's value, Jacobian or error and of the predictor,
-timed inside the step by wrappers), and the stack's own time (the difference: mode selection,
-damped pseudo-inverses, null-space products, drift correction, guard; the wrappers' call
-overhead, about 0.1 us per callback, falls on this side). Medians over the replayed
-configurations. The default (compiled, numba) backend is timed, and the numpy reference
-(``backend="numpy"``) on the same configurations in the same run (``reference_*`` keys).
+Two stacks written against the public API (``TaskStack`` over ``ArmState``, the arm predictor
+``ArmPredictor``, saturation at pi rad/s, the ur5-column solver options):
+
+* the UR5 column stack of ``ur5-column`` (``ColumnTask`` + ``PositionFovTask``, 2 tasks),
+  replayed over the configurations of a ur5-column run;
+* an 8-task stack on the same 6 joints: the column at the end effector and at the wrist
+  (frame 4), five joint limits and the ``PositionFovTask``, replayed over the configurations
+  of its own closed loop ``q+ = q + dt q_dot`` from the ur5-column start (so its limits and
+  the column are active on part of the steps).
+
+How the stack's own time is measured: a first, untimed pass records every output of the
+user's code in each step (each task's ``value``, ``jacobian`` and ``error``, outermost calls
+only, and every prediction). Then, step by step and interleaved, the real step
+(``ArmState.compute`` + ``TaskStack.step``) is timed (``total``), and the same step of a stack
+whose tasks and predictor are replaced by stubs that hand back the recorded outputs (so it
+makes the same decisions, checked, at almost no task cost): that is the stack's own time
+(mode selection, tangent-cone tests, damped pseudo-inverses, null-space products, drift
+correction, step guard, the record, and the calls into the tasks; the stubs' own calls, about
+0.1 us each, ``user_calls_per_step`` of them, are counted as the stack's, so the figure is an
+upper bound). ``tasks`` = total - own. Medians over the steps. The default (compiled, numba)
+backend is timed and the numpy reference (``backend="numpy"``) on the same configurations in
+the same run (``reference_*`` keys; the 8-task stack's keys start with ``eight_``).
 """
 
 from __future__ import annotations
 
+import gc
 import platform
 import time
 from collections.abc import Callable, Sequence
@@ -23,53 +36,76 @@ import numpy as np
 
 from setbased._validation import FloatArray
 from setbased.arm.fast import ArmPredictor
-from setbased.arm.kinematics import ArmState
+from setbased.arm.kinematics import ArmState, LinkPoint
+from setbased.arm.obstacles import ColumnTask, JointLimitTask
 from setbased.core.stack import TaskStack
+from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError
 from setbased.scenarios.arm import ArmScenario
 from setbased.scenarios.base import read_scenario
 from setbased.sim.arm import simulate
 from setbased.sim.arm_build import build_controller
 
-__all__ = ["DEFAULT_STEPS", "run"]
+__all__ = ["DEFAULT_STEPS", "eight_task_levels", "run"]
 
-#: Default number of timed steps.
+#: Default number of timed steps per stack.
 DEFAULT_STEPS = 1500
 
+#: Untimed steps before the timed ones.
+WARMUP = 50
 
-class _CountingPredictor(ArmPredictor):
-    """ArmPredictor that counts its calls (the stack calls it once per prediction)."""
+#: Joint limits of the 8-task stack [rad] (joint index, lower, upper): around the ur5-column
+#: motion, so that some of them bind.
+EIGHT_TASK_LIMITS = ((0, -1.0, 0.8), (1, -2.5, -1.0), (2, -2.6, -0.5), (3, 0.0, 1.1), (4, 0.3, 2.6))
 
-    calls = 0
+#: The clock of the timed steps (wall time, as every bench target).
+CLOCK = time.perf_counter_ns
 
-    def __call__(self, state: ArmState, q_dot: FloatArray, dt_s: float) -> ArmState:
-        self.calls += 1
-        return super().__call__(state, q_dot, dt_s)
+Levels = Sequence[EqualityTask[ArmState] | SetBasedTask[ArmState]]
 
 
-class _TaskClock:
-    """Times the task callbacks and the predictor inside a step (outermost call only, so a
-    task's ``error`` calling its own ``value`` is counted once)."""
+def eight_task_levels(levels: Levels) -> list[EqualityTask[ArmState] | SetBasedTask[ArmState]]:
+    """The 8-task stack from the ur5-column levels (column, position + field of view): the
+    column at the end effector and at frame 4, the joint limits of
+    :data:`EIGHT_TASK_LIMITS`, then the equality task."""
+    column = next(t for t in levels if isinstance(t, ColumnTask))
+    equality = [t for t in levels if isinstance(t, EqualityTask)]
+    wrist = ColumnTask(
+        column.point_m,
+        column.axis,
+        radius_m=column.radius_m,
+        point=LinkPoint(4),
+        name="column-wrist",
+        band_m=column.band,
+    )
+    limits = [
+        JointLimitTask(joint, lower_rad=lo, upper_rad=hi, band_rad=0.02)
+        for joint, lo, hi in EIGHT_TASK_LIMITS
+    ]
+    return [column, wrist, *limits, *equality]
+
+
+class _Recorder:
+    """Records the outputs of the outermost calls into the tasks and the predictor, in call
+    order (a task's ``error`` calling its own ``value`` is one call)."""
 
     def __init__(self) -> None:
-        self.ns = 0
+        self.outputs: list[Any] = []
         self._depth = 0
 
     def wrap(self, fn: Callable[..., Any]) -> Callable[..., Any]:
-        clock = time.perf_counter_ns
-
-        def timed(*args: Any) -> Any:
+        def recorded(*args: Any) -> Any:
             if self._depth:
                 return fn(*args)
             self._depth = 1
-            t0 = clock()
             try:
-                return fn(*args)
+                out = fn(*args)
             finally:
-                self.ns += clock() - t0
                 self._depth = 0
+            self.outputs.append(out)
+            return out
 
-        return timed
+        return recorded
 
     def instrument(self, tasks: Sequence[object]) -> None:
         for task in tasks:
@@ -77,14 +113,190 @@ class _TaskClock:
                 if hasattr(task, method):
                     setattr(task, method, self.wrap(getattr(task, method)))
 
+    @staticmethod
+    def remove(tasks: Sequence[object]) -> None:
+        for task in tasks:
+            for method in ("value", "jacobian", "error"):
+                if method in vars(task):
+                    delattr(task, method)
+
+
+class _Feed:
+    """The recorded outputs of one step, handed out in call order."""
+
+    def __init__(self) -> None:
+        self.next: Callable[[], Any] = iter(()).__next__
+
+
+class _ReplaySet(SetBasedTask[ArmState]):
+    """A set-based task that returns the recorded outputs of the real one."""
+
+    def __init__(self, task: SetBasedTask[ArmState], feed: _Feed) -> None:
+        super().__init__(
+            task.name,
+            lower=task.lower,
+            upper=task.upper,
+            band=task.band,
+            hold_gain_per_s=task.hold_gain_per_s,
+        )
+        self._feed = feed
+
+    def value(self, state: ArmState) -> float:
+        out: float = self._feed.next()
+        return out
+
+    def jacobian(self, state: ArmState) -> FloatArray:
+        out: FloatArray = self._feed.next()
+        return out
+
+
+class _ReplayEquality(EqualityTask[ArmState]):
+    """An equality task that returns the recorded outputs of the real one."""
+
+    def __init__(self, task: EqualityTask[ArmState], feed: _Feed) -> None:
+        super().__init__(
+            task.name,
+            desired=np.array(task.desired),
+            gain=np.array(task.gain),
+            desired_rate=np.array(task.desired_rate),
+        )
+        self._feed = feed
+
+    def value(self, state: ArmState) -> FloatArray:
+        out: FloatArray = self._feed.next()
+        return out
+
+    def jacobian(self, state: ArmState) -> FloatArray:
+        out: FloatArray = self._feed.next()
+        return out
+
+    def error(self, state: ArmState) -> FloatArray:
+        out: FloatArray = self._feed.next()
+        return out
+
+
+def _make(
+    levels: Levels,
+    scenario: ArmScenario,
+    n: int,
+    predictor: Callable[..., Any],
+    backend: Literal["compiled", "numpy"],
+) -> TaskStack[ArmState]:
+    return TaskStack(
+        levels,
+        n,
+        damping=scenario.solver.damping,
+        band=scenario.solver.band_m,
+        dt_s=scenario.dt_s,
+        velocity_limits=np.full(n, np.pi),
+        predict=predictor,
+        backend=backend,
+    )
+
+
+def _time_stack(
+    levels: Levels, scenario: ArmScenario, configs: FloatArray, steps: int
+) -> dict[str, Any]:
+    chain = build_controller(scenario, backend="reference").chain
+    predictor = ArmPredictor(chain)
+    count = configs.shape[0]
+    # spread over the whole run (the column and the limits bind in its second half)
+    sequence = [configs[(k * count) // (steps + WARMUP)] for k in range(steps + WARMUP)]
+    states = [ArmState.compute(chain, q) for q in sequence]
+    backends: tuple[Literal["compiled", "numpy"], ...] = ("compiled", "numpy")
+    # untimed recording pass: every output of the user's code, step by step, per backend
+    recorded: dict[str, list[list[Any]]] = {}
+    modes: dict[str, list[int]] = {}
+    recorder = _Recorder()
+    recorder.instrument(levels)
+    try:
+        for backend in backends:
+            stack = _make(levels, scenario, chain.n, recorder.wrap(predictor), backend)
+            recorded[backend], modes[backend] = [], []
+            for state in states:
+                recorder.outputs = []
+                modes[backend].append(stack.step(state).mode)
+                recorded[backend].append(recorder.outputs)
+    finally:
+        _Recorder.remove(levels)
+    feed = _Feed()
+    replayed = [
+        _ReplaySet(t, feed) if isinstance(t, SetBasedTask) else _ReplayEquality(t, feed)
+        for t in levels
+    ]
+
+    def replay_predictor(state: ArmState, q_dot: FloatArray, dt_s: float) -> ArmState:
+        out: ArmState = feed.next()
+        return out
+
+    real = {b: _make(levels, scenario, chain.n, predictor, b) for b in backends}
+    stubs = {b: _make(replayed, scenario, chain.n, replay_predictor, b) for b in backends}
+    total = {b: np.empty(steps) for b in backends}
+    own = {b: np.empty(steps) for b in backends}
+    clock = CLOCK
+    compute = ArmState.compute
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for k, q in enumerate(sequence):
+            for backend in backends:
+                outputs = recorded[backend][k]
+                t0 = clock()
+                out = real[backend].step(compute(chain, q))
+                t1 = clock()
+                feed.next = iter(outputs).__next__
+                t2 = clock()
+                replay = stubs[backend].step(states[k])
+                t3 = clock()
+                if out.mode != modes[backend][k] or replay.mode != out.mode:
+                    raise RuntimeError("the timed step differs from the recorded one")
+                if k >= WARMUP:
+                    total[backend][k - WARMUP] = t1 - t0
+                    own[backend][k - WARMUP] = t3 - t2
+    finally:
+        if was_enabled:
+            gc.enable()
+    figures: dict[str, Any] = {}
+    for backend, prefix in (("compiled", ""), ("numpy", "reference_")):
+        total_us, own_us = total[backend] / 1000.0, own[backend] / 1000.0
+        figures[f"{prefix}total_median_us"] = float(np.median(total_us))
+        figures[f"{prefix}stack_median_us"] = float(np.median(own_us))
+        figures[f"{prefix}tasks_median_us"] = float(np.median(total_us - own_us))
+        if not prefix:
+            figures["total_p99_us"] = float(np.percentile(total_us, 99))
+            figures["stack_p99_us"] = float(np.percentile(own_us, 99))
+    kept = recorded["compiled"][WARMUP:]
+    figures["user_calls_per_step"] = float(np.mean([len(c) for c in kept]))
+    figures["predictions_per_step"] = float(
+        np.mean([sum(isinstance(o, ArmState) for o in c) for c in kept])
+    )
+    figures["frozen_steps"] = int(sum(m != 1 for m in modes["compiled"][WARMUP:]))
+    figures["tasks"] = len(levels)
+    return figures
+
+
+def _closed_loop(levels: Levels, scenario: ArmScenario, steps: int) -> FloatArray:
+    """Configurations of the closed loop q+ = q + dt q_dot of ``levels`` from the
+    ur5-column start."""
+    chain = build_controller(scenario, backend="reference").chain
+    stack = _make(levels, scenario, chain.n, ArmPredictor(chain), "compiled")
+    q = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
+    out = np.empty((steps, chain.n))
+    for k in range(steps):
+        out[k] = q
+        q = q + scenario.dt_s * stack.step(ArmState.compute(chain, q)).q_dot
+    return out
+
 
 def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any]:
-    """Time the general TaskStack on the UR5 column stack.
+    """Time the general TaskStack on the UR5 column stack and on the 8-task stack.
 
     Returns:
         ``total_median_us`` (one step, forward kinematics included), ``tasks_median_us``
-        (the tasks' and the predictor's code in that step), ``stack_median_us`` (the
-        difference: the stack's own work), ``predictions_per_step`` (mean), ``steps``.
+        (the state and the tasks' and predictor's calls of that step), ``stack_median_us``
+        (the difference: the stack's own work), the same with ``reference_`` for the numpy
+        path, and with ``eight_`` for the 8-task stack; ``predictions_per_step`` (mean),
+        ``steps``.
     """
     if agents not in (None, 1):
         raise InvalidParameterError("agents", agents, "the core benchmark has one robot")
@@ -92,66 +304,24 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     if n_steps < 1:
         raise InvalidParameterError("steps", steps, "must be at least 1")
     scenario = read_scenario("ur5-column", ArmScenario)
-    configs = simulate(scenario).q_des
     controller = build_controller(scenario, backend="reference")
-    chain, levels = controller.chain, controller.stack.levels
-    predictor = _CountingPredictor(chain)
-    watch = _TaskClock()
-    watch.instrument(levels)
-
-    def make(backend: Literal["compiled", "numpy"]) -> TaskStack[ArmState]:
-        return TaskStack(
-            levels,
-            chain.n,
-            damping=scenario.solver.damping,
-            band=scenario.solver.band_m,
-            dt_s=scenario.dt_s,
-            velocity_limits=np.full(chain.n, np.pi),
-            predict=watch.wrap(predictor),
-            backend=backend,
-        )
-
-    stack, reference = make("compiled"), make("numpy")
-    count = configs.shape[0]
-    clock = time.perf_counter_ns
-    runs: dict[str, tuple[list[int], list[int]]] = {"compiled": ([], []), "numpy": ([], [])}
-    predictions = []
-    for k in range(n_steps + 50):
-        q = configs[k % count]
-        for name, timed in (("compiled", stack), ("numpy", reference)):
-            predictor.calls = 0
-            watch.ns = 0
-            t0 = clock()
-            here = ArmState.compute(chain, q)
-            t1 = clock()
-            timed.step(here)
-            t2 = clock()
-            if k >= 50:  # warm-up
-                runs[name][0].append(t2 - t0)
-                # the tasks' own code: the state, every task callback and every prediction
-                runs[name][1].append((t1 - t0) + watch.ns)
-                if name == "compiled":
-                    predictions.append(predictor.calls)
-    total_us, tasks_us = (np.array(v) / 1000.0 for v in runs["compiled"])
-    own_us = total_us - tasks_us
-    ref_total_us, ref_tasks_us = (np.array(v) / 1000.0 for v in runs["numpy"])
-    ref_own_us = ref_total_us - ref_tasks_us
-    return {
+    levels = controller.stack.levels
+    two = _time_stack(levels, scenario, simulate(scenario).q_des, n_steps)
+    eight_levels = eight_task_levels(levels)
+    loop = _closed_loop(eight_levels, scenario, round(scenario.duration_s / scenario.dt_s))
+    eight = _time_stack(eight_levels, scenario, loop, n_steps)
+    out: dict[str, Any] = {
         "target": "core",
         "backend": "compiled (numba TaskStack, the default)",
-        "median_us": float(np.median(total_us)),
-        "total_median_us": float(np.median(total_us)),
-        "total_p99_us": float(np.percentile(total_us, 99)),
-        "tasks_median_us": float(np.median(tasks_us)),
-        "stack_median_us": float(np.median(own_us)),
-        "stack_p99_us": float(np.percentile(own_us, 99)),
-        "predictions_per_step": float(np.mean(predictions)),
-        "reference_total_median_us": float(np.median(ref_total_us)),
-        "reference_stack_median_us": float(np.median(ref_own_us)),
-        "reference_tasks_median_us": float(np.median(ref_tasks_us)),
-        "steps": n_steps,
-        "tasks": len(levels),
-        "joints": chain.n,
-        "target_stack_median_us": 10.0,
-        "python": platform.python_version(),
+        "median_us": two["total_median_us"],
+        **two,
     }
+    out.update({f"eight_{key}": value for key, value in eight.items()})
+    out.update(
+        steps=n_steps,
+        joints=controller.chain.n,
+        target_stack_median_us=10.0,
+        own_time="the step with the tasks replaced by stubs returning their recorded outputs",
+        python=platform.python_version(),
+    )
+    return out

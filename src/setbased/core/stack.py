@@ -44,10 +44,11 @@ from __future__ import annotations
 
 import enum
 import itertools
+import logging
 import math
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Generic, Literal, TypeVar
+from dataclasses import FrozenInstanceError, dataclass
+from typing import TYPE_CHECKING, Any, Generic, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -63,7 +64,7 @@ from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError
 
 if TYPE_CHECKING:
-    from setbased.core._compiled import StackedSolver
+    from setbased.core._compiled import CompiledStack, StackedSolver
 
 __all__ = [
     "DEFAULT_HOLD_GAIN_PER_S",
@@ -82,6 +83,8 @@ __all__ = [
 ]
 
 S = TypeVar("S")
+
+log = logging.getLogger(__name__)
 
 #: ``predict(state, q_dot, dt_s)``: the state one period later under ``q_dot``.
 Predictor = Callable[[S, FloatArray, float], S]
@@ -137,9 +140,8 @@ class SetTaskStatus:
     frozen: bool
 
 
-@dataclass(frozen=True)
 class StackStep:
-    """The result of one controller step.
+    """The result of one controller step (immutable).
 
     Attributes:
         q_dot: Joint (or generalised) velocity to apply, shape (n,) (after the velocity
@@ -152,22 +154,132 @@ class StackStep:
             candidate frozen) was used. With one candidate, freezing it is simply Algorithm
             2's mode 2 and is not counted as a fallback.
         modes_tried: Number of candidate modes solved this step.
-        set_tasks: Status of each set-based task under ``q_dot``.
+        set_tasks: Status of each set-based task under ``q_dot`` (the compiled path builds
+            these objects on first access only).
         equality_errors: sigma_tilde of each equality task, in stack order.
         scale: Factor in [0, 1] applied to the selected mode's velocity (velocity limits
             times the step guard's halvings).
         backtracks: Halvings made by the step guard (0 almost always).
     """
 
+    __slots__ = (
+        "_lazy",
+        "_set_tasks",
+        "backtracks",
+        "equality_errors",
+        "fallback",
+        "frozen",
+        "mode",
+        "modes_tried",
+        "q_dot",
+        "scale",
+    )
+
     q_dot: FloatArray
     frozen: tuple[bool, ...]
     mode: int
     fallback: bool
     modes_tried: int
-    set_tasks: tuple[SetTaskStatus, ...]
     equality_errors: tuple[FloatArray, ...]
-    scale: float = 1.0
-    backtracks: int = 0
+    scale: float
+    backtracks: int
+    _set_tasks: tuple[SetTaskStatus, ...] | None
+    _lazy: tuple[TaskStack[object], FloatArray] | None
+
+    def __init__(
+        self,
+        q_dot: FloatArray,
+        frozen: tuple[bool, ...],
+        mode: int,
+        fallback: bool,
+        modes_tried: int,
+        set_tasks: tuple[SetTaskStatus, ...],
+        equality_errors: tuple[FloatArray, ...],
+        scale: float = 1.0,
+        backtracks: int = 0,
+    ) -> None:
+        for name, value in (
+            ("q_dot", q_dot),
+            ("frozen", frozen),
+            ("mode", mode),
+            ("fallback", fallback),
+            ("modes_tried", modes_tried),
+            ("_set_tasks", set_tasks),
+            ("equality_errors", equality_errors),
+            ("scale", scale),
+            ("backtracks", backtracks),
+            ("_lazy", None),
+        ):
+            _set(self, name, value)
+
+    @property
+    def set_tasks(self) -> tuple[SetTaskStatus, ...]:
+        """Status of each set-based task under ``q_dot``."""
+        statuses = self._set_tasks
+        if statuses is None:
+            assert self._lazy is not None
+            stack, record = self._lazy
+            j = len(stack.set_tasks)
+            n = record.shape[0] - 4 * j
+            values, rates, lower, upper = record[n:].reshape(4, j).tolist()
+            statuses = tuple(
+                SetTaskStatus(
+                    name=t.name,
+                    value=values[k],
+                    rate=rates[k],
+                    lower=lower[k],
+                    upper=upper[k],
+                    frozen=self.frozen[k],
+                )
+                for k, t in enumerate(stack.set_tasks)
+            )
+            _set(self, "_set_tasks", statuses)
+        return statuses
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise FrozenInstanceError(f"cannot assign to field {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise FrozenInstanceError(f"cannot delete field {name!r}")
+
+    def __repr__(self) -> str:
+        return (
+            f"StackStep(q_dot={self.q_dot!r}, frozen={self.frozen!r}, mode={self.mode!r}, "
+            f"fallback={self.fallback!r}, modes_tried={self.modes_tried!r}, "
+            f"set_tasks={self.set_tasks!r}, equality_errors={self.equality_errors!r}, "
+            f"scale={self.scale!r}, backtracks={self.backtracks!r})"
+        )
+
+
+_new = object.__new__
+_set = object.__setattr__
+
+
+def _compiled_step(
+    stack: TaskStack[Any],
+    record: FloatArray,
+    frozen: tuple[bool, ...],
+    mask: int,
+    errors: tuple[FloatArray, ...],
+    fallback: bool,
+    tried: int,
+    scale: float,
+    backtracks: int,
+) -> StackStep:
+    """A :class:`StackStep` from the compiled path's arrays; ``set_tasks`` built lazily
+    (record = q_dot, values, rates, lower and upper bounds)."""
+    out = _new(StackStep)
+    _set(out, "q_dot", record[: stack.n])
+    _set(out, "frozen", frozen)
+    _set(out, "mode", 1 + mask)
+    _set(out, "fallback", fallback)
+    _set(out, "modes_tried", tried)
+    _set(out, "_set_tasks", None)
+    _set(out, "equality_errors", errors)
+    _set(out, "scale", scale)
+    _set(out, "backtracks", backtracks)
+    _set(out, "_lazy", (stack, record))
+    return out
 
 
 @dataclass(frozen=True)
@@ -335,6 +447,7 @@ class TaskStack(Generic[S]):
         )
         self._set_levels = tuple(i for i, t in enumerate(levels) if isinstance(t, SetBasedTask))
         self._solver: StackedSolver | None = None
+        self._compiled: CompiledStack | Literal[False] | None = None
 
     def evaluate(self, state: S) -> EvaluatedStack:
         """Evaluate every task at ``state``."""
@@ -366,6 +479,24 @@ class TaskStack(Generic[S]):
             set_names=tuple(t.name for t in self.set_tasks),
             set_bands=self.bands,
         )
+
+    def __setattr__(self, name: str, value: object) -> None:
+        # an option assigned after construction: the compiled workspace is rebuilt
+        object.__setattr__(self, name, value)
+        if name[0] != "_":
+            self.__dict__["_compiled"] = None
+
+    def _compile(self) -> CompiledStack | Literal[False]:
+        from setbased.core._compiled import MAX_SET_TASKS, CompiledStack
+
+        if len(self.set_tasks) > MAX_SET_TASKS:
+            log.info(
+                "TaskStack: %d set-based tasks (more than %d): mode search in Python",
+                len(self.set_tasks),
+                MAX_SET_TASKS,
+            )
+            return False
+        return CompiledStack(self)
 
     def reset(self) -> None:
         """Forget which set-based tasks were frozen (call before a new run)."""
@@ -400,8 +531,17 @@ class TaskStack(Generic[S]):
         only when its free rate points back into its set (Algorithm 2's exit from mode 2);
         see :func:`select_mode`. :meth:`reset` forgets it.
         """
-        ev = self.evaluate(state)
         predictor = self._predictor(state)
+        if self.backend == "compiled":
+            fast = self._compiled
+            if fast is None:
+                fast = self._compiled = self._compile()
+            if fast is not False:
+                done = fast.run(state, self._held, predictor)
+                if done is not None:
+                    self.__dict__["_held"] = done[1]
+                    return _compiled_step(self, *done)
+        ev = self.evaluate(state)
         next_values: Callable[[FloatArray], tuple[float, ...]] | None = None
         if predictor is not None:
             dt = self.dt_s

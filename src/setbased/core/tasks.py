@@ -18,7 +18,17 @@ from numpy.typing import ArrayLike
 from setbased._validation import FloatArray, finite_array, finite_float
 from setbased.errors import InvalidParameterError
 
-__all__ = ["EqualityTask", "SetBasedTask"]
+__all__ = ["EqualityTask", "SetBasedTask", "bounds_version"]
+
+#: Bumped whenever a set-based task's bound is assigned after construction (the compiled
+#: stack copies the bounds and re-reads them only then).
+_bounds_version = 0
+
+
+def bounds_version() -> int:
+    """A counter that changes whenever any :class:`SetBasedTask` bound is assigned."""
+    return _bounds_version
+
 
 S = TypeVar("S")
 
@@ -116,8 +126,8 @@ class SetBasedTask(ABC, Generic[S]):
             raise InvalidParameterError(f"{name}.upper", upper, "must be a number above -inf")
         if not lo < hi:
             raise InvalidParameterError(f"{name}.upper", upper, f"must exceed lower = {lo}")
-        self.lower = lo
-        self.upper = hi
+        self._lower = lo
+        self._upper = hi
         self.band: float | None = None
         if band is not None:
             b = finite_float(f"{name}.band", band)
@@ -132,6 +142,29 @@ class SetBasedTask(ABC, Generic[S]):
                     f"{name}.hold_gain_per_s", hold_gain_per_s, "must be > 0"
                 )
             self.hold_gain_per_s = g
+
+    @property
+    def lower(self) -> float:
+        """sigma_min (may be ``-inf``); may be changed at run time (every backend reads it
+        at the next step)."""
+        return self._lower
+
+    @lower.setter
+    def lower(self, value: float) -> None:
+        global _bounds_version
+        self._lower = float(value)
+        _bounds_version += 1
+
+    @property
+    def upper(self) -> float:
+        """sigma_max (may be ``+inf``); may be changed at run time."""
+        return self._upper
+
+    @upper.setter
+    def upper(self, value: float) -> None:
+        global _bounds_version
+        self._upper = float(value)
+        _bounds_version += 1
 
     @abstractmethod
     def value(self, state: S) -> float:
