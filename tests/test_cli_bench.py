@@ -1,6 +1,7 @@
 """`setbased bench TARGET --json` prints one JSON object with the figures (never asserted)."""
 
 import json
+import math
 
 import pytest
 
@@ -27,3 +28,17 @@ def test_bench_prints_one_json_object(capsys, argv, extra):
 def test_bench_rejects_bad_counts(capsys):
     assert main(["bench", "swarm", "--agents", "0"]) == 2
     assert "agents" in capsys.readouterr().err
+
+
+def test_bench_core_times_both_stacks_and_both_backends(capsys):
+    """The core target's figures: the 2-task and the 8-task stack, compiled and numpy (only
+    their presence is checked; figures are never asserted)."""
+    assert main(["bench", "core", "--steps", "5", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out.strip())
+    for prefix in ("", "reference_", "eight_", "eight_reference_"):
+        assert figures[prefix + "total_median_us"] > 0.0
+        assert figures[prefix + "stack_median_us"] > 0.0
+        assert math.isfinite(figures[prefix + "tasks_median_us"])
+    assert figures["tasks"] == 2
+    assert figures["eight_tasks"] == 8
+    assert figures["eight_user_calls_per_step"] > figures["user_calls_per_step"]

@@ -158,3 +158,51 @@ def test_fast_controller_rejects_bad_joint_angles() -> None:
     for bad in ([0.0, float("nan"), 0, 0, 0, 0], [0.0] * 5, ["a"] * 6):
         with pytest.raises(InvalidParameterError, match=r"^q:"):
             controller.compute(bad)
+
+
+def test_fast_controller_step_matches_the_reference_controller_over_a_run() -> None:
+    """ArmController.step on the fast backend (the record, the command and the FastArmStep
+    attributes of the last step) against the reference backend, from the same states over
+    the whole ur5-column run: identical decisions, q_dot within 1e-9."""
+    from setbased.contract import ArmCommand, ArmObservation
+
+    scenario = load_scenario("ur5-column")
+    fast = build_controller(scenario, backend="fast")
+    reference = build_controller(scenario, backend="reference")
+    assert fast.backend == "fast" and reference.backend == "reference"
+    kernel = fast._fast
+    assert kernel is not None
+    q = np.array(scenario.robot.start_q_rad, dtype=np.float64)
+    frozen_steps = 0
+    for k in range(round(scenario.duration_s / scenario.dt_s)):
+        observation = ArmObservation(t_s=k * scenario.dt_s, q_rad=q)
+        command, out = fast.step(observation)
+        ref_command, ref = reference.step(observation)
+        assert type(command) is ArmCommand
+        assert command == ArmCommand(q_dot_radps=out.q_dot)
+        assert command.q_dot_radps is out.q_dot
+        assert (out.mode, out.fallback, out.backtracks, out.modes_tried) == (
+            ref.mode,
+            ref.fallback,
+            ref.backtracks,
+            ref.modes_tried,
+        )
+        np.testing.assert_array_equal(out.frozen, ref.frozen)
+        np.testing.assert_allclose(out.q_dot, ref_command.q_dot_radps, atol=1e-9)
+        np.testing.assert_allclose(out.scale, ref.scale, atol=1e-12)
+        np.testing.assert_allclose(out.set_values, ref.set_values, atol=1e-9)
+        np.testing.assert_allclose(out.set_rates, ref.set_rates, atol=1e-9)
+        np.testing.assert_allclose(out.equality_error, ref.equality_error, atol=1e-9)
+        # the kernel object's view of the same step
+        np.testing.assert_array_equal(kernel.q_dot, out.q_dot)
+        np.testing.assert_array_equal(kernel.values, out.set_values)
+        np.testing.assert_array_equal(kernel.rates, out.set_rates)
+        np.testing.assert_array_equal(kernel.error, out.equality_error)
+        assert (kernel.mode, kernel.scale, kernel.backtracks) == (
+            out.mode,
+            out.scale,
+            out.backtracks,
+        )
+        frozen_steps += bool(out.frozen.any())
+        q = q + scenario.dt_s * ref.q_dot
+    assert frozen_steps >= 50

@@ -18,6 +18,7 @@ import pytest
 from setbased._validation import FloatArray
 from setbased.core import TaskStack
 from setbased.core.stack import StackStep
+from setbased.errors import InvalidParameterError
 from tests.core.test_guarantee import DT_S, InsideBall, Interval, OutsideSphere, Position, Slab
 from tests.core.toy import Coordinate, LinearPosition, SphereDistance
 
@@ -32,6 +33,16 @@ def _same_decisions(a: StackStep, b: StackStep) -> None:
     assert a.backtracks == b.backtracks
     np.testing.assert_allclose(a.scale, b.scale, rtol=TOL, atol=TOL)
     np.testing.assert_allclose(a.q_dot, b.q_dot, rtol=TOL, atol=TOL)
+    # the record: every set task's status and every equality error
+    assert len(a.set_tasks) == len(b.set_tasks)
+    for sa, sb in zip(a.set_tasks, b.set_tasks):
+        assert (sa.name, sa.lower, sa.upper, sa.frozen) == (sb.name, sb.lower, sb.upper, sb.frozen)
+        # the two loops' states drift apart by rounding over a run
+        np.testing.assert_allclose(sa.value, sb.value, rtol=1e-9, atol=1e-11)
+        np.testing.assert_allclose(sa.rate, sb.rate, rtol=1e-9, atol=1e-11)
+    assert len(a.equality_errors) == len(b.equality_errors)
+    for ea, eb in zip(a.equality_errors, b.equality_errors):
+        np.testing.assert_allclose(ea, eb, rtol=1e-9, atol=1e-11)
 
 
 def _lockstep(
@@ -39,8 +50,12 @@ def _lockstep(
     state0: Any,
     advance: Callable[[Any, FloatArray], Any],
     steps: int,
+    *,
+    shared: bool = False,
 ) -> int:
-    """Run both backends side by side; return the number of steps with a frozen task."""
+    """Run both backends side by side; return the number of steps with a frozen task.
+    ``shared``: both step from the reference's state (the per-step agreement, without the
+    rounding drift of two separate loops)."""
     compiled, reference = make("compiled"), make("numpy")
     assert compiled.backend == "compiled"
     assert reference.backend == "numpy"
@@ -50,7 +65,8 @@ def _lockstep(
         oc, orf = compiled.step(xc), reference.step(xr)
         _same_decisions(oc, orf)
         frozen_steps += any(oc.frozen)
-        xc, xr = advance(xc, oc.q_dot), advance(xr, orf.q_dot)
+        xr = advance(xr, orf.q_dot)
+        xc = xr if shared else advance(xc, oc.q_dot)
     return frozen_steps
 
 
@@ -161,6 +177,129 @@ def test_ur5_column_stack_matches_the_reference_over_a_whole_run() -> None:
     state0 = ArmState.compute(chain, np.asarray(assembly.state0.q_rad))  # type: ignore[attr-defined]
     frozen = _lockstep(make, state0, advance, assembly.steps)
     assert frozen >= 50, f"the column froze on only {frozen} steps"
+
+
+def _ur5_levels() -> tuple[Any, Any, list[Any]]:
+    from setbased.bench.core import eight_task_levels
+    from setbased.scenarios.arm import ArmScenario
+    from setbased.scenarios.base import read_scenario
+    from setbased.sim.arm_build import build_controller
+
+    scenario = read_scenario("ur5-column", ArmScenario)
+    controller = build_controller(scenario, backend="reference")
+    return scenario, controller.chain, eight_task_levels(controller.stack.levels)
+
+
+UR5_OPTIONS: list[dict[str, Any]] = [
+    {},
+    {"hold": "paper"},
+    {"mode_order": "min-norm"},
+    {"predict": "linear"},
+    {"velocity_limits": None, "damping": 0.05},
+]
+
+
+@pytest.mark.parametrize("options", UR5_OPTIONS, ids=lambda o: ",".join(o) or "default")
+def test_eight_task_ur5_stack_matches_the_reference_over_a_whole_run(
+    options: dict[str, Any],
+) -> None:
+    """The 8-task stack of ``setbased bench core`` (column at the end effector and at the
+    wrist, five joint limits, position + field of view) over 2000 steps of its closed loop,
+    both backends stepping from the same states with their own memory; the joint limits and
+    the column bind on part of the run."""
+    from setbased.arm.fast import ArmPredictor
+    from setbased.arm.kinematics import ArmState
+
+    scenario, chain, levels = _ur5_levels()
+    predictor = ArmPredictor(chain)
+    settings: dict[str, Any] = {
+        "damping": scenario.solver.damping,
+        "band": scenario.solver.band_m,
+        "dt_s": scenario.dt_s,
+        "velocity_limits": np.full(chain.n, np.pi),
+        "predict": predictor,
+        **options,
+    }
+
+    def make(backend: str) -> TaskStack[ArmState]:
+        return TaskStack(levels, chain.n, backend=backend, **settings)  # type: ignore[arg-type]
+
+    def advance(state: ArmState, q_dot: FloatArray) -> ArmState:
+        return ArmState.compute(chain, state.q + scenario.dt_s * q_dot)
+
+    q0 = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
+    frozen = _lockstep(make, ArmState.compute(chain, q0), advance, 2000, shared=True)
+    assert frozen >= 100, f"only {frozen} steps reached a frozen mode"
+
+
+def test_compiled_state_follows_reset_bounds_and_options() -> None:
+    """reset() clears the held flags, an assigned bound or stack option is read at the next
+    step: the compiled stack keeps matching the reference through all three."""
+    tasks = [
+        Coordinate("x", 0, 3, -0.3, 0.3),
+        Coordinate("y", 1, 3, -0.25, 0.25),
+        LinearPosition(np.eye(3), np.array([1.0, 1.0, 1.0]), gain=5.0),
+    ]
+    compiled: TaskStack[FloatArray] = TaskStack(tasks, 3, dt_s=DT_S, backend="compiled")
+    reference: TaskStack[FloatArray] = TaskStack(tasks, 3, dt_s=DT_S, backend="numpy")
+    xc = xr = np.zeros(3)
+    frozen_steps = 0
+    for k in range(240):
+        if k == 80:
+            tasks[0].upper = 0.2  # type: ignore[misc]
+        if k == 120:
+            compiled.reset()
+            reference.reset()
+        if k == 160:
+            compiled.damping = reference.damping = 0.2
+        oc, orf = compiled.step(xc), reference.step(xr)
+        _same_decisions(oc, orf)
+        frozen_steps += any(oc.frozen)
+        xc, xr = _point(xc, oc.q_dot), _point(xr, orf.q_dot)
+    assert frozen_steps >= 50
+    assert max(s.value for s in compiled.step(xc).set_tasks[:1]) <= 0.2 + 1e-9
+
+
+def test_a_wrong_jacobian_shape_is_reported_naming_the_field() -> None:
+    class Scalar(Coordinate):
+        def jacobian(self, state: FloatArray) -> FloatArray:
+            return np.zeros(1)
+
+    tasks = [Scalar("x", 0, 3, -1.0, 1.0), LinearPosition(np.eye(3), np.ones(3))]
+    stack: TaskStack[FloatArray] = TaskStack(tasks, 3)
+    with pytest.raises(InvalidParameterError, match="jacobian"):
+        stack.step(np.zeros(3))
+
+
+def test_stack_step_record_is_immutable_and_built_lazily() -> None:
+    from dataclasses import FrozenInstanceError
+
+    from setbased.core import SetTaskStatus
+
+    tasks = [Coordinate("x", 0, 3, -0.3, 0.3), LinearPosition(np.eye(3), np.ones(3))]
+    stack: TaskStack[FloatArray] = TaskStack(tasks, 3, dt_s=DT_S)
+    out = stack.step(np.array([0.1, 0.0, 0.0]))
+    with pytest.raises(FrozenInstanceError):
+        out.mode = 3  # type: ignore[misc]
+    status = out.set_tasks[0]
+    assert status == SetTaskStatus("x", 0.1, float(out.q_dot[0]), -0.3, 0.3, False)
+    assert out.set_tasks is out.set_tasks  # built once
+    made = StackStep(out.q_dot, (False,), 1, False, 1, (status,), (np.zeros(3),))
+    assert made.set_tasks == (status,)
+    assert made.scale == 1.0
+    assert made.backtracks == 0
+    assert "mode=1" in repr(made)
+
+
+def test_more_set_tasks_than_the_masks_hold_take_the_python_search() -> None:
+    tasks: list[Any] = [Coordinate(f"c{i}", i % 3, 3, -1.0 - i, 1.0 + i) for i in range(63)]
+    tasks.append(LinearPosition(np.eye(3), np.full(3, 5.0), gain=5.0))
+
+    def make(backend: str) -> TaskStack[FloatArray]:
+        return TaskStack(tasks, 3, dt_s=DT_S, backend=backend)  # type: ignore[arg-type]
+
+    frozen = _lockstep(make, np.zeros(3), _point, 60)
+    assert frozen >= 1
 
 
 def test_unknown_backend_is_refused() -> None:
