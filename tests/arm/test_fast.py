@@ -169,7 +169,8 @@ def test_fast_controller_step_matches_the_reference_controller_over_a_run() -> N
     scenario = load_scenario("ur5-column")
     fast = build_controller(scenario, backend="fast")
     reference = build_controller(scenario, backend="reference")
-    assert fast.backend == "fast" and reference.backend == "reference"
+    assert fast.backend == "fast"
+    assert reference.backend == "reference"
     kernel = fast._fast
     assert kernel is not None
     q = np.array(scenario.robot.start_q_rad, dtype=np.float64)

@@ -235,7 +235,7 @@ def test_eight_task_ur5_stack_matches_the_reference_over_a_whole_run(
 def test_compiled_state_follows_reset_bounds_and_options() -> None:
     """reset() clears the held flags, an assigned bound or stack option is read at the next
     step: the compiled stack keeps matching the reference through all three."""
-    tasks = [
+    tasks: list[Any] = [
         Coordinate("x", 0, 3, -0.3, 0.3),
         Coordinate("y", 1, 3, -0.25, 0.25),
         LinearPosition(np.eye(3), np.array([1.0, 1.0, 1.0]), gain=5.0),
@@ -246,7 +246,7 @@ def test_compiled_state_follows_reset_bounds_and_options() -> None:
     frozen_steps = 0
     for k in range(240):
         if k == 80:
-            tasks[0].upper = 0.2  # type: ignore[misc]
+            tasks[0].upper = 0.2
         if k == 120:
             compiled.reset()
             reference.reset()
@@ -265,7 +265,7 @@ def test_a_wrong_jacobian_shape_is_reported_naming_the_field() -> None:
         def jacobian(self, state: FloatArray) -> FloatArray:
             return np.zeros(1)
 
-    tasks = [Scalar("x", 0, 3, -1.0, 1.0), LinearPosition(np.eye(3), np.ones(3))]
+    tasks: list[Any] = [Scalar("x", 0, 3, -1.0, 1.0), LinearPosition(np.eye(3), np.ones(3))]
     stack: TaskStack[FloatArray] = TaskStack(tasks, 3)
     with pytest.raises(InvalidParameterError, match="jacobian"):
         stack.step(np.zeros(3))
@@ -276,7 +276,7 @@ def test_stack_step_record_is_immutable_and_built_lazily() -> None:
 
     from setbased.core import SetTaskStatus
 
-    tasks = [Coordinate("x", 0, 3, -0.3, 0.3), LinearPosition(np.eye(3), np.ones(3))]
+    tasks: list[Any] = [Coordinate("x", 0, 3, -0.3, 0.3), LinearPosition(np.eye(3), np.ones(3))]
     stack: TaskStack[FloatArray] = TaskStack(tasks, 3, dt_s=DT_S)
     out = stack.step(np.array([0.1, 0.0, 0.0]))
     with pytest.raises(FrozenInstanceError):
