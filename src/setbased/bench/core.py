@@ -19,7 +19,8 @@ makes the same decisions, checked, at almost no task cost): that is the stack's 
 (mode selection, tangent-cone tests, damped pseudo-inverses, null-space products, drift
 correction, step guard, the record, and the calls into the tasks; the stubs' own calls, about
 0.1 us each, ``user_calls_per_step`` of them, are counted as the stack's, so the figure is an
-upper bound). ``tasks`` = total - own. Medians over the steps. The default (compiled, numba)
+upper bound; ``stack_net_median_us`` subtracts them at ``stub_call_us`` each, timed in a loop
+of stub calls). ``tasks`` = total - own. Medians over the steps. The default (compiled, numba)
 backend is timed and the numpy reference (``backend="numpy"``) on the same configurations in
 the same run (``reference_*`` keys; the 8-task stack's keys start with ``eight_``).
 """
@@ -256,6 +257,14 @@ def _time_stack(
     finally:
         if was_enabled:
             gc.enable()
+    # the stubs' own cost: one stub call, averaged over a loop of them (call + feed)
+    probe = replayed[0]
+    reps = 20_000
+    feed.next = iter([0.0] * reps).__next__
+    t0 = clock()
+    for _ in range(reps):
+        probe.value(states[0])
+    stub_call_us = (clock() - t0) / reps / 1000.0
     figures: dict[str, Any] = {}
     for backend, prefix in (("compiled", ""), ("numpy", "reference_")):
         total_us, own_us = total[backend] / 1000.0, own[backend] / 1000.0
@@ -269,6 +278,11 @@ def _time_stack(
     figures["user_calls_per_step"] = float(np.mean([len(c) for c in kept]))
     figures["predictions_per_step"] = float(
         np.mean([sum(isinstance(o, ArmState) for o in c) for c in kept])
+    )
+    figures["stub_call_us"] = stub_call_us
+    # the own time without the stubs' calls (their count times one call's cost)
+    figures["stack_net_median_us"] = figures["stack_median_us"] - (
+        figures["user_calls_per_step"] * stub_call_us
     )
     figures["frozen_steps"] = int(sum(m != 1 for m in modes["compiled"][WARMUP:]))
     figures["tasks"] = len(levels)

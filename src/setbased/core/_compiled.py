@@ -1,12 +1,20 @@
-"""numba solver of one mode of a :class:`~setbased.core.stack.TaskStack` (the compiled path).
+"""The compiled path of :class:`~setbased.core.stack.TaskStack` (numba, the default).
 
-The same algorithm as :func:`setbased.core.priority.solve_priority` (eq. (3)-(4) and the
-stack of [18]) over one preallocated, C-contiguous array of stacked Jacobian rows: each level
-is a row range, a mode is a mask of the levels it includes, so a mode is solved without
-building per-level Python objects. The damped pseudo-inverse is ``solve(J J^T + mu^2 I, J)^T``
-and the projectors ``I - pinv(J_A, rcond=1e-9) J_A`` of the augmented Jacobian, as in the
-numpy reference (same LAPACK routines, so the same numbers to rounding; measured by
-``tests/core/test_compiled.py`` over whole runs). Needs numba (a required dependency).
+:class:`CompiledStack` evaluates the user's tasks into one preallocated workspace (Jacobian
+rows, references, errors, values) and :func:`search` runs the rest of the step in one numba
+call: the hold references, the candidates, the lazy mode search (memoised modes, late
+candidates, ``MIN_NORM``), the tangent-cone tests, the drift correction and the step guard of
+``core.stack._select``. It is a generator that yields only when it needs the task values at a
+predicted state (the predictor and the tasks are the user's Python code).
+
+Each mode is the algorithm of :func:`setbased.core.priority.solve_priority` (eq. (3)-(4) and
+the stack of [18]) over the stacked rows (:func:`solve_levels`): the damped pseudo-inverse
+through a Cholesky factor of ``J J^T + mu^2 I`` and the projector of one stacked row as
+``I - j j^T / |j|^2``; the projectors of several rows (``I - pinv(J_A, rcond=1e-9) J_A``) and
+mu = 0 take the SVD as the reference does. The same numbers as the numpy reference to
+rounding (``tests/core/test_compiled.py`` over whole runs). :class:`StackedSolver` /
+:func:`solve_stacked` (one mode with LAPACK, from Python) serve stacks of more than
+:data:`MAX_SET_TASKS` set-based tasks. Needs numba (a required dependency).
 """
 
 from __future__ import annotations

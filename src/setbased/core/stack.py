@@ -359,10 +359,16 @@ class TaskStack(Generic[S]):
             ``state + dt_s q_dot``; otherwise the linear prediction is used. ``"linear"``
             forces the linear prediction ``sigma + sigma_dot dt`` (and turns off the drift
             correction and the step guard, which need a predictor).
-        backend: ``"compiled"`` (the default): each mode is solved by the numba solver of
-            :mod:`setbased.core._compiled` over the step's stacked Jacobians (the same
-            numbers as the reference to rounding: q_dot within 1e-12 and identical modes
-            over whole runs, ``tests/core/test_compiled.py``); ``"numpy"``: the reference,
+        backend: ``"compiled"`` (the default): the tasks are evaluated into one preallocated
+            workspace and the whole mode selection (candidates, the lazy mode search, the
+            tangent-cone tests, damped pseudo-inverses and null-space products, drift
+            correction, step guard) runs in one numba call of :mod:`setbased.core._compiled`
+            that returns to Python only to evaluate the tasks at a predicted state; the
+            step's :class:`StackStep` builds ``set_tasks`` on first access. The same numbers
+            as the reference to rounding (q_dot within 1e-12 and identical decisions at every
+            step, ``tests/core/test_compiled.py``). An option or a task bound assigned after
+            construction is read at the next step. More than 62 set-based tasks: the mode
+            search stays in Python (logged). ``"numpy"``: the reference,
             :func:`solve_mode` / :func:`~setbased.core.priority.solve_priority`.
     """
 
@@ -485,6 +491,7 @@ class TaskStack(Generic[S]):
         object.__setattr__(self, name, value)
         if name[0] != "_":
             self.__dict__["_compiled"] = None
+            self.__dict__["_solver"] = None
 
     def _compile(self) -> CompiledStack | Literal[False]:
         from setbased.core._compiled import MAX_SET_TASKS, CompiledStack
