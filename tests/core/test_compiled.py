@@ -311,3 +311,20 @@ def test_unknown_backend_is_refused() -> None:
             3,
             backend="fortran",  # type: ignore[arg-type]
         )
+
+
+def test_a_pickled_stack_rebuilds_its_workspace() -> None:
+    import pickle
+
+    tasks: list[Any] = [Coordinate("x", 0, 3, -0.3, 0.3), LinearPosition(np.eye(3), np.ones(3))]
+    stack: TaskStack[FloatArray] = TaskStack(tasks, 3, dt_s=DT_S)
+    x = np.zeros(3)
+    for _ in range(30):
+        x = _point(x, stack.step(x).q_dot)
+    copy = pickle.loads(pickle.dumps(stack))
+    reference: TaskStack[FloatArray] = pickle.loads(pickle.dumps(stack))
+    reference.backend = "numpy"
+    for _ in range(60):
+        oc, orf = copy.step(x), reference.step(x)
+        _same_decisions(oc, orf)
+        x = _point(x, orf.q_dot)

@@ -493,6 +493,16 @@ class TaskStack(Generic[S]):
             self.__dict__["_compiled"] = None
             self.__dict__["_solver"] = None
 
+    def __getstate__(self) -> dict[str, object]:
+        # the compiled workspace holds views of its own buffers: rebuilt after unpickling
+        state = dict(self.__dict__)
+        state["_compiled"] = None
+        state["_solver"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+
     def _compile(self) -> CompiledStack | Literal[False]:
         from setbased.core._compiled import MAX_SET_TASKS, CompiledStack
 
