@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from setbased.contract import FleetObservation
-from setbased.multiagent.controller import FleetController
+from setbased.unicycle.controller import FleetController
 from setbased.platforms.unicycle import GTERNAL
 from setbased.scenarios import load_scenario
 

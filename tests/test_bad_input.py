@@ -121,7 +121,7 @@ def test_huge_coordinates_are_rejected_by_validate(tmp_path: Path, value: str, s
 
 
 def test_neighbour_grid_survives_any_finite_spread() -> None:
-    from setbased.multiagent.kernel import neighbour_pairs
+    from setbased.unicycle.kernel import neighbour_pairs
 
     x = np.array([1e308, -0.45, 0.0, -1e308, 9.2e18])
     y = np.array([-0.45, 0.1, 0.2, 5.0, 0.0])
@@ -213,7 +213,7 @@ def test_budget_error_from_the_library_names_the_field() -> None:
     data = tomllib.loads(_text("swarm-crossing"))
     data["generator"]["agents"] = 100_000
     with pytest.raises(ScenarioError) as info:
-        parse_scenario(data, source="swarm")
+        parse_scenario(data, source="unicycle-crowd")
     assert info.value.field == "generator.agents"
 
 
@@ -284,10 +284,10 @@ def test_rerun_replaces_outputs_only_on_success(tmp_path: Path) -> None:
     [
         ["bench", "ur5-column", "--steps", "0"],
         ["bench", "ur5-column", "--steps", "-5"],
-        ["bench", "swarm", "--agents", "0"],
-        ["bench", "swarm", "--agents", "100000000"],
+        ["bench", "unicycle-crowd", "--agents", "0"],
+        ["bench", "unicycle-crowd", "--agents", "100000000"],
         ["bench", "vessel", "--steps", "1000000000000"],
-        ["bench", "swarm", "--agents", "10000", "--steps", "100000"],
+        ["bench", "unicycle-crowd", "--agents", "10000", "--steps", "100000"],
         ["bench", "teapot"],
         [],
         ["frobnicate"],

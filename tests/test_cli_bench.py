@@ -13,7 +13,7 @@ from setbased.cli.main import main
     [
         (["bench", "ur5-column", "--steps", "50", "--json"], "backend"),
         (["bench", "vessel", "--steps", "50", "--json"], "scenario"),
-        (["bench", "swarm", "--agents", "30", "--steps", "3", "--json"], "agents"),
+        (["bench", "unicycle-crowd", "--agents", "30", "--steps", "3", "--json"], "agents"),
     ],
 )
 def test_bench_prints_one_json_object(capsys, argv, extra):
@@ -26,7 +26,7 @@ def test_bench_prints_one_json_object(capsys, argv, extra):
 
 
 def test_bench_rejects_bad_counts(capsys):
-    assert main(["bench", "swarm", "--agents", "0"]) == 2
+    assert main(["bench", "unicycle-crowd", "--agents", "0"]) == 2
     assert "agents" in capsys.readouterr().err
 
 

@@ -82,7 +82,7 @@ def test_a_scenario_of_another_platform_is_refused_by_name():
         arm_platform().simulate_scenario(vessel)
     assert info.value.value == "vessel"
     with pytest.raises(InvalidParameterError, match="known: arm, unicycle, vessel"):
-        get_platform("swarm")
+        get_platform("unicycle-crowd")
     with pytest.raises(InvalidParameterError, match="not a known platform"):
         check_scenario(object())
 
@@ -94,7 +94,7 @@ def test_an_unknown_platform_key_names_the_known_ones():
 
 def test_bench_targets_come_from_the_platforms():
     targets = bench_targets()
-    assert set(targets) == {"ur5-column", "arm-model", "core", "vessel", "swarm"}
+    assert set(targets) == {"ur5-column", "arm-model", "core", "vessel", "unicycle-crowd"}
     for name in PLATFORMS:
         for target, run in PLATFORMS[name]().benchmarks.items():
             assert targets[target] is run
@@ -126,7 +126,7 @@ def test_loading_a_scenario_loads_only_its_platform():
     )
     assert "setbased.scenarios.arm" in loaded
     assert "setbased.sim.arm" in loaded  # the arm's registry entry
-    for other in ("setbased.sim.vessel", "setbased.sim.multiagent", "setbased.scenarios.vessel"):
+    for other in ("setbased.sim.vessel", "setbased.sim.unicycle", "setbased.scenarios.vessel"):
         assert other not in loaded
     for heavy in ("matplotlib", "pandas", "gymnasium", "setbased.plotting.arm"):
         assert heavy not in loaded

@@ -32,7 +32,7 @@ def _number(pattern: str, text: str) -> float:
 
 def test_every_example_is_checked() -> None:
     # checked elsewhere: arm_controller_loop in tests/arm/test_api.py, vessel_controller_loop in
-    # tests/vessel/test_controller.py, fleet_controller_loop in tests/multiagent/test_fleet.py
+    # tests/vessel/test_controller.py, fleet_controller_loop in tests/unicycle/test_fleet.py
     assert set(EXAMPLES) == {
         "arm_controller_loop",
         "arm_custom_stack",

@@ -9,12 +9,12 @@ The layers, bottom to top (a module may import its own layer, acyclically, and a
 
 0. foundation: ``errors``, ``_validation``, ``contract`` (numpy only);
 1. ``core`` (Sec. 2);
-2. applications and the platforms' pure dynamics: ``arm``, ``mobile``, ``multiagent``,
-   ``vessel``, ``platforms`` (one layer: ``multiagent`` reads the robot parameters of
+2. applications and the platforms' pure dynamics: ``arm``, ``mobile``, ``unicycle``,
+   ``vessel``, ``platforms`` (one layer: ``unicycle`` reads the robot parameters of
    ``platforms.unicycle``; ``platforms`` imports no application);
 3. scenario schemas: ``scenarios.base`` and the per-platform models (they validate paths
    with ``mobile`` and vessel parameters with ``platforms``);
-4. builders: ``multiagent.setup`` (scenario -> fleet setup), the ``multiagent`` facade and
+4. builders: ``unicycle.setup`` (scenario -> fleet setup), the ``unicycle`` facade and
    ``baselines`` (controllers made from a scenario, which the simulators resolve lazily);
 5. ``sim`` (the closed loop, the simulators, the typed results, the Robotarium export);
 6. ``plotting`` and the per-platform benchmarks ``bench.*``;
@@ -49,7 +49,7 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
         (
             "setbased.arm",
             "setbased.mobile",
-            "setbased.multiagent",
+            "setbased.unicycle",
             "setbased.vessel",
             "setbased.platforms",
         ),
@@ -72,10 +72,10 @@ LAYERS: tuple[tuple[str, frozenset[str], tuple[str, ...]], ...] = (
         "builders",
         frozenset(
             {
-                "setbased.multiagent",
-                "setbased.multiagent.setup",
-                "setbased.multiagent.controller",
-                "setbased.multiagent.crowds",
+                "setbased.unicycle",
+                "setbased.unicycle.setup",
+                "setbased.unicycle.controller",
+                "setbased.unicycle.crowds",
                 "setbased.arm.random_family",
                 "setbased.vessel.encounters",
             }
@@ -117,7 +117,7 @@ def _all_modules(root: Path = SRC) -> dict[str, Path]:
 MODULES = _all_modules()
 
 #: Modules that run when imported (a ``__main__``, the Robotarium script template).
-SCRIPTS = frozenset({"setbased.__main__", "setbased.multiagent.robotarium_template.main_template"})
+SCRIPTS = frozenset({"setbased.__main__", "setbased.unicycle.robotarium_template.main_template"})
 
 
 def layer_of(module: str) -> int:
@@ -255,7 +255,7 @@ def test_no_import_cycles_between_modules():
 
 
 def test_no_import_cycles_between_packages():
-    # multiagent/ and sim/ used to import each other (the Robotarium export ran the simulator).
+    # unicycle/ and sim/ used to import each other (the Robotarium export ran the simulator).
     # The registry and the shells above it (runner, loading, bench targets, the facades) sit
     # in the packages they serve by design; every module below the registry counts.
     builders = next(exact for name, exact, _ in LAYERS if name == "builders")

@@ -19,7 +19,7 @@ import pytest
 import setbased
 
 #: Modules that need an optional dependency the tests do not install (the Robotarium's rps).
-_NEEDS_EXTRA = ("setbased.multiagent.robotarium_template.main_template",)
+_NEEDS_EXTRA = ("setbased.unicycle.robotarium_template.main_template",)
 
 
 def _public_modules() -> list[str]:

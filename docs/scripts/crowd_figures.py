@@ -1,4 +1,4 @@
-"""Figures of the crowd extension for docs/multiagent.md (written to docs/figures/).
+"""Figures of the crowd extension for docs/unicycle.md (written to docs/figures/).
 
     python docs/scripts/crowd_figures.py
 
@@ -19,10 +19,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from setbased.multiagent.crowds import random_arena_crowd
-from setbased.multiagent.setup import build
+from setbased.unicycle.crowds import random_arena_crowd
+from setbased.unicycle.setup import build
 from setbased.plotting.unicycle import plot_trajectories
-from setbased.sim.multiagent import robotarium_verdict, simulate_setup
+from setbased.sim.unicycle import robotarium_verdict, simulate_setup
 
 OUT = Path(__file__).parents[1] / "figures"
 

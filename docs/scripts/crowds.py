@@ -5,7 +5,7 @@
 
 ``arena``: seeds 0 .. runs-1; run k draws N = 2 + k % 11 agents, preset ``paper`` for even k
 and ``gternal`` for odd k, velocities ``planned`` for k % 4 < 2 else ``measured``
-(:func:`setbased.multiagent.crowds.random_arena_crowd` with ``default_rng(k)``), and simulates
+(:func:`setbased.unicycle.crowds.random_arena_crowd` with ``default_rng(k)``), and simulates
 it with the crowd extension on (``--paper`` also runs the paper's method on the same crowds).
 Each run ends when every agent has arrived or at the stated time limit. Prints a markdown
 table and writes one JSON row per run.
@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from setbased.multiagent.crowds import random_arena_crowd
-from setbased.multiagent.setup import build
-from setbased.sim.multiagent import robotarium_verdict, simulate_setup
+from setbased.unicycle.crowds import random_arena_crowd
+from setbased.unicycle.setup import build
+from setbased.sim.unicycle import robotarium_verdict, simulate_setup
 
 
 def arena_row(seed: int, *, crowd: bool) -> dict[str, object]:

@@ -3,7 +3,7 @@
 One platform-independent core (:mod:`setbased.core`: tasks, tangent cone, modes, the
 priority resolver) and three thin applications on top of it: :mod:`setbased.arm` (UR5),
 :mod:`setbased.mobile` plus :mod:`setbased.platforms` (surface vessels, unicycles) and
-:mod:`setbased.multiagent` (unicycle fleets, the Robotarium). The platforms meet in one
+:mod:`setbased.unicycle` (unicycle fleets, the Robotarium). The platforms meet in one
 registry, :mod:`setbased.platform`, over the contract of :mod:`setbased.contract`.
 
 The names below are imported on first use, so that ``import setbased`` (and the CLI's
@@ -81,7 +81,7 @@ _SUBPACKAGES = frozenset(
         "core",
         "envs",
         "mobile",
-        "multiagent",
+        "unicycle",
         "platform",
         "platforms",
         "plotting",

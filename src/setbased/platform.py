@@ -41,7 +41,7 @@ if TYPE_CHECKING:
     from setbased.scenarios.vessel import VesselScenario
     from setbased.sim.arm import ArmResult
     from setbased.sim.arm_model import MjArmResult
-    from setbased.sim.multiagent import MultiAgentResult
+    from setbased.sim.unicycle import UnicycleResult
     from setbased.sim.results import JsonValue, Metrics
     from setbased.sim.vessel import VesselResult
 
@@ -248,7 +248,7 @@ def lazy_bench(module: str) -> BenchFn:
 if TYPE_CHECKING:
     # Each platform's concrete Assembly type (its own plant state and controller record).
     from setbased.sim.arm import ArmAssembly
-    from setbased.sim.multiagent import FleetAssembly
+    from setbased.sim.unicycle import FleetAssembly
     from setbased.sim.vessel import VesselAssembly
 
 
@@ -329,28 +329,28 @@ def vessel_platform() -> Platform[VesselScenario, VesselResult, VesselAssembly]:
     )
 
 
-def _unicycle_figures(result: MultiAgentResult, out_dir: Path, /, *, animate: bool) -> list[Path]:
+def _unicycle_figures(result: UnicycleResult, out_dir: Path, /, *, animate: bool) -> list[Path]:
     from setbased.plotting.unicycle import write_figures
 
     return write_figures(result, out_dir, animate=animate)
 
 
 @cache
-def unicycle_platform() -> Platform[UnicycleScenario, MultiAgentResult, FleetAssembly]:
+def unicycle_platform() -> Platform[UnicycleScenario, UnicycleResult, FleetAssembly]:
     """Fleets of unicycles: the Robotarium and open-plane crowds (Sections 8-9)."""
     from setbased.scenarios.unicycle import UnicycleScenario
-    from setbased.sim import multiagent
+    from setbased.sim import unicycle as unicycle_sim
 
     return Platform(
         name="unicycle",
         schema=UnicycleScenario,
-        simulate=multiagent.simulate,
-        check=multiagent.check,
-        compute_metrics=multiagent.compute_metrics,
-        save_series=multiagent.save_series,
+        simulate=unicycle_sim.simulate,
+        check=unicycle_sim.check,
+        compute_metrics=unicycle_sim.compute_metrics,
+        save_series=unicycle_sim.save_series,
         write_figures=_unicycle_figures,
-        benchmarks={"swarm": lazy_bench("setbased.bench.swarm")},
-        build=multiagent.build,
+        benchmarks={"unicycle-crowd": lazy_bench("setbased.bench.unicycle")},
+        build=unicycle_sim.build,
     )
 
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from setbased.baselines import make_controller
 from setbased.baselines.unicycle import BarrierController, barrier_qp_rows
 from setbased.contract import FleetObservation
-from setbased.multiagent.setup import build
+from setbased.unicycle.setup import build
 from setbased.platforms.unicycle import integrate
 from setbased.scenarios.unicycle import UnicycleScenario
 

@@ -10,8 +10,8 @@ from setbased.campaign import flatten_metrics, wilson_interval
 from setbased.campaign.crowds import open_crowd
 from setbased.campaign.encounters import ENCOUNTERS, classify, standard_encounter
 from setbased.campaign.families import FAMILIES
-from setbased.multiagent.crowds import MIN_START_SEPARATION_M, PATH_INSET_M, random_arena_crowd
-from setbased.multiagent.setup import build
+from setbased.unicycle.crowds import MIN_START_SEPARATION_M, PATH_INSET_M, random_arena_crowd
+from setbased.unicycle.setup import build
 
 
 def _enc_params(kind, rng):

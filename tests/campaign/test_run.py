@@ -137,10 +137,10 @@ def test_a_baseline_without_the_simulator_hook_is_refused_before_running(tmp_pat
     import inspect
 
     from setbased.campaign import CampaignError
-    from setbased.sim import multiagent
+    from setbased.sim import unicycle as unicycle_sim
 
     spec = load_campaign(write_spec(ARENA.replace('["setbased"]', '["setbased", "orca"]'), 1))
-    if "controller" in inspect.signature(multiagent.simulate).parameters:
+    if "controller" in inspect.signature(unicycle_sim.simulate).parameters:
         check_runnable(spec)  # wired: the campaign runs the baseline
         run = run_campaign(spec, tmp_path / "o", workers=1)
         assert run.ran == 2

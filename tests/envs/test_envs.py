@@ -13,7 +13,7 @@ import setbased.envs  # registers the ids
 from setbased.contract import FleetObservation
 from setbased.envs import ENV_IDS, ArmEnv, FleetEnv, VesselEnv
 from setbased.errors import InvalidParameterError, SetbasedError
-from setbased.multiagent.setup import build as build_setup
+from setbased.unicycle.setup import build as build_setup
 from setbased.platform import arm_platform, unicycle_platform, vessel_platform
 from setbased.scenarios.arm import ArmScenario
 from setbased.scenarios.base import read_scenario
@@ -22,8 +22,8 @@ from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.arm import build as build_arm
 from setbased.sim.arm import simulate as simulate_arm
 from setbased.sim.loop import run_loop
-from setbased.sim.multiagent import build as build_fleet
-from setbased.sim.multiagent import simulate_setup
+from setbased.sim.unicycle import build as build_fleet
+from setbased.sim.unicycle import simulate_setup
 from setbased.sim.vessel import build as build_vessel
 
 

@@ -373,7 +373,7 @@ def argument_mutants(seed: int, count: int, directory: Path) -> list[list[str]]:
         elif kind == 1:
             argvs.append(["validate", _pick(rng, scenarios)])
         elif kind == 2:
-            target = _pick(rng, ["ur5-column", "vessel", "swarm", "teapot", ""])
+            target = _pick(rng, ["ur5-column", "vessel", "unicycle-crowd", "teapot", ""])
             flag = _pick(rng, ["--steps", "--agents"])
             argvs.append(["bench", target, flag, _pick(rng, numbers), "--steps", "0"])
         elif kind == 3:

@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 
 from setbased.contract import FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.setup import Setup, build
+from setbased.unicycle.setup import Setup, build
 from setbased.platforms.unicycle import si_to_uni
 from setbased.scenarios.unicycle import UnicycleScenario
 

@@ -3,7 +3,7 @@
 * ``ur5-column``: mink (MuJoCo-based weighted-QP differential IK) on an equivalent UR5 task:
   a frame task on the end effector plus one collision pair (end-effector sphere vs. the
   column), solved with daqp. The UR5 model is built here from the same DH table.
-* ``swarm``: ORCA (C++ RVO2 through ``pyrvo``) driven as a Python user does: set every
+* ``unicycle-crowd``: ORCA (C++ RVO2 through ``pyrvo``) driven as a Python user does: set every
   agent's preferred velocity, then step.
 
 Both are optional (``pip install "setbased[peers]"``); a missing peer is reported, not raised.
@@ -35,7 +35,7 @@ _UR5_DH = (
 
 def peer_available(target: str) -> bool:
     """True when the peer library of ``target`` can be imported."""
-    names = {"ur5-column": ("mink", "mujoco", "daqp"), "swarm": ("pyrvo",)}.get(target, ())
+    names = {"ur5-column": ("mink", "mujoco", "daqp"), "unicycle-crowd": ("pyrvo",)}.get(target, ())
     return bool(names) and all(importlib.util.find_spec(n) is not None for n in names)
 
 

@@ -3,7 +3,7 @@
 A platform lists its benchmarks in its :class:`~setbased.platform.Platform` (``benchmarks``);
 a benchmark that belongs to no platform (e.g. the core solver alone) goes in
 :data:`STANDALONE_TARGETS`. Target names are benchmark names (``ur5-column``, ``vessel``,
-``swarm``), not platform names: one platform may have several.
+``unicycle-crowd``), not platform names: one platform may have several.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ def run_bench(
     Args:
         target: Benchmark name.
         steps: Timed steps (the target's default when None).
-        agents: Number of agents (swarm only).
+        agents: Number of agents (unicycle-crowd only).
         peer: Also time the peer library in the same process when it is installed
             (see :mod:`setbased.bench.peers`); its figures are added with a ``peer_`` prefix.
     """
@@ -62,7 +62,7 @@ def run_bench(
         from setbased.bench.peers import run_peer
 
         done = result.get("steps", 1000)
-        cap = 2000 if target != "swarm" else 50
+        cap = 2000 if target != "unicycle-crowd" else 50
         peer_steps = min(done if isinstance(done, int) else 1000, cap)
         ran = result.get("agents", agents)
         result.update(

@@ -1,7 +1,7 @@
 """Dense unicycle crowds in the open plane for the ``unicycle-open`` campaign family.
 
 Arena crowds come from the library's generator,
-:func:`setbased.multiagent.crowds.random_arena_crowd` (the ``unicycle-arena`` family calls it
+:func:`setbased.unicycle.crowds.random_arena_crowd` (the ``unicycle-arena`` family calls it
 with the run's generator), so that a campaign and ``docs/scripts/crowds.py`` draw the same
 crowds and state the same time limit.
 

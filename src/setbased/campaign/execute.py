@@ -48,7 +48,7 @@ log = logging.getLogger(__name__)
 _SIM_MODULES = {
     "arm": "setbased.sim.arm",
     "vessel": "setbased.sim.vessel",
-    "unicycle": "setbased.sim.multiagent",
+    "unicycle": "setbased.sim.unicycle",
 }
 
 ProgressFn = Callable[[int, int], None]

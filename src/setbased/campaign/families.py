@@ -98,9 +98,9 @@ _SINE_FRACTION = {"straight": 0.0, "sine": 1.0, "mixed": 0.5}
 
 
 def _arena(rng: np.random.Generator, p: dict[str, Any], name: str) -> tuple[Any, dict[str, Any]]:
-    """The library's generator (:func:`setbased.multiagent.crowds.random_arena_crowd`); the run
+    """The library's generator (:func:`setbased.unicycle.crowds.random_arena_crowd`); the run
     lasts the crowd's stated time limit unless ``duration_s`` is set (> 0)."""
-    from setbased.multiagent.crowds import random_arena_crowd
+    from setbased.unicycle.crowds import random_arena_crowd
 
     scenario, derived = random_arena_crowd(
         rng,

@@ -79,7 +79,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 #: Most timed steps of ``setbased bench``: medians need a few hundred (the default is 200);
 #: 100 000 steps of the slowest per-step target (about 1 ms) already take minutes.
 MAX_BENCH_STEPS = 100_000
-#: Most agents of ``setbased bench swarm``: ten times the default crowd of 1000; its
+#: Most agents of ``setbased bench unicycle-crowd``: ten times the default crowd of 1000; its
 #: warm-up alone takes about 15 s at 10 000 agents.
 MAX_BENCH_AGENTS = 10_000
 #: Most agent-steps of one swarm benchmark (about 10 us each: under four minutes).
@@ -96,7 +96,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         if value is not None and not 1 <= value <= most:
             return _fail(f"{flag} {value}: must be between 1 and {most}")
     agent_steps = (args.agents or 1000) * (args.steps or 200)
-    if args.target == "swarm" and agent_steps > MAX_BENCH_AGENT_STEPS:
+    if args.target == "unicycle-crowd" and agent_steps > MAX_BENCH_AGENT_STEPS:
         return _fail(
             f"--agents x --steps = {agent_steps}: at most {MAX_BENCH_AGENT_STEPS} agent-steps"
         )
@@ -149,7 +149,7 @@ def _cmd_export_robotarium(args: argparse.Namespace) -> int:
 
 
 def _cmd_robotarium_check(args: argparse.Namespace) -> int:
-    from setbased.multiagent.judge import check_run_dir
+    from setbased.unicycle.judge import check_run_dir
 
     verdict = check_run_dir(Path(args.run_dir))
     for line in verdict.summary_lines():
@@ -202,9 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("bench", help="time a controller step (prints medians)")
-    p.add_argument("target", help="ur5-column, core, vessel or swarm")
+    p.add_argument("target", help="ur5-column, core, vessel, vessel-batch, arm-model or unicycle-crowd")
     p.add_argument("--steps", type=int, default=None, help="timed steps")
-    p.add_argument("--agents", type=int, default=None, help="agents (swarm only)")
+    p.add_argument("--agents", type=int, default=None, help="agents (unicycle-crowd only)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--peer", action="store_true", help="also time the peer (mink / ORCA) if installed"

@@ -4,7 +4,7 @@ Everything here is a pure function of arrays for all N robots at once (poses sha
 rows x [m], y [m], theta [rad]; commands shape (2, N): rows v [m/s], omega [rad/s]), so
 the same code serves 4 Robotarium robots and a 10 000-agent swarm.
 
-The model follows the Robotarium simulator (``rps`` 2.1; ``docs/multiagent.md`` lists the
+The model follows the Robotarium simulator (``rps`` 2.1; ``docs/unicycle.md`` lists the
 constants): forward Euler at 0.033 s, theta wrapped with atan2, each wheel clipped on its own
 to the wheel-speed limit (which changes the arc, not just the speed), and the mapping of a
 desired planar velocity to (v, omega) of ``create_si_to_uni_dynamics``.

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from setbased.multiagent.kernel import PATH_FOLLOWING
+from setbased.unicycle.kernel import PATH_FOLLOWING
 from setbased.plotting.style import MODE_COLORS, new_figure, save_figure, write_gif
-from setbased.sim.multiagent import MultiAgentResult
+from setbased.sim.unicycle import UnicycleResult
 
 __all__ = [
     "plot_distances",
@@ -40,7 +40,7 @@ def _colors(n: int) -> list[Any]:
     return [cmap(k % 10) if n <= 10 else cmap(k / max(n - 1, 1)) for k in range(n)]
 
 
-def _draw_arena(ax: Any, result: MultiAgentResult) -> None:
+def _draw_arena(ax: Any, result: UnicycleResult) -> None:
     s = result.setup
     if s.robotarium:
         (x0, x1), (y0, y1) = s.preset.robot.arena_x_m, s.preset.robot.arena_y_m
@@ -57,7 +57,7 @@ def _axes(ax: Any, figsize: tuple[float, float]) -> Any:
     return new
 
 
-def plot_trajectories(result: MultiAgentResult, *, ax: Any = None) -> Any:
+def plot_trajectories(result: UnicycleResult, *, ax: Any = None) -> Any:
     """Fig. 16/18: arena, paths, trajectories (dashed following, solid avoiding), snapshot.
 
     Args:
@@ -105,7 +105,7 @@ def plot_trajectories(result: MultiAgentResult, *, ax: Any = None) -> Any:
     return ax
 
 
-def _trajectories(result: MultiAgentResult, path: Path) -> Path:
+def _trajectories(result: UnicycleResult, path: Path) -> Path:
     ax = plot_trajectories(result)
     return save_figure(ax.figure, path)
 
@@ -118,7 +118,7 @@ def _circle(center: Any, radius: float, color: Any, style: str) -> Any:
     )
 
 
-def plot_distances(result: MultiAgentResult, *, ax: Any = None) -> Any:
+def plot_distances(result: UnicycleResult, *, ax: Any = None) -> Any:
     """Fig. 17/19 (top): pair distances against R_s (red) and R_m (dashed).
 
     Up to 10 pairs every pair; up to ``DETAIL_MAX_AGENTS`` agents each agent's distance to
@@ -163,7 +163,7 @@ def plot_distances(result: MultiAgentResult, *, ax: Any = None) -> Any:
     return ax
 
 
-def plot_modes(result: MultiAgentResult, agent: int | None = None, *, ax: Any = None) -> Any:
+def plot_modes(result: UnicycleResult, agent: int | None = None, *, ax: Any = None) -> Any:
     """Fig. 17/19 (bottom): an agent's mode (0 = path following, else the active obstacle's
     number, 1-based), or with ``agent=None`` the fraction of agents avoiding.
 
@@ -191,7 +191,7 @@ def plot_modes(result: MultiAgentResult, agent: int | None = None, *, ax: Any = 
     return ax
 
 
-def _distances(result: MultiAgentResult, path: Path) -> Path:
+def _distances(result: UnicycleResult, path: Path) -> Path:
     n = result.setup.n_agents
     detail = n <= DETAIL_MAX_AGENTS
     rows = 1 + (n - 1 if detail and n > 1 else 1)
@@ -206,7 +206,7 @@ def _distances(result: MultiAgentResult, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def write_animation(result: MultiAgentResult, path: Path, *, frames: int = 60) -> Path:
+def write_animation(result: UnicycleResult, path: Path, *, frames: int = 60) -> Path:
     """Write a GIF of the run with ``frames`` frames (agents red while avoiding)."""
     s = result.setup
     n = s.n_agents
@@ -233,7 +233,7 @@ def write_animation(result: MultiAgentResult, path: Path, *, frames: int = 60) -
     return write_gif(fig, update, frames, path, fps=12)
 
 
-def write_figures(result: MultiAgentResult, out_dir: Path, *, animate: bool) -> list[Path]:
+def write_figures(result: UnicycleResult, out_dir: Path, *, animate: bool) -> list[Path]:
     """Write the figures of a run (and the GIF when ``animate``) into ``out_dir``."""
     out = Path(out_dir)
     files = [

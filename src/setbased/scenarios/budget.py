@@ -48,7 +48,7 @@ _VESSEL_STEP_S, _VESSEL_OBSTACLE_S = 3.0e-5, 1.0e-5
 _FLEET_STEP_S, _FLEET_AGENT_S, _FLEET_PAIR_S = 6.0e-4, 5.0e-6, 3.5e-6
 #: Unicycle recorder: per agent and step pose (3), command (2), desired velocity (2),
 #: cross-track error, mode, lambda, engaged count, arrival (about 10 floats); the pairwise
-#: distances are recorded too up to this many agents (setbased.sim.multiagent).
+#: distances are recorded too up to this many agents (setbased.sim.unicycle).
 _FLEET_FLOATS_PER_AGENT, _FLEET_ALL_PAIRS_MAX = 10, 40
 
 
@@ -143,7 +143,7 @@ def _vessel(s: Any) -> RunCost:
 
 
 def _fleet(s: Any) -> RunCost:
-    from setbased.multiagent.presets import PRESETS
+    from setbased.unicycle.presets import PRESETS
 
     preset = PRESETS[s.preset]
     steps = max(1, round(s.duration_s / preset.robot.dt_s))

@@ -8,7 +8,7 @@ or generated (``[generator]``: an antipodal swap on a circle, or streams crossin
 
 Checks that need the preset (R_m > R_s after overrides, agents starting closer than R_s,
 N within the Robotarium's limit) are made when the scenario is built
-(:func:`setbased.multiagent.setup.build`), which raises the project's exceptions.
+(:func:`setbased.unicycle.setup.build`), which raises the project's exceptions.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ class ControllerOverrides(StrictModel):
     level, ``controller = "orca"``.
 
     ``crowd`` switches the crowd extension (the forward speed as a set-based degree of
-    freedom, walls of the arena included; ``docs/multiagent.md``) on or off; None = the
+    freedom, walls of the arena included; ``docs/unicycle.md``) on or off; None = the
     preset's default. ``crowd = false`` is the paper's Algorithms 4-5 exactly.
     """
 

@@ -20,8 +20,8 @@ import numpy as np
 from setbased._validation import FloatArray
 from setbased.errors import InvalidParameterError, UnsafeStartError
 from setbased.mobile.paths import Path, SinePath, StraightPath
-from setbased.multiagent.kernel import ControllerParams, PathArrays
-from setbased.multiagent.presets import PRESETS, Preset
+from setbased.unicycle.kernel import ControllerParams, PathArrays
+from setbased.unicycle.presets import PRESETS, Preset
 from setbased.scenarios.unicycle import AgentSpec, GeneratorSpec, StraightPathSpec, UnicycleScenario
 
 __all__ = [
@@ -272,7 +272,7 @@ def start_field(generator: str | None, index: int, theta0: float) -> tuple[str, 
 def _check_start(
     poses0: FloatArray, theta0: FloatArray, safe_radius_m: float, generator: str | None
 ) -> None:
-    from setbased.multiagent.kernel import neighbour_pairs
+    from setbased.unicycle.kernel import neighbour_pairs
 
     i, j, dist = neighbour_pairs(poses0[0], poses0[1], safe_radius_m)
     close = np.flatnonzero(dist < safe_radius_m)

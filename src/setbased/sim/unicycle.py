@@ -1,7 +1,7 @@
 """Closed loop of N unicycles under Algorithms 4-5, as the Robotarium runs it.
 
 :func:`build` turns a validated scenario into an :class:`~setbased.contract.Assembly`: the
-fleet controller (:class:`setbased.multiagent.controller.FleetController`, or a baseline named
+fleet controller (:class:`setbased.unicycle.controller.FleetController`, or a baseline named
 by the scenario's ``controller = "barrier" | "orca"``, or any controller passed in), the
 plant (:class:`setbased.platforms.unicycle.UnicyclePlant`: per-wheel clipping, forward Euler),
 the initial poses, the step and the number of steps. :func:`simulate` runs it through the one
@@ -24,16 +24,16 @@ from numpy.typing import NDArray
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, Controller, FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.controller import FleetController, FleetRecord
-from setbased.multiagent.judge import RobotariumVerdict, judge_run
-from setbased.multiagent.kernel import (
+from setbased.unicycle.controller import FleetController, FleetRecord
+from setbased.unicycle.judge import RobotariumVerdict, judge_run
+from setbased.unicycle.kernel import (
     PATH_FOLLOWING,
     los_headings,
     neighbour_pairs,
     update_theta,
 )
-from setbased.multiagent.setup import Setup
-from setbased.multiagent.setup import build as build_setup
+from setbased.unicycle.setup import Setup
+from setbased.unicycle.setup import build as build_setup
 from setbased.platforms.unicycle import UnicyclePlant
 from setbased.scenarios.unicycle import UnicycleScenario
 from setbased.sim.loop import run_loop
@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 __all__ = [
     "FleetAssembly",
     "FleetControllerLike",
-    "MultiAgentResult",
+    "UnicycleResult",
     "assemble",
     "build",
     "check",
@@ -68,7 +68,7 @@ FleetAssembly = Assembly[FloatArray, FleetObservation, FleetCommand, object]
 
 
 @dataclass(frozen=True)
-class MultiAgentResult:
+class UnicycleResult:
     """A recorded multi-agent run (T steps, N agents).
 
     Attributes:
@@ -159,13 +159,13 @@ class MultiAgentResult:
 def check(scenario: UnicycleScenario) -> None:
     """The checks :func:`simulate` makes before its first step, without simulating.
 
-    Builds the setup (:func:`setbased.multiagent.setup.build`): N >= 1, R_m > R_s, u_des
+    Builds the setup (:func:`setbased.unicycle.setup.build`): N >= 1, R_m > R_s, u_des
     within the robot's top speed, valid paths, theta0 on each path, start separations of at
     least R_s, the Robotarium's robot limit. Used by ``setbased validate`` through
     :func:`setbased.sim.runner.check_scenario`.
 
     Raises:
-        InvalidParameterError: see :func:`~setbased.multiagent.setup.build`.
+        InvalidParameterError: see :func:`~setbased.unicycle.setup.build`.
         UnsafeStartError: two agents start closer than R_s.
     """
     build_setup(scenario)
@@ -200,7 +200,7 @@ def assemble(setup: Setup, *, controller: FleetControllerLike | None = None) -> 
     """The :class:`~setbased.contract.Assembly` of a built setup.
 
     Args:
-        setup: From :func:`setbased.multiagent.setup.build`.
+        setup: From :func:`setbased.unicycle.setup.build`.
         controller: None = the set-based :class:`FleetController` of ``setup``.
     """
     ctrl: FleetControllerLike = controller or FleetController(
@@ -242,7 +242,7 @@ def simulate(
     *,
     progress: Callable[[int, int], None] | None = None,
     controller: FleetControllerLike | None = None,
-) -> MultiAgentResult:
+) -> UnicycleResult:
     """Build and simulate ``scenario`` (see :func:`build` and :func:`simulate_setup`)."""
     setup = build_setup(scenario)
     chosen = _resolve(scenario, controller)
@@ -351,14 +351,14 @@ def simulate_setup(
     controller: FleetControllerLike | None = None,
     controller_name: str = "setbased",
     stop_when_arrived: bool = False,
-) -> MultiAgentResult:
+) -> UnicycleResult:
     """Simulate a built scenario for ``setup.steps`` steps through :func:`run_loop`.
 
     Args:
-        setup: From :func:`setbased.multiagent.setup.build`.
+        setup: From :func:`setbased.unicycle.setup.build`.
         progress: Called as ``progress(done, total)`` every 200 steps and at the end.
         controller: None = the set-based controller of ``setup``.
-        controller_name: Recorded as ``MultiAgentResult.controller``.
+        controller_name: Recorded as ``UnicycleResult.controller``.
         stop_when_arrived: End the run at the first step at which every agent has arrived
             (the series are then shorter than ``setup.steps``; for campaigns).
     """
@@ -386,7 +386,7 @@ def simulate_setup(
         stop=all_arrived if stop_when_arrived else None,
     )
     rec.pose(ran, final)
-    return MultiAgentResult(
+    return UnicycleResult(
         setup=setup,
         t_s=np.arange(ran + 1, dtype=np.float64) * asm.dt_s,
         poses=rec.poses[: ran + 1],
@@ -407,7 +407,7 @@ def simulate_setup(
     )
 
 
-def robotarium_verdict(result: MultiAgentResult) -> RobotariumVerdict:
+def robotarium_verdict(result: UnicycleResult) -> RobotariumVerdict:
     """The Robotarium's judgement of the run (poses before each step's integration)."""
     s = result.setup
     return judge_run(
@@ -415,7 +415,7 @@ def robotarium_verdict(result: MultiAgentResult) -> RobotariumVerdict:
     )
 
 
-def compute_metrics(result: MultiAgentResult) -> dict[str, Any]:
+def compute_metrics(result: UnicycleResult) -> dict[str, Any]:
     """Common metrics first, then the multi-agent and Robotarium ones (JSON-ready).
 
     ``min_clearance_m`` is min over steps and pairs of (distance - R_s) (every pair must avoid
@@ -463,20 +463,20 @@ def compute_metrics(result: MultiAgentResult) -> dict[str, Any]:
     }
 
 
-def _arrival_time(result: MultiAgentResult) -> float | None:
+def _arrival_time(result: UnicycleResult) -> float | None:
     """First time at which every agent has arrived [s], or None."""
     done = np.flatnonzero(result.arrived.all(axis=1))
     return float(result.t_s[int(done[0])]) if done.size else None
 
 
-def _min_moving_speed_factor(result: MultiAgentResult) -> float:
+def _min_moving_speed_factor(result: UnicycleResult) -> float:
     """Smallest speed factor of an agent that has not arrived (1 if there is none)."""
     moving = result.speed_factor[~result.arrived]
     return float(moving.min()) if moving.size else 1.0
 
 
-def save_series(result: MultiAgentResult, out_dir: Path) -> list[Path]:
-    """Write ``series.npz`` (keys documented in ``docs/multiagent.md``)."""
+def save_series(result: UnicycleResult, out_dir: Path) -> list[Path]:
+    """Write ``series.npz`` (keys documented in ``docs/unicycle.md``)."""
     s = result.setup
     path = Path(out_dir) / "series.npz"
     np.savez_compressed(

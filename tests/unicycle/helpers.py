@@ -7,9 +7,9 @@ from dataclasses import replace
 import numpy as np
 
 from setbased.mobile.paths import StraightPath
-from setbased.multiagent.kernel import ControllerParams, SwarmController
-from setbased.multiagent.presets import PAPER_PARAMS
-from setbased.multiagent.setup import path_arrays
+from setbased.unicycle.kernel import ControllerParams, FleetKernel
+from setbased.unicycle.presets import PAPER_PARAMS
+from setbased.unicycle.setup import path_arrays
 
 
 def straight_controller(
@@ -17,11 +17,11 @@ def straight_controller(
     *,
     params: ControllerParams | None = None,
     planned: bool = False,
-) -> SwarmController:
+) -> FleetKernel:
     """A controller for straight paths ``(start, end)``, agents at theta = 0."""
     paths = tuple(StraightPath(a, b) for a, b in lines)
     p = replace(params or PAPER_PARAMS, planned=planned)
-    return SwarmController(path_arrays(paths), p, np.zeros(len(paths)))
+    return FleetKernel(path_arrays(paths), p, np.zeros(len(paths)))
 
 
 def poses_of(points: list[tuple[float, float, float]]) -> np.ndarray:

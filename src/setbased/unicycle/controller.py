@@ -1,7 +1,7 @@
 """The fleet controller a user runs in a loop of their own: poses in, unicycle velocities out.
 
 :class:`FleetController` implements :class:`setbased.contract.Controller` for N unicycles over
-the vectorised kernel (:class:`~setbased.multiagent.kernel.SwarmController`, Algorithms 4-5,
+the vectorised kernel (:class:`~setbased.unicycle.kernel.FleetKernel`, Algorithms 4-5,
 Section 8) followed by the Robotarium's ``create_si_to_uni_dynamics`` mapping
 (:func:`setbased.platforms.unicycle.si_to_uni`)::
 
@@ -10,7 +10,7 @@ Section 8) followed by the Robotarium's ``create_si_to_uni_dynamics`` mapping
         command, record = controller.step(FleetObservation(t_s, poses))   # poses (N, 3)
         robot_driver.send(command.v_mps, command.omega_radps)
 
-The simulator (:func:`setbased.sim.multiagent.build`) drives exactly this object, so what a
+The simulator (:func:`setbased.sim.unicycle.build`) drives exactly this object, so what a
 user runs is what was simulated. The record says "where am I and why" for every agent: the
 active obstacle, lambda, the engaged count, the path parameter and cross-track error, the
 speed factor of the crowd extension.
@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from setbased._validation import FloatArray
 from setbased.contract import FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.kernel import ControllerParams, PathArrays, SwarmController
+from setbased.unicycle.kernel import ControllerParams, PathArrays, FleetKernel
 from setbased.platforms.unicycle import RobotParams, si_to_uni, wheel_speeds
 from setbased.scenarios.unicycle import UnicycleScenario
 
@@ -74,7 +74,7 @@ class FleetController:
 
     Args:
         paths: The N paths (arrays of eq. (56)-(60)).
-        params: Guidance constants (a preset's, see :mod:`setbased.multiagent.presets`).
+        params: Guidance constants (a preset's, see :mod:`setbased.unicycle.presets`).
         theta0: Initial path parameters, shape (N,).
         angular_velocity_limit_radps: w of ``create_si_to_uni_dynamics`` [rad/s].
         linear_velocity_gain: g of ``create_si_to_uni_dynamics`` [-].
@@ -104,12 +104,12 @@ class FleetController:
         self.angular_velocity_limit_radps = float(angular_velocity_limit_radps)
         self.linear_velocity_gain = float(linear_velocity_gain)
         self.robot = robot
-        self.kernel = SwarmController(paths, params, self.theta0)
+        self.kernel = FleetKernel(paths, params, self.theta0)
 
     @classmethod
     def from_scenario(cls, scenario: UnicycleScenario) -> FleetController:
         """The controller a validated scenario describes (checked by ``setup.build``)."""
-        from setbased.multiagent.setup import build
+        from setbased.unicycle.setup import build
 
         s = build(scenario)
         return cls(
@@ -127,7 +127,7 @@ class FleetController:
 
     def reset(self) -> None:
         """Forget all memory: path parameters back to theta0, latched obstacles and lambdas."""
-        self.kernel = SwarmController(self.paths, self.params, self.theta0)
+        self.kernel = FleetKernel(self.paths, self.params, self.theta0)
 
     def step(self, observation: FleetObservation, /) -> tuple[FleetCommand, FleetRecord]:
         """One control period for all agents.

@@ -9,7 +9,7 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.judge import check_run_dir, judge_run
+from setbased.unicycle.judge import check_run_dir, judge_run
 from setbased.platforms.unicycle import GTERNAL
 
 

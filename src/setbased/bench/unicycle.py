@@ -1,12 +1,12 @@
-"""``setbased bench swarm``: one whole vectorised controller step for N agents (swarm-crossing).
+"""``setbased bench unicycle-crowd``: one whole vectorised controller step for N agents (swarm-crossing).
 
 The closed loop of the ``swarm-crossing`` scenario in its dense variant (four streams, lanes
 0.65 m apart, today's constants, planned velocities) is run for ``warmup`` untimed steps so that the
-streams are interacting, then each controller step (:meth:`SwarmController.step`: path
+streams are interacting, then each controller step (:meth:`FleetKernel.step`: path
 projection, LOS, grid neighbour search, Algorithms 4-5 with the priority sweeps) is timed on
 its own; the integration between steps is not timed. The peer is ORCA (C++ RVO2 via
 pyrvo): about 5 ms per step for 1000 agents as a Python user drives it, 1.4 ms for its C++
-core alone (reported figures, not measured here). `setbased bench swarm --peer` times ORCA in
+core alone (reported figures, not measured here). `setbased bench unicycle-crowd --peer` times ORCA in
 the same run when pyrvo is installed (an optional extra, see :mod:`setbased.bench.peers`).
 """
 
@@ -23,13 +23,13 @@ import numpy as np
 
 from setbased.bench.timing import TimingStats
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.kernel import (
+from setbased.unicycle.kernel import (
     ControllerParams,
     PathArrays,
-    SwarmController,
+    FleetKernel,
     neighbour_pairs,
 )
-from setbased.multiagent.setup import build
+from setbased.unicycle.setup import build
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios.base import read_scenario
 from setbased.scenarios.unicycle import UnicycleScenario
@@ -86,7 +86,7 @@ def run(
         update={"generator": base.generator.model_copy(update=DENSE | {"agents": n})}
     )
     setup = build(scenario)
-    ctrl = SwarmController(setup.path_arrays, setup.params, setup.theta0)
+    ctrl = FleetKernel(setup.path_arrays, setup.params, setup.theta0)
     robot, limit = setup.preset.robot, setup.angular_velocity_limit
     poses = setup.poses0.copy()
     samples = np.empty(timed)
@@ -150,7 +150,7 @@ def dense_crowd(
 ) -> dict[str, Any]:
     """The crowd extension and ORCA on the same dense open-plane crowd, in the same run.
 
-    The crowd is :func:`setbased.multiagent.crowds.dense_open_crowd` (``default_rng(seed)``,
+    The crowd is :func:`setbased.unicycle.crowds.dense_open_crowd` (``default_rng(seed)``,
     on average three other agents within R_m, straight 3 m paths in random directions,
     today's constants, measured velocities, crowd extension on). Both run ``steps`` closed-loop
     steps from the same starts; the first tenth is untimed. Timed: our
@@ -168,8 +168,8 @@ def dense_crowd(
         ``safe_radius_m``.
     """
     from setbased.contract import FleetObservation
-    from setbased.multiagent.controller import FleetController
-    from setbased.multiagent.crowds import dense_open_crowd
+    from setbased.unicycle.controller import FleetController
+    from setbased.unicycle.crowds import dense_open_crowd
 
     scenario, _ = dense_open_crowd(np.random.default_rng(seed), n_agents=n)
     setup = build(scenario)
@@ -285,7 +285,7 @@ def crowd(
         b=np.sin(heading),
         theta_end=np.full(n, 1e9),
     )
-    ctrl = SwarmController(paths, p, zeros.copy())
+    ctrl = FleetKernel(paths, p, zeros.copy())
     poses = np.stack((x, y, heading))
     samples = np.empty(steps)
     engaged = 0

@@ -14,11 +14,11 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.kernel import SwarmController
-from setbased.multiagent.setup import build
+from setbased.unicycle.kernel import FleetKernel
+from setbased.unicycle.setup import build
 from setbased.scenarios import load_scenario
 from setbased.scenarios.unicycle import ControllerOverrides
-from setbased.sim.multiagent import simulate
+from setbased.sim.unicycle import simulate
 from setbased.sim.robotarium import (
     CONTROLLER_MODULE,
     START_ERROR_HEADING_RAD,
@@ -26,7 +26,7 @@ from setbased.sim.robotarium import (
     export_robotarium,
     perturbed_start,
 )
-from tests.multiagent.fake_rps import write_fake_rps
+from tests.unicycle.fake_rps import write_fake_rps
 
 ALLOWED = {
     "numpy",
@@ -68,14 +68,14 @@ def test_exported_controller_agrees_with_the_library(exported, monkeypatch):
     monkeypatch.setitem(sys.modules, "exported_ctrl", mod)
     spec.loader.exec_module(mod)
     s = build(load_scenario("robotarium-straight-4"))
-    theirs = mod.SwarmController(
+    theirs = mod.FleetKernel(
         mod.PathArrays(
             **{k: getattr(s.path_arrays, k) for k in s.path_arrays.__dataclass_fields__}
         ),
         mod.ControllerParams(**s.params.__dict__),
         s.theta0,
     )
-    ours = SwarmController(s.path_arrays, s.params, s.theta0)
+    ours = FleetKernel(s.path_arrays, s.params, s.theta0)
     run = simulate(load_scenario("robotarium-straight-4"))
     for k in range(0, 600):
         a, b = ours.step(run.poses[k]), theirs.step(run.poses[k])
@@ -240,8 +240,8 @@ def test_unwritable_output_directory_is_an_error(tmp_path, capsys):
 
 
 def test_a_crowd_with_the_extension_exports_and_runs_unchanged(tmp_path):
-    from setbased.multiagent.crowds import random_arena_crowd
-    from setbased.sim.multiagent import robotarium_verdict
+    from setbased.unicycle.crowds import random_arena_crowd
+    from setbased.sim.unicycle import robotarium_verdict
 
     # 8 agents that the paper's method brought inside R_s 120 times (measured velocities)
     sc, _ = random_arena_crowd(

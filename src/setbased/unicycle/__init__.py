@@ -1,6 +1,6 @@
 """Multi-agent unicycles (Sections 8-9): vectorised Algorithms 4-5, the Robotarium judge and export.
 
-* :class:`SwarmController` (:mod:`~setbased.multiagent.kernel`): one numpy step of Algorithms
+* :class:`FleetKernel` (:mod:`~setbased.unicycle.kernel`): one numpy step of Algorithms
   4-5 for all N agents, with the priority hierarchy and a grid spatial index;
 * :class:`ReferenceController`: the per-agent loop over :mod:`setbased.mobile`'s Algorithm 4;
 * :data:`PRESETS`: the paper's constants (GRITSBot) and those derived for today's robots;
@@ -11,20 +11,20 @@
 * the Robotarium export (it runs the simulator to verify) is :mod:`setbased.sim.robotarium`.
 """
 
-from setbased.multiagent.controller import FleetController, FleetRecord
-from setbased.multiagent.crowds import dense_open_crowd, random_arena_crowd
-from setbased.multiagent.judge import RobotariumVerdict, check_run_dir, judge_run
-from setbased.multiagent.kernel import (
+from setbased.unicycle.controller import FleetController, FleetRecord
+from setbased.unicycle.crowds import dense_open_crowd, random_arena_crowd
+from setbased.unicycle.judge import RobotariumVerdict, check_run_dir, judge_run
+from setbased.unicycle.kernel import (
     PATH_FOLLOWING,
     ControllerParams,
     PathArrays,
     StepOutput,
-    SwarmController,
+    FleetKernel,
     neighbour_pairs,
 )
-from setbased.multiagent.presets import PAPER_PARAMS, PRESETS, Preset, derive_preset
-from setbased.multiagent.reference import ReferenceController
-from setbased.multiagent.setup import Setup, build
+from setbased.unicycle.presets import PAPER_PARAMS, PRESETS, Preset, derive_preset
+from setbased.unicycle.reference import ReferenceController
+from setbased.unicycle.setup import Setup, build
 
 __all__ = [
     "PAPER_PARAMS",
@@ -39,7 +39,7 @@ __all__ = [
     "RobotariumVerdict",
     "Setup",
     "StepOutput",
-    "SwarmController",
+    "FleetKernel",
     "build",
     "check_run_dir",
     "dense_open_crowd",

@@ -1,7 +1,7 @@
 """The straightforward per-agent controller: Algorithm 4 of :mod:`setbased.mobile`, agent by agent.
 
-This is the readable specification the vectorised :class:`~setbased.multiagent.kernel.
-SwarmController` is tested against: a Python loop over the agents in priority order, each
+This is the readable specification the vectorised :class:`~setbased.unicycle.kernel.
+FleetKernel` is tested against: a Python loop over the agents in priority order, each
 calling the scalar :func:`setbased.mobile.algorithms.algorithm4` with the list of the
 higher-priority agents as its obstacles (Algorithm 4, line 2), followed by the lower-priority
 agents that have arrived and stopped (every moving agent avoids those). With ``planned`` velocities
@@ -22,7 +22,7 @@ from setbased.mobile.angles import angle_diff
 from setbased.mobile.avoidance import ObstacleState
 from setbased.mobile.los import los_guidance
 from setbased.mobile.paths import Path
-from setbased.multiagent.kernel import (
+from setbased.unicycle.kernel import (
     ARRIVAL_RADIUS_M,
     ORBIT_BAND_M,
     PATH_FOLLOWING,
@@ -200,7 +200,7 @@ def _global(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
 
 def _escape_heading(poses: FloatArray, i: int, p: ControllerParams) -> float | None:
     """Crowd extension: agent i's escape heading, neighbour by neighbour and wall by wall (the
-    scalar form of :func:`setbased.multiagent.kernel.escape_headings`), or None."""
+    scalar form of :func:`setbased.unicycle.kernel.escape_headings`), or None."""
     x, y = float(poses[0, i]), float(poses[1, i])
     sx = sy = 0.0
     for j in range(poses.shape[1]):
@@ -223,7 +223,7 @@ def _speed_limit(
     poses: FloatArray, psi: FloatArray, arrived: list[bool], i: int, p: ControllerParams
 ) -> float:
     """Crowd extension: agent i's speed factor, pair by pair and wall by wall (the scalar form
-    of :func:`setbased.multiagent.kernel.crowd_speed_factors`)."""
+    of :func:`setbased.unicycle.kernel.crowd_speed_factors`)."""
     gamma = p.brake_gain / p.dt_s
     lo = p.safe_radius_m + SAFETY_BAND_M
     x, y, th = (float(v) for v in poses[:, i])

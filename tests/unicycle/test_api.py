@@ -5,7 +5,7 @@ import importlib
 import pytest
 
 EXPECTED = {
-    "setbased.multiagent": [
+    "setbased.unicycle": [
         "PAPER_PARAMS",
         "PATH_FOLLOWING",
         "PRESETS",
@@ -18,7 +18,7 @@ EXPECTED = {
         "RobotariumVerdict",
         "Setup",
         "StepOutput",
-        "SwarmController",
+        "FleetKernel",
         "build",
         "check_run_dir",
         "dense_open_crowd",
@@ -39,10 +39,10 @@ EXPECTED = {
         "si_to_uni",
         "wheel_speeds",
     ],
-    "setbased.sim.multiagent": [
+    "setbased.sim.unicycle": [
         "FleetAssembly",
         "FleetControllerLike",
-        "MultiAgentResult",
+        "UnicycleResult",
         "assemble",
         "build",
         "check",
@@ -59,8 +59,8 @@ EXPECTED = {
         "write_animation",
         "write_figures",
     ],
-    "setbased.multiagent.controller": ["FleetController", "FleetRecord"],
-    "setbased.multiagent.crowds": [
+    "setbased.unicycle.controller": ["FleetController", "FleetRecord"],
+    "setbased.unicycle.crowds": [
         "MAX_ARENA_AGENTS",
         "MIN_START_SEPARATION_M",
         "PATH_INSET_M",
@@ -70,7 +70,7 @@ EXPECTED = {
         "dense_open_crowd",
         "random_arena_crowd",
     ],
-    "setbased.bench.swarm": [
+    "setbased.bench.unicycle": [
         "CROWD_NEIGHBOURS",
         "DENSE",
         "DENSE_STEPS",
@@ -104,13 +104,13 @@ def test_public_names_are_exactly_the_expected_ones(module):
 
 
 def test_names_import_one_by_one():
-    from setbased.multiagent import (  # noqa: F401
+    from setbased.unicycle import (  # noqa: F401
         PRESETS,
         ReferenceController,
-        SwarmController,
+        FleetKernel,
         build,
         check_run_dir,
         judge_run,
     )
-    from setbased.sim.multiagent import check, simulate  # noqa: F401
+    from setbased.sim.unicycle import check, simulate  # noqa: F401
     from setbased.sim.robotarium import export_robotarium  # noqa: F401

@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.presets import PRESETS
+from setbased.unicycle.presets import PRESETS
 from setbased.scenarios.unicycle import (
     AgentSpec,
     ControllerOverrides,
@@ -266,7 +266,7 @@ def dense_open_crowd(
     """A dense uniform crowd in the open plane, each agent on a straight line.
 
     Agents are placed uniformly in a square whose side gives on average ``neighbours`` other
-    agents within R_m of each (the worst case of ``setbased bench swarm``), no two closer than
+    agents within R_m of each (the worst case of ``setbased bench unicycle-crowd``), no two closer than
     R_s + 0.05 m (rejection of the few that are), each heading in a random direction on a
     straight path of ``path_length_m``.
 
@@ -290,7 +290,7 @@ def dense_open_crowd(
     p = PRESETS[preset].params
     side = math.sqrt(n_agents * math.pi * p.mode_radius_m**2 / neighbours)
     gap = p.safe_radius_m + 0.05
-    from setbased.multiagent.kernel import neighbour_pairs
+    from setbased.unicycle.kernel import neighbour_pairs
 
     xy = rng.uniform(0.0, side, (2, n_agents))
     for _ in range(200):

@@ -3,7 +3,7 @@
 The paper (Section 9.1, eq. (52)-(55)) used R_s = 0.08 m, R_m = 0.22 m, u_des = 0.08 m/s,
 Delta = 0.10 m, k1 = 0.03, k2 = 1.0 on GRITSBots (diameter 0.08 m). Today's robots are
 larger and the Robotarium judges them with an offset collider, so the derivation in
-``docs/multiagent.md`` gives (all in :func:`derive_preset`):
+``docs/unicycle.md`` gives (all in :func:`derive_preset`):
 
 * R_s > d_c + 2 o_c (collider diameter plus twice its offset, 0.185 m): two robots whose axle
   centres stay at least R_s apart can never be flagged, whatever their headings;
@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from setbased.multiagent.kernel import ControllerParams
+from setbased.unicycle.kernel import ControllerParams
 from setbased.platforms.unicycle import GRITSBOT, GTERNAL, RobotParams
 
 __all__ = [
@@ -36,7 +36,7 @@ __all__ = [
 #: Margin of the derived safe radius above the collider's reach [m].
 SAFE_MARGIN_M = 0.015
 #: Crowd extension: R_m / R_s and Delta / R_s of a derived preset (0.35 m and 0.16 m for
-#: the GTernal: measured in random arena crowds, docs/multiagent.md).
+#: the GTernal: measured in random arena crowds, docs/unicycle.md).
 CROWD_MODE_RADIUS_RATIO = 1.75
 CROWD_LOOKAHEAD_RATIO = 0.8
 

@@ -49,7 +49,7 @@ __all__ = [
     "ControllerParams",
     "PathArrays",
     "StepOutput",
-    "SwarmController",
+    "FleetKernel",
     "avoidance_heading",
     "crowd_speed_factors",
     "escape_headings",
@@ -587,7 +587,7 @@ def _filter_pairs(x: F, y: F, params: ControllerParams) -> tuple[I, I, F]:
     return neighbour_pairs(x, y, max(reach, params.mode_radius_m))
 
 
-class SwarmController:
+class FleetKernel:
     """Algorithms 4-5 for N agents with their per-agent memory (last_mode, lambda, theta).
 
     Agent index is priority: agent 0 has right of way over everyone (the paper's agent 1),

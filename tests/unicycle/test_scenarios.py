@@ -8,13 +8,13 @@ import json
 import numpy as np
 import pytest
 
-from setbased.bench.swarm import run as bench_run
+from setbased.bench.unicycle import run as bench_run
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError, ScenarioError, UnsafeStartError
-from setbased.multiagent.setup import build
+from setbased.unicycle.setup import build
 from setbased.plotting.unicycle import write_animation
 from setbased.scenarios import load_scenario, parse_scenario
-from setbased.sim.multiagent import check, compute_metrics, simulate, simulate_setup
+from setbased.sim.unicycle import check, compute_metrics, simulate, simulate_setup
 from setbased.sim.runner import check_scenario
 
 PAPER = [

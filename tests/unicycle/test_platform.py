@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from setbased.multiagent.presets import PRESETS, angular_limit_for
+from setbased.unicycle.presets import PRESETS, angular_limit_for
 from setbased.platforms.unicycle import GTERNAL, clip_wheels, integrate, si_to_uni, wheel_speeds
 
 

@@ -10,18 +10,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from setbased.mobile.paths import StraightPath
-from setbased.multiagent.kernel import SwarmController
-from setbased.multiagent.presets import PRESETS
-from setbased.multiagent.reference import ReferenceController
-from setbased.multiagent.setup import build, path_arrays
+from setbased.unicycle.kernel import FleetKernel
+from setbased.unicycle.presets import PRESETS
+from setbased.unicycle.reference import ReferenceController
+from setbased.unicycle.setup import build, path_arrays
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios import load_scenario
-from setbased.sim.multiagent import simulate
+from setbased.sim.unicycle import simulate
 from setbased.sim.robotarium import perturbed_start
 
 
 def _compare(paths, params, theta0, poses, steps, robot, limit):
-    fast = SwarmController(path_arrays(paths), params, theta0)
+    fast = FleetKernel(path_arrays(paths), params, theta0)
     slow = ReferenceController(paths, params, theta0)
     avoided = 0
     for _ in range(steps):
@@ -89,7 +89,7 @@ def test_agent_1_has_right_of_way_in_random_crowds(seed, planned):
     heading = rng.uniform(-np.pi, np.pi, n)
     end = start + 2.0 * np.stack((np.cos(heading), np.sin(heading)), axis=1)
     paths = tuple(StraightPath(a, b) for a, b in zip(start, end))
-    ctrl = SwarmController(path_arrays(paths), replace(preset.params, planned=planned), np.zeros(n))
+    ctrl = FleetKernel(path_arrays(paths), replace(preset.params, planned=planned), np.zeros(n))
     poses = np.vstack((start.T, heading))
     for _ in range(30):
         out = ctrl.step(poses)
@@ -106,7 +106,7 @@ def test_agents_avoid_a_lower_priority_agent_parked_on_their_path(planned):
     paths = (StraightPath((-0.6, 0.0), (1.2, 0.0)), StraightPath((0.5, -0.3), (0.5, 0.0)))
     poses = np.array([[-0.6, 0.5], [0.0, -0.3], [0.0, np.pi / 2]])
     params = replace(preset.params, planned=planned)
-    fast = SwarmController(path_arrays(paths), params, np.zeros(2))
+    fast = FleetKernel(path_arrays(paths), params, np.zeros(2))
     slow = ReferenceController(paths, params, np.zeros(2))
     closest = np.inf
     avoided = False

@@ -23,7 +23,7 @@ import numpy as np
 
 from setbased._validation import FloatArray
 from setbased.errors import InvalidParameterError
-from setbased.multiagent.kernel import neighbour_pairs
+from setbased.unicycle.kernel import neighbour_pairs
 from setbased.platforms.unicycle import ROBOTS, RobotParams, wheel_speeds
 
 __all__ = ["RobotariumVerdict", "check_run_dir", "judge_run"]

@@ -29,7 +29,7 @@ def build_controller() -> Any:
     """The controller with this scenario's paths and constants."""
     paths = sbc.PathArrays(**{k: np.array(v, dtype=float) for k, v in SCENARIO["paths"].items()})
     params = sbc.ControllerParams(**SCENARIO["params"])
-    return sbc.SwarmController(paths, params, np.array(SCENARIO["theta0"], dtype=float))
+    return sbc.FleetKernel(paths, params, np.array(SCENARIO["theta0"], dtype=float))
 
 
 def main(argv: list[str] | None = None) -> int:

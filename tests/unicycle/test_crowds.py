@@ -12,25 +12,25 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from setbased.mobile.paths import StraightPath
-from setbased.multiagent.crowds import (
+from setbased.unicycle.crowds import (
     MIN_START_SEPARATION_M,
     PATH_INSET_M,
     dense_open_crowd,
     random_arena_crowd,
 )
-from setbased.multiagent.kernel import (
+from setbased.unicycle.kernel import (
     SAFETY_BAND_M,
     STALL_STEPS,
-    SwarmController,
+    FleetKernel,
     crowd_speed_factors,
     neighbour_pairs,
 )
-from setbased.multiagent.presets import PRESETS
-from setbased.multiagent.reference import ReferenceController
-from setbased.multiagent.setup import build, path_arrays
+from setbased.unicycle.presets import PRESETS
+from setbased.unicycle.reference import ReferenceController
+from setbased.unicycle.setup import build, path_arrays
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios.unicycle import ControllerOverrides
-from setbased.sim.multiagent import robotarium_verdict, simulate_setup
+from setbased.sim.unicycle import robotarium_verdict, simulate_setup
 
 
 def _arena(seed: int, n: int, preset: str, velocities: str, *, crowd: bool = True):
@@ -49,7 +49,7 @@ def test_kernel_equals_reference_step_for_step_in_crowds(velocities):
     setup, _ = _arena(9, 12, "gternal", velocities)
     p = setup.params
     assert p.crowd
-    fast = SwarmController(setup.path_arrays, p, setup.theta0)
+    fast = FleetKernel(setup.path_arrays, p, setup.theta0)
     slow = ReferenceController(setup.paths, p, setup.theta0)
     poses = setup.poses0
     braked = flips = reverse = yielded = 0
@@ -187,7 +187,7 @@ def test_dense_open_crowd_generator_is_safe_for_a_while():
 
 
 def test_dense_comparison_reports_both_on_the_same_crowd():
-    from setbased.bench.swarm import dense_crowd
+    from setbased.bench.unicycle import dense_crowd
 
     out = dense_crowd(300, steps=60)
     assert out["violation_steps"] == 0
@@ -199,7 +199,7 @@ def test_dense_comparison_reports_both_on_the_same_crowd():
 
 def test_fleet_controller_keeps_wheels_legal_with_the_extension():
     from setbased.contract import FleetObservation
-    from setbased.multiagent.controller import FleetController
+    from setbased.unicycle.controller import FleetController
     from setbased.platforms.unicycle import wheel_speeds
 
     scenario, _ = random_arena_crowd(np.random.default_rng(4), n_agents=10, preset="paper")
@@ -243,7 +243,7 @@ def test_arrival_within_the_radius_just_short_of_the_path_end(crowd):
     line = (StraightPath((0.0, 0.0), (1.0, 0.0)),)
     p = replace(PRESETS["gternal"].params, crowd=crowd, arena_m=(-1.6, 1.6, -1.0, 1.0))
     pose = np.array([[1.0 - 0.01], [0.005], [0.0]])  # 1 cm short of the end, 5 mm off
-    kernel = SwarmController(path_arrays(line), p, np.zeros(1))
+    kernel = FleetKernel(path_arrays(line), p, np.zeros(1))
     assert bool(kernel.step(pose).arrived[0]) is crowd
     reference = ReferenceController(line, p, np.zeros(1))
     assert bool(reference.step(pose).arrived[0]) is crowd
@@ -258,7 +258,7 @@ def test_arrival_within_the_radius_just_short_of_the_path_end(crowd):
 )
 def test_liveness_regressions(seed, n):
     """GTernal crowds in which agents did not arrive before yields were held, backed away and
-    arrival was judged by the distance to the goal (docs/multiagent.md, rules 2 and 4)."""
+    arrival was judged by the distance to the goal (docs/unicycle.md, rules 2 and 4)."""
     setup, params = _arena(seed, n, "gternal", "planned")
     result = simulate_setup(setup, stop_when_arrived=True)
     assert result.arrived[-1].all()
