@@ -16,9 +16,9 @@ import math
 import numpy as np
 
 from setbased.contract import FleetObservation
-from setbased.unicycle.controller import FleetController
 from setbased.platforms.unicycle import GTERNAL
 from setbased.scenarios import load_scenario
+from setbased.unicycle.controller import FleetController
 
 
 def drive(poses: np.ndarray, v: np.ndarray, omega: np.ndarray, dt_s: float) -> np.ndarray:

@@ -41,8 +41,8 @@ if TYPE_CHECKING:
     from setbased.scenarios.vessel import VesselScenario
     from setbased.sim.arm import ArmResult
     from setbased.sim.arm_model import MjArmResult
-    from setbased.sim.unicycle import UnicycleResult
     from setbased.sim.results import JsonValue, Metrics
+    from setbased.sim.unicycle import UnicycleResult
     from setbased.sim.vessel import VesselResult
 
 __all__ = [

@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 from setbased.baselines import make_controller
 from setbased.baselines.unicycle import BarrierController, barrier_qp_rows
 from setbased.contract import FleetObservation
-from setbased.unicycle.setup import build
 from setbased.platforms.unicycle import integrate
 from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.unicycle.setup import build
 
 pytest.importorskip("qpsolvers")
 pytest.importorskip("pyrvo")

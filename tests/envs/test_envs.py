@@ -13,7 +13,6 @@ import setbased.envs  # registers the ids
 from setbased.contract import FleetObservation
 from setbased.envs import ENV_IDS, ArmEnv, FleetEnv, VesselEnv
 from setbased.errors import InvalidParameterError, SetbasedError
-from setbased.unicycle.setup import build as build_setup
 from setbased.platform import arm_platform, unicycle_platform, vessel_platform
 from setbased.scenarios.arm import ArmScenario
 from setbased.scenarios.base import read_scenario
@@ -25,6 +24,7 @@ from setbased.sim.loop import run_loop
 from setbased.sim.unicycle import build as build_fleet
 from setbased.sim.unicycle import simulate_setup
 from setbased.sim.vessel import build as build_vessel
+from setbased.unicycle.setup import build as build_setup
 
 
 def _arm(duration_s: float = 0.4) -> ArmScenario:

@@ -104,13 +104,13 @@ def test_public_names_are_exactly_the_expected_ones(module):
 
 
 def test_names_import_one_by_one():
+    from setbased.sim.robotarium import export_robotarium  # noqa: F401
+    from setbased.sim.unicycle import check, simulate  # noqa: F401
     from setbased.unicycle import (  # noqa: F401
         PRESETS,
-        ReferenceController,
         FleetKernel,
+        ReferenceController,
         build,
         check_run_dir,
         judge_run,
     )
-    from setbased.sim.unicycle import check, simulate  # noqa: F401
-    from setbased.sim.robotarium import export_robotarium  # noqa: F401

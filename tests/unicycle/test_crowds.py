@@ -12,6 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from setbased.mobile.paths import StraightPath
+from setbased.platforms.unicycle import integrate, si_to_uni
+from setbased.scenarios.unicycle import ControllerOverrides
+from setbased.sim.unicycle import robotarium_verdict, simulate_setup
 from setbased.unicycle.crowds import (
     MIN_START_SEPARATION_M,
     PATH_INSET_M,
@@ -28,9 +31,6 @@ from setbased.unicycle.kernel import (
 from setbased.unicycle.presets import PRESETS
 from setbased.unicycle.reference import ReferenceController
 from setbased.unicycle.setup import build, path_arrays
-from setbased.platforms.unicycle import integrate, si_to_uni
-from setbased.scenarios.unicycle import ControllerOverrides
-from setbased.sim.unicycle import robotarium_verdict, simulate_setup
 
 
 def _arena(seed: int, n: int, preset: str, velocities: str, *, crowd: bool = True):
@@ -199,8 +199,8 @@ def test_dense_comparison_reports_both_on_the_same_crowd():
 
 def test_fleet_controller_keeps_wheels_legal_with_the_extension():
     from setbased.contract import FleetObservation
-    from setbased.unicycle.controller import FleetController
     from setbased.platforms.unicycle import wheel_speeds
+    from setbased.unicycle.controller import FleetController
 
     scenario, _ = random_arena_crowd(np.random.default_rng(4), n_agents=10, preset="paper")
     setup = build(scenario)

@@ -14,11 +14,8 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.kernel import FleetKernel
-from setbased.unicycle.setup import build
 from setbased.scenarios import load_scenario
 from setbased.scenarios.unicycle import ControllerOverrides
-from setbased.sim.unicycle import simulate
 from setbased.sim.robotarium import (
     CONTROLLER_MODULE,
     START_ERROR_HEADING_RAD,
@@ -26,6 +23,9 @@ from setbased.sim.robotarium import (
     export_robotarium,
     perturbed_start,
 )
+from setbased.sim.unicycle import simulate
+from setbased.unicycle.kernel import FleetKernel
+from setbased.unicycle.setup import build
 from tests.unicycle.fake_rps import write_fake_rps
 
 ALLOWED = {
@@ -240,8 +240,8 @@ def test_unwritable_output_directory_is_an_error(tmp_path, capsys):
 
 
 def test_a_crowd_with_the_extension_exports_and_runs_unchanged(tmp_path):
-    from setbased.unicycle.crowds import random_arena_crowd
     from setbased.sim.unicycle import robotarium_verdict
+    from setbased.unicycle.crowds import random_arena_crowd
 
     # 8 agents that the paper's method brought inside R_s 120 times (measured velocities)
     sc, _ = random_arena_crowd(

@@ -13,12 +13,12 @@ import pytest
 
 from setbased.contract import Assembly, FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.controller import FleetController, FleetRecord
 from setbased.platforms.unicycle import GTERNAL, UnicyclePlant, integrate
 from setbased.plotting.unicycle import plot_distances, plot_modes, plot_trajectories
 from setbased.scenarios import load_scenario
 from setbased.sim.loop import run_loop
 from setbased.sim.unicycle import build, compute_metrics, simulate
+from setbased.unicycle.controller import FleetController, FleetRecord
 
 EXAMPLE = Path(__file__).parents[2] / "examples" / "fleet_controller_loop.py"
 

@@ -9,8 +9,8 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.judge import check_run_dir, judge_run
 from setbased.platforms.unicycle import GTERNAL
+from setbased.unicycle.judge import check_run_dir, judge_run
 
 
 def _run(frames: list[list[tuple[float, float, float]]], commands: float = 0.05):

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from setbased.core.tangent_cone import in_tangent_cone
 from setbased.mobile.algorithms import GuidanceParams, minimize_cost
 from setbased.mobile.avoidance import ObstacleState
+from setbased.platforms.unicycle import GTERNAL, integrate, si_to_uni
 from setbased.unicycle.kernel import (
     PATH_FOLLOWING,
     avoidance_heading,
@@ -19,7 +20,6 @@ from setbased.unicycle.kernel import (
     neighbour_pairs,
 )
 from setbased.unicycle.presets import PAPER_PARAMS
-from setbased.platforms.unicycle import GTERNAL, integrate, si_to_uni
 from tests.unicycle.helpers import poses_of, straight_controller
 
 P = PAPER_PARAMS  # R_s = 0.08, R_m = 0.22, u = 0.08, Delta = 0.10, k1 = 0.03, k2 = 1.0

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from setbased.unicycle.presets import PRESETS, angular_limit_for
 from setbased.platforms.unicycle import GTERNAL, clip_wheels, integrate, si_to_uni, wheel_speeds
+from setbased.unicycle.presets import PRESETS, angular_limit_for
 
 
 def test_si_to_uni_matches_the_reference_formula():

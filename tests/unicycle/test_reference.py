@@ -10,14 +10,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from setbased.mobile.paths import StraightPath
+from setbased.platforms.unicycle import integrate, si_to_uni
+from setbased.scenarios import load_scenario
+from setbased.sim.robotarium import perturbed_start
+from setbased.sim.unicycle import simulate
 from setbased.unicycle.kernel import FleetKernel
 from setbased.unicycle.presets import PRESETS
 from setbased.unicycle.reference import ReferenceController
 from setbased.unicycle.setup import build, path_arrays
-from setbased.platforms.unicycle import integrate, si_to_uni
-from setbased.scenarios import load_scenario
-from setbased.sim.unicycle import simulate
-from setbased.sim.robotarium import perturbed_start
 
 
 def _compare(paths, params, theta0, poses, steps, robot, limit):

@@ -11,11 +11,11 @@ import pytest
 from setbased.bench.unicycle import run as bench_run
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError, ScenarioError, UnsafeStartError
-from setbased.unicycle.setup import build
 from setbased.plotting.unicycle import write_animation
 from setbased.scenarios import load_scenario, parse_scenario
-from setbased.sim.unicycle import check, compute_metrics, simulate, simulate_setup
 from setbased.sim.runner import check_scenario
+from setbased.sim.unicycle import check, compute_metrics, simulate, simulate_setup
+from setbased.unicycle.setup import build
 
 PAPER = [
     "robotarium-straight-4",

@@ -44,9 +44,9 @@ from numpy.typing import NDArray
 
 from setbased.contract import FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.setup import Setup, build
 from setbased.platforms.unicycle import si_to_uni
 from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.unicycle.setup import Setup, build
 
 __all__ = [
     "BarrierController",

@@ -1,4 +1,4 @@
-"""``setbased bench unicycle-crowd``: one whole vectorised controller step for N agents (swarm-crossing).
+"""``setbased bench unicycle-crowd``: one whole vectorised controller step for N agents.
 
 The closed loop of the ``swarm-crossing`` scenario in its dense variant (four streams, lanes
 0.65 m apart, today's constants, planned velocities) is run for ``warmup`` untimed steps so that the
@@ -6,8 +6,8 @@ streams are interacting, then each controller step (:meth:`FleetKernel.step`: pa
 projection, LOS, grid neighbour search, Algorithms 4-5 with the priority sweeps) is timed on
 its own; the integration between steps is not timed. The peer is ORCA (C++ RVO2 via
 pyrvo): about 5 ms per step for 1000 agents as a Python user drives it, 1.4 ms for its C++
-core alone (reported figures, not measured here). `setbased bench unicycle-crowd --peer` times ORCA in
-the same run when pyrvo is installed (an optional extra, see :mod:`setbased.bench.peers`).
+core alone (reported figures, not measured here). `setbased bench unicycle-crowd --peer` times
+ORCA in the same run when pyrvo is installed (an optional extra, see :mod:`setbased.bench.peers`).
 """
 
 from __future__ import annotations
@@ -23,16 +23,16 @@ import numpy as np
 
 from setbased.bench.timing import TimingStats
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.kernel import (
-    ControllerParams,
-    PathArrays,
-    FleetKernel,
-    neighbour_pairs,
-)
-from setbased.unicycle.setup import build
 from setbased.platforms.unicycle import integrate, si_to_uni
 from setbased.scenarios.base import read_scenario
 from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.unicycle.kernel import (
+    ControllerParams,
+    FleetKernel,
+    PathArrays,
+    neighbour_pairs,
+)
+from setbased.unicycle.setup import build
 
 __all__ = [
     "CROWD_NEIGHBOURS",

@@ -202,7 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("bench", help="time a controller step (prints medians)")
-    p.add_argument("target", help="ur5-column, core, vessel, vessel-batch, arm-model or unicycle-crowd")
+    p.add_argument(
+        "target", help="ur5-column, core, vessel, vessel-batch, arm-model or unicycle-crowd"
+    )
     p.add_argument("--steps", type=int, default=None, help="timed steps")
     p.add_argument("--agents", type=int, default=None, help="agents (unicycle-crowd only)")
     p.add_argument("--json", action="store_true", help="print one JSON object")

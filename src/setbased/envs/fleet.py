@@ -12,10 +12,10 @@ import numpy as np
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, FleetCommand, FleetObservation
 from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
-from setbased.unicycle.kernel import neighbour_pairs
-from setbased.unicycle.setup import build as build_setup
 from setbased.platform import unicycle_platform
 from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.unicycle.kernel import neighbour_pairs
+from setbased.unicycle.setup import build as build_setup
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

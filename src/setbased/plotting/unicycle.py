@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from setbased.unicycle.kernel import PATH_FOLLOWING
 from setbased.plotting.style import MODE_COLORS, new_figure, save_figure, write_gif
 from setbased.sim.unicycle import UnicycleResult
+from setbased.unicycle.kernel import PATH_FOLLOWING
 
 __all__ = [
     "plot_distances",

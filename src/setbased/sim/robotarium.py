@@ -34,12 +34,12 @@ from typing import Any
 import numpy as np
 
 from setbased.errors import InvalidParameterError
-from setbased.unicycle import kernel
-from setbased.unicycle.kernel import neighbour_pairs
-from setbased.unicycle.setup import Setup, agent_pair_words, build, start_field
 from setbased.platforms.unicycle import GTERNAL
 from setbased.scenarios.unicycle import UnicycleScenario
 from setbased.sim.unicycle import robotarium_verdict, simulate_setup
+from setbased.unicycle import kernel
+from setbased.unicycle.kernel import neighbour_pairs
+from setbased.unicycle.setup import Setup, agent_pair_words, build, start_field
 
 __all__ = [
     "ARENA_MARGIN_M",

@@ -24,6 +24,10 @@ from numpy.typing import NDArray
 from setbased._validation import FloatArray
 from setbased.contract import Assembly, Controller, FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
+from setbased.platforms.unicycle import UnicyclePlant
+from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.sim.loop import run_loop
+from setbased.sim.metrics import count_mode_switches
 from setbased.unicycle.controller import FleetController, FleetRecord
 from setbased.unicycle.judge import RobotariumVerdict, judge_run
 from setbased.unicycle.kernel import (
@@ -34,10 +38,6 @@ from setbased.unicycle.kernel import (
 )
 from setbased.unicycle.setup import Setup
 from setbased.unicycle.setup import build as build_setup
-from setbased.platforms.unicycle import UnicyclePlant
-from setbased.scenarios.unicycle import UnicycleScenario
-from setbased.sim.loop import run_loop
-from setbased.sim.metrics import count_mode_switches
 
 if TYPE_CHECKING:
     import pandas as pd

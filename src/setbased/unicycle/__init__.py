@@ -17,9 +17,9 @@ from setbased.unicycle.judge import RobotariumVerdict, check_run_dir, judge_run
 from setbased.unicycle.kernel import (
     PATH_FOLLOWING,
     ControllerParams,
+    FleetKernel,
     PathArrays,
     StepOutput,
-    FleetKernel,
     neighbour_pairs,
 )
 from setbased.unicycle.presets import PAPER_PARAMS, PRESETS, Preset, derive_preset
@@ -32,6 +32,7 @@ __all__ = [
     "PRESETS",
     "ControllerParams",
     "FleetController",
+    "FleetKernel",
     "FleetRecord",
     "PathArrays",
     "Preset",
@@ -39,7 +40,6 @@ __all__ = [
     "RobotariumVerdict",
     "Setup",
     "StepOutput",
-    "FleetKernel",
     "build",
     "check_run_dir",
     "dense_open_crowd",

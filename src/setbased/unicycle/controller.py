@@ -26,9 +26,9 @@ from numpy.typing import NDArray
 from setbased._validation import FloatArray
 from setbased.contract import FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.kernel import ControllerParams, PathArrays, FleetKernel
 from setbased.platforms.unicycle import RobotParams, si_to_uni, wheel_speeds
 from setbased.scenarios.unicycle import UnicycleScenario
+from setbased.unicycle.kernel import ControllerParams, FleetKernel, PathArrays
 
 __all__ = ["FleetController", "FleetRecord"]
 

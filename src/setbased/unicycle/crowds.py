@@ -22,7 +22,6 @@ from typing import Literal
 import numpy as np
 
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.presets import PRESETS
 from setbased.scenarios.unicycle import (
     AgentSpec,
     ControllerOverrides,
@@ -30,6 +29,7 @@ from setbased.scenarios.unicycle import (
     StraightPathSpec,
     UnicycleScenario,
 )
+from setbased.unicycle.presets import PRESETS
 
 __all__ = [
     "MAX_ARENA_AGENTS",
@@ -266,8 +266,8 @@ def dense_open_crowd(
     """A dense uniform crowd in the open plane, each agent on a straight line.
 
     Agents are placed uniformly in a square whose side gives on average ``neighbours`` other
-    agents within R_m of each (the worst case of ``setbased bench unicycle-crowd``), no two closer than
-    R_s + 0.05 m (rejection of the few that are), each heading in a random direction on a
+    agents within R_m of each (the worst case of ``setbased bench unicycle-crowd``), no two closer
+    than R_s + 0.05 m (rejection of the few that are), each heading in a random direction on a
     straight path of ``path_length_m``.
 
     Args:

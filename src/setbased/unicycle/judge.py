@@ -23,8 +23,8 @@ import numpy as np
 
 from setbased._validation import FloatArray
 from setbased.errors import InvalidParameterError
-from setbased.unicycle.kernel import neighbour_pairs
 from setbased.platforms.unicycle import ROBOTS, RobotParams, wheel_speeds
+from setbased.unicycle.kernel import neighbour_pairs
 
 __all__ = ["RobotariumVerdict", "check_run_dir", "judge_run"]
 

@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from setbased.unicycle.kernel import ControllerParams
 from setbased.platforms.unicycle import GRITSBOT, GTERNAL, RobotParams
+from setbased.unicycle.kernel import ControllerParams
 
 __all__ = [
     "PAPER_ANGULAR_LIMIT",

@@ -20,9 +20,9 @@ import numpy as np
 from setbased._validation import FloatArray
 from setbased.errors import InvalidParameterError, UnsafeStartError
 from setbased.mobile.paths import Path, SinePath, StraightPath
+from setbased.scenarios.unicycle import AgentSpec, GeneratorSpec, StraightPathSpec, UnicycleScenario
 from setbased.unicycle.kernel import ControllerParams, PathArrays
 from setbased.unicycle.presets import PRESETS, Preset
-from setbased.scenarios.unicycle import AgentSpec, GeneratorSpec, StraightPathSpec, UnicycleScenario
 
 __all__ = [
     "ROBOTARIUM_SIM_MAX_ROBOTS",
