@@ -67,6 +67,11 @@ __all__ = ["RULE_BOUND", "STAND_ON", "ColregsGuidance", "Encounter", "encounter_
 _INF = math.inf
 #: Leaving avoidance needs a path-following opening rate of this fraction of ``U``.
 EXIT_RATE_FRACTION = 0.05
+#: While avoiding, a target stays acting until ``R_act + this fraction of (R_act - R_s)``
+#: (hysteresis: the hold-distance circle drifts a few metres about ``R_t``, and with
+#: ``R_t`` just inside ``R_act`` the target left and re-entered the acting set every few
+#: seconds, 63 mode switches in one run).
+ACTION_BAND_FRACTION = 0.1
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
@@ -101,6 +106,10 @@ class Encounter:
         tracked_radius_m: ``R_t`` of the hold-distance law [m].
         action_radius_m: ``R_act`` [m] (``R_m`` unless the own ship stands on).
         heading_at_action_rad: Own heading when avoidance of this target started (NaN before).
+        in_action: It was acting in the last avoidance step (its action radius is then
+            widened by :data:`ACTION_BAND_FRACTION` of the margin, hysteresis).
+        hold_heading_rad: Stand-on: the heading kept from first engagement until action
+            (rule 17, keep course; NaN: none, or given up once avoidance ran).
     """
 
     situation: Situation
@@ -108,6 +117,8 @@ class Encounter:
     tracked_radius_m: float
     action_radius_m: float
     heading_at_action_rad: float = math.nan
+    in_action: bool = False
+    hold_heading_rad: float = math.nan
 
 
 class ColregsGuidance:
@@ -184,9 +195,11 @@ class ColregsGuidance:
                             lookahead_oa_m=self.params.lookahead_oa_m,
                         )
                         act = min(act, o.safe_radius_m + margin)
-                    self.encounters[i] = Encounter(
+                    enc = self.encounters[i] = Encounter(
                         sit, lam, max(o.safe_radius_m, g.distance_m), act
                     )
+                    if sit in STAND_ON and self.mode is Mode.PATH_FOLLOWING:
+                        enc.hold_heading_rad = psi  # rule 17: keep course until action
                 continue
             enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
             if g.distance_m > o.mode_radius_m and _opening(x, y, psi, speed, beta, o) >= 0.0:
@@ -197,6 +210,41 @@ class ColregsGuidance:
         if self.hold and enc is not None and enc.situation is not Situation.STATIONARY:
             o = o._replace(safe_radius_m=enc.tracked_radius_m)
         return obstacle_geometry(x, y, o)
+
+    def _safe_turn_back(
+        self,
+        g: ObstacleGeometry,
+        safe_radius_m: float,
+        psi: float,
+        psi_pf: float,
+        speed: float,
+        beta: float,
+    ) -> bool:
+        """Whether turning from ``psi`` to ``psi_pf`` keeps ``R_s`` of this obstacle (item 5).
+
+        The distance rate (42) is a cosine of the heading, so along the turn (the shorter
+        way, as the autopilot turns) its least value is at an end unless the turn sweeps
+        through the heading pointing at the obstacle (then ``-U - V_o``). The turn takes
+        ``T + |psi_pf - psi| / r_max``; leaving is safe if the range stays above ``R_s``
+        when it falls at that least rate for the whole turn. (The previous rule asked for a
+        non-negative rate at the present heading, which the hold-distance circle holds only
+        to within about 1 % of ``U``: a give-way ship kept circling past the target's stern
+        and crossed ahead of it.)
+        """
+        turn = angle_diff(psi_pf, psi)
+        inward = angle_diff(g.phi_rad + math.pi - beta, psi)
+        if inward * turn > 0.0 and abs(inward) < abs(turn):
+            least = -speed - g.radial_speed_mps
+        else:
+            now = speed * math.cos(g.phi_rad - psi - beta) - g.radial_speed_mps
+            least = min(now, speed * math.cos(g.phi_rad - psi_pf - beta) - g.radial_speed_mps)
+        if least >= 0.0:
+            return True
+        if self.turning is not None:
+            t_turn = self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
+        else:
+            t_turn = DEFAULT_HORIZON_S
+        return g.distance_m + least * t_turn >= safe_radius_m
 
     def step(
         self,
@@ -213,6 +261,11 @@ class ColregsGuidance:
         x, y, psi, speed, beta = x_m, y_m, psi_rad, speed_mps, beta_rad
         geos = [obstacle_geometry(x, y, o) for o in obstacles]
         self._update_encounters(x, y, psi, speed, obstacles, geos, beta)
+        if self.mode is Mode.PATH_FOLLOWING:
+            for e in self.encounters.values():
+                if e.hold_heading_rad == e.hold_heading_rad:
+                    psi_pf_rad = e.hold_heading_rad  # stand-on: keep course, not LOS (28)
+                    break
         rates = tuple(
             speed * math.cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps for g in geos
         )  # eq. (42) under path following
@@ -221,7 +274,8 @@ class ColregsGuidance:
         acting = [
             i
             for i, g in enumerate(geos)
-            if i in self.encounters and g.distance_m <= self.encounters[i].action_radius_m
+            if i in self.encounters
+            and g.distance_m <= _acting_radius(self.encounters[i], obstacles[i].safe_radius_m)
         ]
         ok = all(
             in_tangent_cone(geos[i].distance_m, rates[i], self.encounters[i].action_radius_m, _INF)
@@ -233,13 +287,17 @@ class ColregsGuidance:
                 ok = False  # minimum dwell in avoidance (no chattering)
             if ok and any(
                 rates[i] < EXIT_RATE_FRACTION * speed
-                or speed * math.cos(geos[i].phi_rad - psi - beta) - geos[i].radial_speed_mps < 0.0
+                or not self._safe_turn_back(
+                    geos[i], obstacles[i].safe_radius_m, psi, psi_pf_rad, speed, beta
+                )
                 for i in acting
             ):
-                ok = False  # hysteresis: leave only when clearly opening, also at the heading
-                # the ship has now (it turns slowly back to psi_pf)
+                ok = False  # hysteresis: leave only when clearly opening, and only if the
+                # turn back to psi_pf (the ship turns slowly) keeps R_s
         if ok or not acting:
             self.mode, self.active, self.dwell_s = Mode.PATH_FOLLOWING, -1, 0.0
+            for e in self.encounters.values():
+                e.in_action = False
             return GuidanceOutput(
                 psi_pf_rad,
                 Mode.PATH_FOLLOWING,
@@ -309,6 +367,9 @@ class ColregsGuidance:
         if enc.heading_at_action_rad != enc.heading_at_action_rad:
             enc.heading_at_action_rad = psi
         self.mode, self.active = Mode.OBSTACLE_AVOIDANCE, j
+        for i, e in self.encounters.items():
+            e.in_action = i in acting
+            e.hold_heading_rad = math.nan  # manoeuvring now: the course is no longer kept
         return GuidanceOutput(
             psi_des,
             Mode.OBSTACLE_AVOIDANCE,
@@ -322,6 +383,13 @@ class ColregsGuidance:
             feasible,
             GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, enc.lam, j, enc.situation),
         )
+
+
+def _acting_radius(enc: Encounter, safe_radius_m: float) -> float:
+    """``R_act``, widened by the hysteresis band while the target is in action."""
+    if enc.in_action:
+        return enc.action_radius_m + ACTION_BAND_FRACTION * (enc.action_radius_m - safe_radius_m)
+    return enc.action_radius_m
 
 
 def _rel_velocity(psi: float, speed: float, beta: float, o: ObstacleState) -> tuple[float, float]:
