@@ -72,6 +72,10 @@ EXIT_RATE_FRACTION = 0.05
 #: ``R_t`` just inside ``R_act`` the target left and re-entered the acting set every few
 #: seconds, 63 mode switches in one run).
 ACTION_BAND_FRACTION = 0.1
+#: An encounter is forgotten outside ``R_m``, opening at the present heading, and either
+#: opening under path following or farther than this many ``R_m`` (before, only the first two:
+#: a ship hovering about ``R_m`` forgot a give-way crosser, re-classified it and passed ahead).
+FORGET_RANGE_FACTOR = 2.0
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
@@ -174,6 +178,7 @@ class ColregsGuidance:
         obstacles: Sequence[ObstacleState],
         geos: Sequence[ObstacleGeometry],
         beta: float,
+        psi_pf: float,
     ) -> None:
         for i, (o, g) in enumerate(zip(obstacles, geos)):
             enc = self.encounters.get(i)
@@ -202,8 +207,15 @@ class ColregsGuidance:
                         enc.hold_heading_rad = psi  # rule 17: keep course until action
                 continue
             enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
-            if g.distance_m > o.mode_radius_m and _opening(x, y, psi, speed, beta, o) >= 0.0:
-                del self.encounters[i]  # CPA passed and clear
+            if (
+                g.distance_m > o.mode_radius_m
+                and _opening(x, y, psi, speed, beta, o) >= 0.0
+                and (
+                    g.distance_m > FORGET_RANGE_FACTOR * o.mode_radius_m
+                    or _opening(x, y, psi_pf, speed, beta, o) >= 0.0
+                )
+            ):
+                del self.encounters[i]  # CPA passed and clear, also once back on the path
 
     def _geometry(self, i: int, x: float, y: float, o: ObstacleState) -> ObstacleGeometry:
         enc = self.encounters.get(i)
@@ -260,7 +272,7 @@ class ColregsGuidance:
         """One decision: path following or avoidance of one obstacle with its latched lambda."""
         x, y, psi, speed, beta = x_m, y_m, psi_rad, speed_mps, beta_rad
         geos = [obstacle_geometry(x, y, o) for o in obstacles]
-        self._update_encounters(x, y, psi, speed, obstacles, geos, beta)
+        self._update_encounters(x, y, psi, speed, obstacles, geos, beta, psi_pf_rad)
         if self.mode is Mode.PATH_FOLLOWING:
             for e in self.encounters.values():
                 if e.hold_heading_rad == e.hold_heading_rad:
