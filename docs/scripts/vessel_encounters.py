@@ -13,6 +13,10 @@ COLREGs extension (or ``--paper`` for the paper's law on the same encounters), a
 
     python docs/scripts/vessel_encounters.py --speed 4 --model gunnerus --runs 1000
     python docs/scripts/vessel_encounters.py --speed 10 --model kinematic --runs 1000
+    python docs/scripts/vessel_encounters.py --speed 4 --model gunnerus --seeds 35,85 --out /tmp/x
+
+The summary lists ``failing_seeds`` per failure (violation, rule, stand-on port turn); rerun
+them with ``--seeds`` (the seed alone fixes the encounter).
 """
 
 from __future__ import annotations
@@ -65,17 +69,22 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     by_type: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
     stand_on_port = stand_on_port_relieved = 0
     reasons: collections.Counter[str] = collections.Counter()
+    failing: dict[str, set[int]] = collections.defaultdict(set)
     for r in rows:
+        if r["safe_set_violations"]:
+            failing["violation"].add(r["seed"])
         for i in range(r["n_targets"]):
             enc = r[f"t{i}_encounter"]
             by_type[enc]["passed" if r[f"t{i}_passed"] else "failed"] += 1
             for reason in filter(None, r[f"t{i}_reasons"].split("; ")):
                 reasons[reason.split(":")[0]] += 1
+                failing[f"rule {reason.split(':')[0]}"].add(r["seed"])
             if enc == "crossing-from-left" and r[f"t{i}_first_turn"] == "port":
                 if r[f"t{i}_relieved"]:
                     stand_on_port_relieved += 1
                 else:
                     stand_on_port += 1
+                    failing["stand-on port turn"].add(r["seed"])
     n_t = collections.Counter(r["n_targets"] for r in rows)
     viol_t = collections.Counter(r["n_targets"] for r in rows if r["safe_set_violations"])
     dwell = [r["shortest_dwell_s"] for r in rows if r["shortest_dwell_s"] is not None]
@@ -92,6 +101,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "max_mode_switches": max(r["mode_switches"] for r in rows),
         "shortest_dwell_s": min(dwell) if dwell else None,
         "rejoined_path": sum(1 for r in rows if r["rejoined_path"]),
+        "seed_most_switches": max(rows, key=lambda r: r["mode_switches"])["seed"],
+        "failing_seeds": {k: sorted(v) for k, v in sorted(failing.items())},
     }
 
 
@@ -156,6 +167,12 @@ def main() -> None:
     p.add_argument("--model", choices=("gunnerus", "kinematic"), required=True)
     p.add_argument("--runs", type=int, default=1000)
     p.add_argument("--first-seed", type=int, default=0)
+    p.add_argument(
+        "--seeds",
+        type=lambda text: [int(v) for v in text.split(",")],
+        default=None,
+        help="run only these seeds (comma-separated; e.g. the failing_seeds of a summary)",
+    )
     p.add_argument("--paper", action="store_true", help="the paper's law on the same encounters")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument(
@@ -169,7 +186,8 @@ def main() -> None:
     tag = f"encounters_{a.model}_{a.speed:g}mps" + ("_paper" if a.paper else "")
     log = a.out / f"{tag}.jsonl"
     if not a.summarise_only:
-        jobs = [(s, a.speed, a.model, a.paper) for s in range(a.first_seed, a.first_seed + a.runs)]
+        seeds = a.seeds if a.seeds is not None else range(a.first_seed, a.first_seed + a.runs)
+        jobs = [(s, a.speed, a.model, a.paper) for s in seeds]
         with open(log, "w") as f:
             if a.workers > 1:
                 with multiprocessing.Pool(a.workers) as pool:

@@ -1,0 +1,107 @@
+"""Regression tests of the COLREGs extension, each built from a failing seed of
+``docs/scripts/vessel_encounters.py`` (the seed alone fixes the encounter: seed ``s`` has
+``1 + s % 3`` targets; the script's summary lists ``failing_seeds``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from setbased.mobile import GuidanceParams, ObstacleState
+from setbased.mobile.avoidance import obstacle_geometry
+from setbased.sim.vessel import compute_metrics, simulate
+from setbased.vessel.derived import TurningAbility
+from setbased.vessel.encounters import random_encounter
+from setbased.vessel.rules import ColregsGuidance
+
+
+def _run(seed: int, speed: float, model: str) -> tuple[Any, dict[str, Any]]:
+    sc, _ = random_encounter(
+        np.random.default_rng(seed), n_targets=1 + seed % 3, speed_mps=speed, model=model
+    )
+    res = simulate(sc)
+    return res, compute_metrics(res)
+
+
+def _verdicts(m: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    return {j["name"]: j for j in m["colregs"]}
+
+
+def test_give_way_ship_leaves_the_hold_circle_astern_of_the_target():
+    # 10 m/s, one crosser from starboard: the exit test asked for a non-negative rate at the
+    # present heading, which the hold-distance circle keeps only to -1 % of U, so the ship
+    # circled the target for 1200 s and crossed its track 1641 m ahead (rule 15)
+    res, m = _run(0, 10.0, "kinematic")
+    (j,) = m["colregs"]
+    assert j["encounter"] == "crossing-from-right"
+    assert j["passed"], j["reasons"]
+    assert m["safe_set_violations"] == 0
+    assert m["mode_switches"] == 2
+    avoiding = float(np.sum(res.mode == 1)) * res.scenario.dt_s
+    assert avoiding < 600.0  # 1200 s before
+
+
+def _guidance() -> ColregsGuidance:
+    return ColregsGuidance(
+        GuidanceParams(lookahead_oa_m=582.0, surge_des_mps=10.0),
+        approach="hold-distance",
+        min_dwell_s=10.0,
+        dt_s=0.2,
+        turning=TurningAbility(math.radians(3.0), 10.0),
+    )
+
+
+def test_turn_back_is_safe_unless_it_sweeps_towards_the_obstacle_or_runs_into_r_s():
+    g = _guidance()
+    # a still obstacle 1100 m due north of the ship, R_s 500 m
+    o = ObstacleState(1100.0, 0.0, 0.0, 0.0, 500.0, 2200.0)
+    geo = obstacle_geometry(0.0, 0.0, o)
+    east, west, south = 0.5 * math.pi, -0.5 * math.pi, math.pi
+    # heading east, slightly closing (-1 % of U), back to a path heading south-east: safe
+    psi = east - 0.01
+    assert g._safe_turn_back(geo, 500.0, psi, 0.75 * math.pi, 10.0, 0.0)
+    # east -> west the short way round passes through north, pointing at it: 70 s at up to
+    # 10 m/s closing would take it inside R_s
+    assert not g._safe_turn_back(geo, 500.0, east, west + 0.01, 10.0, 0.0)
+    # closing hard at the present heading with little room left above R_s
+    near = obstacle_geometry(500.0, 0.0, o)
+    assert not g._safe_turn_back(near, 500.0, 0.3, south, 10.0, 0.0)
+    assert g._safe_turn_back(near, 500.0, south, south, 10.0, 0.0)
+
+
+def test_no_chattering_at_the_edge_of_the_action_radius():
+    # 10 m/s, three ships: the hold-distance circle about one stand-on target sat within
+    # metres of R_act, so the target left and re-entered the acting set every 2-10 s
+    # (63 mode switches, path-following stays of 2 s)
+    res, m = _run(11, 10.0, "kinematic")
+    assert m["safe_set_violations"] == 0
+    assert m["mode_switches"] <= 10
+    mode = res.mode
+    change = np.flatnonzero(mode[1:] != mode[:-1]) + 1
+    stays = np.diff(change) * res.scenario.dt_s
+    assert stays.min() >= 10.0 - 1e-9
+    for j in m["colregs"]:
+        assert j["passed"], j
+
+
+def test_a_give_way_decision_is_not_forgotten_while_the_path_closes_on_the_target():
+    # 4 m/s, two ships: the own ship hovered about the crosser's R_m, the encounter was
+    # forgotten (outside R_m and opening at that instant), re-classified and lambda flipped
+    # to +1: crossed 862 m ahead of the give-way target (rule 15)
+    _, m = _run(85, 4.0, "gunnerus")
+    v = _verdicts(m)
+    assert v["t1"]["encounter"] == "crossing-from-right"
+    assert v["t1"]["passed"], v["t1"]["reasons"]
+    assert m["safe_set_violations"] == 0
+
+
+def test_stand_on_ship_keeps_its_course_until_action_is_required():
+    # 4 m/s, three ships: while standing on, path following (LOS back to the path) changed
+    # the course at 771 m, before action was required at 741 m (rule 17)
+    _, m = _run(35, 4.0, "gunnerus")
+    v = _verdicts(m)
+    assert v["t1"]["encounter"] == "crossing-from-left"
+    assert v["t1"]["passed"], v["t1"]["reasons"]
+    assert m["safe_set_violations"] == 0
