@@ -76,6 +76,10 @@ ACTION_BAND_FRACTION = 0.1
 #: opening under path following or farther than this many ``R_m`` (before, only the first two:
 #: a ship hovering about ``R_m`` forgot a give-way crosser, re-classified it and passed ahead).
 FORGET_RANGE_FACTOR = 2.0
+#: Switching the active obstacle for cost alone needs ``min_dwell_s`` with the present one
+#: and a cost lower by this fraction of ``k2 U`` (hysteresis: two overtaken ships of nearly
+#: equal cost took turns every 5 s, 24 switches in one run).
+SWITCH_COST_FRACTION = 0.05
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
@@ -159,15 +163,16 @@ class ColregsGuidance:
         self.mode = Mode.PATH_FOLLOWING
         self.active = -1
         self.dwell_s = 0.0
+        self.active_s = 0.0
 
-    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float]:
+    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float, float]:
         """The memory, to :meth:`restore` after a trial :meth:`step`."""
         enc = {i: dataclasses.replace(e) for i, e in self.encounters.items()}
-        return enc, self.mode, self.active, self.dwell_s
+        return enc, self.mode, self.active, self.dwell_s, self.active_s
 
-    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float]) -> None:
+    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float, float]) -> None:
         """Put back a :meth:`snapshot`."""
-        self.encounters, self.mode, self.active, self.dwell_s = saved
+        self.encounters, self.mode, self.active, self.dwell_s, self.active_s = saved
 
     def _update_encounters(
         self,
@@ -333,7 +338,9 @@ class ColregsGuidance:
             )
         else:
             horizon = DEFAULT_HORIZON_S
-        best: tuple[int, int, float, int, float, float, bool, int] | None = None
+        incumbent = self.active if self.active in acting else -1
+        margin = SWITCH_COST_FRACTION * self.params.k2 * speed
+        best: tuple[tuple[int, int, int, float], int, float, float, bool, int] | None = None
         for j in acting:
             enc = self.encounters[j]
             geo_j = self._geometry(j, x, y, obstacles[j])
@@ -370,10 +377,17 @@ class ColregsGuidance:
                     and enc_i.lam * _circling(x, y, psi_j, speed, beta, obstacles[i]) < 0.0
                 ):
                     violations += 1
-            if best is None or (unsafe, violations, cost) < best[:3]:
-                best = (unsafe, violations, cost, j, psi_j, k_j, feas, lam_j)
+            rank = (unsafe, violations, 0, cost)
+            if incumbent >= 0 and j != incumbent:  # hysteresis on the active obstacle
+                if self.active_s < self.min_dwell_s:
+                    rank = (unsafe, violations, 1, cost)
+                else:
+                    rank = (unsafe, violations, 0, cost + margin)
+            if best is None or rank < best[0]:
+                best = (rank, j, psi_j, k_j, feas, lam_j)
         assert best is not None  # acting is not empty
-        _, _, _, j, psi_des, k, feasible, lam = best
+        _, j, psi_des, k, feasible, lam = best
+        self.active_s = self.active_s + self.dt_s if j == self.active else 0.0
         enc = self.encounters[j]
         enc.lam = lam
         if enc.heading_at_action_rad != enc.heading_at_action_rad:
