@@ -7,7 +7,8 @@ pass/fail with reasons instead of a score. Per target ship (islands are not judg
   Woerner's bearing/aspect sectors (:func:`setbased.vessel.rules.encounter_type`: head-on both
   within 13 deg; give-way crossing ``beta in (0, 112.5)``, ``alpha in (-112.5, 10)``; stand-on
   crossing ``alpha in (0, 112.5)``, ``beta in (-112.5, 10)``; overtaking / overtaken by the
-  stern sector and speeds), the paper's contact-angle sectors where those leave a gap. Never
+  stern sector and speeds), the paper's contact-angle sectors where those leave a gap, and a
+  crossing with both bearings within 22.5 deg taken as head-on (rule 14(c)). Never
   engaged: ``"not-engaged"``, passed.
 * **Course changes** are measured from the heading at engagement; a *manoeuvre* is the first
   change larger than :data:`DETECTABLE_DEG` (positive: to starboard); *apparent* means a

@@ -80,11 +80,17 @@ FORGET_RANGE_FACTOR = 2.0
 #: and a cost lower by this fraction of ``k2 U`` (hysteresis: two overtaken ships of nearly
 #: equal cost took turns every 5 s, 24 switches in one run).
 SWITCH_COST_FRACTION = 0.05
+#: A give-way ship turns at least this far to starboard of its heading when action starts,
+#: before leaving avoidance (rule 16: action large enough to be apparent; the evaluator's
+#: ``APPARENT_DEG`` is 30 deg; before, a mild crossing was resolved with a 13 deg turn).
+APPARENT_TURN_RAD = math.radians(35.0)
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
 #: Situations whose direction binds every candidate heading (lambda = -1, starboard).
 RULE_BOUND = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT)
+#: Rule 14(c): a crossing with both bearings within this is taken as head-on [rad].
+DOUBT_HEAD_ON_RAD = math.radians(22.5)
 #: Situations in which the own ship stands on.
 STAND_ON = (Situation.CROSSING_FROM_LEFT, Situation.OVERTAKEN)
 
@@ -93,14 +99,27 @@ def encounter_type(
     *, x_m: float, y_m: float, psi_rad: float, speed_mps: float, obstacle: ObstacleState
 ) -> Situation:
     """Woerner's bearing/aspect sectors (:func:`~setbased.mobile.classify_bearing`), with the
-    paper's contact-angle sectors where Woerner's leave a gap; ``STATIONARY`` for islands."""
+    paper's contact-angle sectors where Woerner's leave a gap; ``STATIONARY`` for islands.
+
+    Rule 14(c), "in doubt, assume head-on" (extension): a crossing in Woerner's sectors whose
+    bearing ``beta`` and contact angle ``alpha`` are both within :data:`DOUBT_HEAD_ON_RAD`
+    (each ship within two points of the other's bow; the paper's own head-on sector is
+    ``|alpha| < 22.5 deg``) is head-on. Woerner's 13 deg sector called a ship 17 deg off the
+    reciprocal course with the own ship on its bow a give-way crossing: the starboard turn
+    then had to cross its bow (rule 15 failed at 639-680 m).
+    """
     if obstacle.vx_mps == 0.0 and obstacle.vy_mps == 0.0:
         return Situation.STATIONARY
     sit = classify_bearing(
         x_m=x_m, y_m=y_m, psi_rad=psi_rad, speed_mps=speed_mps, obstacle=obstacle
     )
+    alpha = contact_angle(x_m, y_m, obstacle)
     if sit is Situation.NO_CONFLICT:
-        sit = classify_omega(contact_angle(x_m, y_m, obstacle))
+        sit = classify_omega(alpha)
+    if sit in (Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT):
+        beta = angle_diff(math.atan2(obstacle.y_m - y_m, obstacle.x_m - x_m), psi_rad)
+        if abs(alpha) < DOUBT_HEAD_ON_RAD and abs(beta) < DOUBT_HEAD_ON_RAD:
+            sit = Situation.HEAD_ON
     return sit
 
 
@@ -118,6 +137,8 @@ class Encounter:
             widened by :data:`ACTION_BAND_FRACTION` of the margin, hysteresis).
         hold_heading_rad: Stand-on: the heading kept from first engagement until action
             (rule 17, keep course; NaN: none, or given up once avoidance ran).
+        apparent_done: Give-way: the own heading has turned :data:`APPARENT_TURN_RAD` to
+            starboard of ``heading_at_action_rad`` (rule 16, apparent action).
     """
 
     situation: Situation
@@ -127,6 +148,7 @@ class Encounter:
     heading_at_action_rad: float = math.nan
     in_action: bool = False
     hold_heading_rad: float = math.nan
+    apparent_done: bool = False
 
 
 class ColregsGuidance:
@@ -311,6 +333,14 @@ class ColregsGuidance:
             ):
                 ok = False  # hysteresis: leave only when clearly opening, and only if the
                 # turn back to psi_pf (the ship turns slowly) keeps R_s
+            if ok and any(
+                self.encounters[i].situation is Situation.CROSSING_FROM_RIGHT
+                and not self.encounters[i].apparent_done
+                and self.encounters[i].heading_at_action_rad
+                == self.encounters[i].heading_at_action_rad
+                for i in acting
+            ):
+                ok = False  # the give-way turn is not yet apparent (rule 16)
         if ok or not acting:
             self.mode, self.active, self.dwell_s = Mode.PATH_FOLLOWING, -1, 0.0
             for e in self.encounters.values():
@@ -340,7 +370,7 @@ class ColregsGuidance:
             horizon = DEFAULT_HORIZON_S
         incumbent = self.active if self.active in acting else -1
         margin = SWITCH_COST_FRACTION * self.params.k2 * speed
-        best: tuple[tuple[int, int, int, float], int, float, float, bool, int] | None = None
+        best: tuple[tuple[int, float, int, int, float], int, float, float, bool, int] | None = None
         for j in acting:
             enc = self.encounters[j]
             geo_j = self._geometry(j, x, y, obstacles[j])
@@ -357,9 +387,24 @@ class ColregsGuidance:
                 ref = psi if ref != ref else ref
                 if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
                     psi_j = ref
+            elif enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.apparent_done:
+                ref = enc.heading_at_action_rad
+                ref = psi if ref != ref else ref
+                if angle_diff(psi, ref) >= APPARENT_TURN_RAD:
+                    enc.apparent_done = True
+                elif angle_diff(psi_j, ref) < APPARENT_TURN_RAD:  # rule 16: apparent action
+                    psi_j = math.remainder(ref + APPARENT_TURN_RAD, 2.0 * math.pi)
             violations = 0
             unsafe = 0
+            depth = 0.0
             cost = self.params.k1 * abs(angle_diff(psi, psi_j))
+            turn = angle_diff(psi_j, psi)
+            if self.turning is not None:
+                t_turn = min(
+                    horizon, self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
+                )
+            else:
+                t_turn = 0.0
             for i in range(len(obstacles)):
                 if i == j or not engaged[i]:
                     continue
@@ -367,8 +412,18 @@ class ColregsGuidance:
                 rate = speed * math.cos(g.phi_rad - psi_j - beta) - g.radial_speed_mps
                 if i in acting:
                     cost -= self.params.k2 * rate  # Algorithm 5 line 15
-                    if g.distance_m + rate * horizon < obstacles[i].safe_radius_m:
+                    # the range after the turn to psi_j (at the least rate swept on the
+                    # way) and the rest of the horizon at psi_j
+                    inward = angle_diff(g.phi_rad + math.pi - beta, psi)
+                    if inward * turn > 0.0 and abs(inward) < abs(turn):
+                        least = -speed - g.radial_speed_mps
+                    else:
+                        now = speed * math.cos(g.phi_rad - psi - beta) - g.radial_speed_mps
+                        least = min(now, rate)
+                    ahead = g.distance_m + least * t_turn + rate * (horizon - t_turn)
+                    if ahead < obstacles[i].safe_radius_m:
                         unsafe += 1
+                        depth += obstacles[i].safe_radius_m - ahead
                 enc_i = self.encounters.get(i)
                 if (
                     enc_i is not None
@@ -377,12 +432,12 @@ class ColregsGuidance:
                     and enc_i.lam * _circling(x, y, psi_j, speed, beta, obstacles[i]) < 0.0
                 ):
                     violations += 1
-            rank = (unsafe, violations, 0, cost)
+            rank = (unsafe, depth, violations, 0, cost)
             if incumbent >= 0 and j != incumbent:  # hysteresis on the active obstacle
                 if self.active_s < self.min_dwell_s:
-                    rank = (unsafe, violations, 1, cost)
+                    rank = (unsafe, depth, violations, 1, cost)
                 else:
-                    rank = (unsafe, violations, 0, cost + margin)
+                    rank = (unsafe, depth, violations, 0, cost + margin)
             if best is None or rank < best[0]:
                 best = (rank, j, psi_j, k_j, feas, lam_j)
         assert best is not None  # acting is not empty
