@@ -105,3 +105,55 @@ def test_stand_on_ship_keeps_its_course_until_action_is_required():
     assert v["t1"]["encounter"] == "crossing-from-left"
     assert v["t1"]["passed"], v["t1"]["reasons"]
     assert m["safe_set_violations"] == 0
+
+
+def test_two_overtaken_ships_do_not_take_turns_as_the_active_one():
+    # 10 m/s, three ships: two ships being overtaken, of nearly equal cost, took turns as the
+    # active obstacle (lambda +1 / -1) every 5 s: 24 switches in one run
+    res, m = _run(14, 10.0, "kinematic")
+    assert m["safe_set_violations"] == 0
+    assert m["mode_switches"] <= 12
+    act = res.active
+    change = np.flatnonzero(act[1:] != act[:-1]) + 1
+    stays = np.diff(change) * res.scenario.dt_s
+    assert stays.min() >= 10.0 - 1e-9
+
+
+def test_give_way_action_is_apparent():
+    # 4 m/s, two ships: a mild crossing from starboard was resolved with a 13 deg turn
+    # (rule 16: large enough to be apparent, 30 deg)
+    _, m = _run(112, 4.0, "gunnerus")
+    v = _verdicts(m)
+    assert v["t1"]["encounter"] == "crossing-from-right"
+    assert v["t1"]["max_course_change_deg"] >= 30.0
+    assert v["t1"]["passed"], v["t1"]["reasons"]
+
+
+def test_in_doubt_a_fine_crossing_on_the_bow_is_head_on():
+    # 4 m/s, one ship 17 deg off the reciprocal course with the own ship on its bow: Woerner's
+    # 13 deg head-on sector called it a give-way crossing, and the starboard turn crossed its
+    # bow at 680 m (rule 15); rule 14(c): in doubt, head-on, passed port to port
+    _, m = _run(135, 4.0, "gunnerus")
+    (j,) = m["colregs"]
+    assert j["encounter"] == "head-on"
+    assert j["first_turn"] == "starboard"
+    assert j["passed_on"] == "port"
+    assert j["passed"], j["reasons"]
+    assert m["safe_set_violations"] == 0
+
+
+def test_encounter_type_in_doubt_head_on_only_near_both_bows():
+    from setbased.mobile import Situation
+    from setbased.vessel.rules import encounter_type
+
+    def kind(north: float, east: float, course_deg: float) -> Situation:
+        c = math.radians(course_deg)
+        o = ObstacleState(north, east, 2.0 * math.cos(c), 2.0 * math.sin(c), 500.0, 800.0)
+        return encounter_type(x_m=0.0, y_m=0.0, psi_rad=0.0, speed_mps=4.0, obstacle=o)
+
+    # 16.7 deg to starboard, heading almost at the own ship: head-on in doubt
+    assert kind(1000.0, 300.0, 196.7) is Situation.HEAD_ON
+    # 31 deg to starboard on the same relative line: a give-way crossing
+    assert kind(1000.0, 600.0, 211.0) is Situation.CROSSING_FROM_RIGHT
+    # on the bow but the own ship 40 deg off the target's bow: a crossing
+    assert kind(1000.0, 300.0, 236.7) is Situation.CROSSING_FROM_RIGHT
