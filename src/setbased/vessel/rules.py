@@ -8,7 +8,8 @@ rules extension"):
 
 1. **One decision per target per encounter.** At a target's first engagement (inside its
    ``R_m``) its encounter is classified (:func:`encounter_type`) and kept until the CPA is
-   passed and the ship is clear (outside ``R_m`` and opening), then forgotten. Head-on,
+   passed and the ship is clear (outside ``R_m``, opening at the present heading and under
+   path following, or beyond ``FORGET_RANGE_FACTOR R_m``), then forgotten. Head-on,
    give-way and stand-on crossings bind lambda = -1 (starboard, pass it on the own port side)
    for the whole encounter; for the others (overtaking, islands), where COLREGs allow either
    side, lambda is the less sharp turn chosen when the target becomes the active one, kept
@@ -20,7 +21,8 @@ rules extension"):
    direction satisfies every engaged ship it takes the one that violates the fewest, and
    among them the paper's cheapest.
 3. **Stand-on.** For a stand-on target (crossing from the own port side, or overtaken) the
-   own ship keeps course and speed (path following) until the target is within its action
+   own ship keeps course and speed (the heading at first engagement, not LOS (28), unless
+   avoidance of another ship intervenes) until the target is within its action
    radius ``R_act = min(R_m, R_s + m)`` (``m``: the smallest safe mode margin,
    :func:`~setbased.vessel.derived.min_mode_margin_m`), and then never turns to port of the
    heading it had when action started.
@@ -29,17 +31,27 @@ rules extension"):
    instead of ``R_s``, so the ship circles at the distance it has (never closer than it
    already is, never inside ``R_s``); islands keep ``R_s``; ``approach = "paper"`` keeps
    ``R_s`` for all.
-5. **No chattering.** Avoidance is left only after ``min_dwell_s`` in it, and only when the
+5. **No chattering.** Avoidance is left only after ``min_dwell_s`` in it, only when the
    path-following rate opens every acting target by at least :data:`EXIT_RATE_FRACTION` of
-   the own speed (hysteresis).
+   the own speed, and only if the turn back to ``psi_pf`` keeps ``R_s``
+   (:meth:`ColregsGuidance._safe_turn_back`). While avoiding, a target stays acting up to
+   ``R_act + ACTION_BAND_FRACTION (R_act - R_s)``; the active obstacle changes for cost alone
+   only after ``min_dwell_s`` and for a cost lower by ``SWITCH_COST_FRACTION k2 U``.
 6. **Safety first.** Before COLREGs and cost, a candidate is ranked by how many *other*
    acting obstacles it would bring inside ``R_s`` within the horizon
-   ``T_h = T + pi / (2 r_max) + Delta_oa / U`` (straight-line ``sigma + sigma_dot T_h <
-   R_s``): Algorithm 5 follows one obstacle, and its cost alone let a second one close in.
+   ``T_h = T + pi / (2 r_max) + Delta_oa / U``, predicted along the turn to the candidate
+   heading (at the least distance rate swept on the way) and then straight at it, and then by
+   the predicted depth inside ``R_s``: Algorithm 5 follows one obstacle, and its cost alone
+   let a second one close in.
+7. **Give-way action is apparent** (rule 16): at least :data:`APPARENT_TURN_RAD` to starboard
+   of the heading when action started, and avoidance is not left before the ship has turned
+   that far.
+8. **In doubt, head-on** (rule 14(c)): :func:`encounter_type`.
 
-The choice is therefore lexicographic: (safety conflicts, COLREGs conflicts, the paper's
-cost). When no candidate satisfies every engaged ship, the one with the fewest safety
-conflicts wins, then the fewest COLREGs conflicts, then the paper's cheapest.
+The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
+hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
+the fewest safety conflicts wins, then the shallowest, then the fewest COLREGs conflicts,
+then the paper's cheapest.
 """
 
 from __future__ import annotations
