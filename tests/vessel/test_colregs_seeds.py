@@ -8,9 +8,11 @@ import math
 from typing import Any
 
 import numpy as np
+import pytest
 
 from setbased.mobile import GuidanceParams, ObstacleState
 from setbased.mobile.avoidance import obstacle_geometry
+from setbased.scenarios import load_scenario, parse_scenario
 from setbased.sim.vessel import compute_metrics, simulate
 from setbased.vessel.derived import TurningAbility
 from setbased.vessel.encounters import random_encounter
@@ -157,3 +159,22 @@ def test_encounter_type_in_doubt_head_on_only_near_both_bows():
     assert kind(1000.0, 600.0, 211.0) is Situation.CROSSING_FROM_RIGHT
     # on the bow but the own ship 40 deg off the target's bow: a crossing
     assert kind(1000.0, 300.0, 236.7) is Situation.CROSSING_FROM_RIGHT
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_island_in_a_1_mps_current_towards_west_keeps_r_s(side: float):
+    # docs/scripts/vessel_currents.py, the island 50 m to either side of the path, derived
+    # defaults and the extension, a 1 m/s current towards 270 deg: before this branch's
+    # changes the ship left avoidance, re-activated and went 15.8 m inside R_s (515 steps) on
+    # both sides
+    data = load_scenario("gunnerus-munkholmen").model_dump(exclude_none=True)
+    for key in ("rules", "approach", "min_dwell_s", "lookahead_pf_m", "lookahead_oa_m"):
+        data.pop(key, None)
+    data["duration_s"] = 2400.0
+    data["islands"][0]["center_m"][0] = side * abs(data["islands"][0]["center_m"][0])
+    data["current"] = {"speed_mps": 1.0, "direction_deg": 270.0}
+    m = compute_metrics(simulate(parse_scenario(data)))
+    assert m["safe_set_violations"] == 0
+    (o,) = m["obstacles"]
+    assert o["avoidance_activations"] == 1
+    assert o["direction"] == (-1 if side > 0 else 1)
