@@ -8,7 +8,8 @@ rules extension"):
 
 1. **One decision per target per encounter.** At a target's first engagement (inside its
    ``R_m``) its encounter is classified (:func:`encounter_type`) and kept until the CPA is
-   passed and the ship is clear (outside ``R_m`` and opening), then forgotten. Head-on,
+   passed and the ship is clear (outside ``R_m``, opening at the present heading and under
+   path following, or beyond ``FORGET_RANGE_FACTOR R_m``), then forgotten. Head-on,
    give-way and stand-on crossings bind lambda = -1 (starboard, pass it on the own port side)
    for the whole encounter; for the others (overtaking, islands), where COLREGs allow either
    side, lambda is the less sharp turn chosen when the target becomes the active one, kept
@@ -20,7 +21,8 @@ rules extension"):
    direction satisfies every engaged ship it takes the one that violates the fewest, and
    among them the paper's cheapest.
 3. **Stand-on.** For a stand-on target (crossing from the own port side, or overtaken) the
-   own ship keeps course and speed (path following) until the target is within its action
+   own ship keeps course and speed (the heading at first engagement, not LOS (28), unless
+   avoidance of another ship intervenes) until the target is within its action
    radius ``R_act = min(R_m, R_s + m)`` (``m``: the smallest safe mode margin,
    :func:`~setbased.vessel.derived.min_mode_margin_m`), and then never turns to port of the
    heading it had when action started.
@@ -29,17 +31,27 @@ rules extension"):
    instead of ``R_s``, so the ship circles at the distance it has (never closer than it
    already is, never inside ``R_s``); islands keep ``R_s``; ``approach = "paper"`` keeps
    ``R_s`` for all.
-5. **No chattering.** Avoidance is left only after ``min_dwell_s`` in it, and only when the
+5. **No chattering.** Avoidance is left only after ``min_dwell_s`` in it, only when the
    path-following rate opens every acting target by at least :data:`EXIT_RATE_FRACTION` of
-   the own speed (hysteresis).
+   the own speed, and only if the turn back to ``psi_pf`` keeps ``R_s``
+   (:meth:`ColregsGuidance._safe_turn_back`). While avoiding, a target stays acting up to
+   ``R_act + ACTION_BAND_FRACTION (R_act - R_s)``; the active obstacle changes for cost alone
+   only after ``min_dwell_s`` and for a cost lower by ``SWITCH_COST_FRACTION k2 U``.
 6. **Safety first.** Before COLREGs and cost, a candidate is ranked by how many *other*
    acting obstacles it would bring inside ``R_s`` within the horizon
-   ``T_h = T + pi / (2 r_max) + Delta_oa / U`` (straight-line ``sigma + sigma_dot T_h <
-   R_s``): Algorithm 5 follows one obstacle, and its cost alone let a second one close in.
+   ``T_h = T + pi / (2 r_max) + Delta_oa / U``, predicted along the turn to the candidate
+   heading (at the least distance rate swept on the way) and then straight at it, and then by
+   the predicted depth inside ``R_s``: Algorithm 5 follows one obstacle, and its cost alone
+   let a second one close in.
+7. **Give-way action is apparent** (rule 16): at least :data:`APPARENT_TURN_RAD` to starboard
+   of the heading when action started, and avoidance is not left before the ship has turned
+   that far.
+8. **In doubt, head-on** (rule 14(c)): :func:`encounter_type`.
 
-The choice is therefore lexicographic: (safety conflicts, COLREGs conflicts, the paper's
-cost). When no candidate satisfies every engaged ship, the one with the fewest safety
-conflicts wins, then the fewest COLREGs conflicts, then the paper's cheapest.
+The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
+hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
+the fewest safety conflicts wins, then the shallowest, then the fewest COLREGs conflicts,
+then the paper's cheapest.
 """
 
 from __future__ import annotations
@@ -67,11 +79,30 @@ __all__ = ["RULE_BOUND", "STAND_ON", "ColregsGuidance", "Encounter", "encounter_
 _INF = math.inf
 #: Leaving avoidance needs a path-following opening rate of this fraction of ``U``.
 EXIT_RATE_FRACTION = 0.05
+#: While avoiding, a target stays acting until ``R_act + this fraction of (R_act - R_s)``
+#: (hysteresis: the hold-distance circle drifts a few metres about ``R_t``, and with
+#: ``R_t`` just inside ``R_act`` the target left and re-entered the acting set every few
+#: seconds, 63 mode switches in one run).
+ACTION_BAND_FRACTION = 0.1
+#: An encounter is forgotten outside ``R_m``, opening at the present heading, and either
+#: opening under path following or farther than this many ``R_m`` (before, only the first two:
+#: a ship hovering about ``R_m`` forgot a give-way crosser, re-classified it and passed ahead).
+FORGET_RANGE_FACTOR = 2.0
+#: Switching the active obstacle for cost alone needs ``min_dwell_s`` with the present one
+#: and a cost lower by this fraction of ``k2 U`` (hysteresis: two overtaken ships of nearly
+#: equal cost took turns every 5 s, 24 switches in one run).
+SWITCH_COST_FRACTION = 0.05
+#: A give-way ship turns at least this far to starboard of its heading when action starts,
+#: before leaving avoidance (rule 16: action large enough to be apparent; the evaluator's
+#: ``APPARENT_DEG`` is 30 deg; before, a mild crossing was resolved with a 13 deg turn).
+APPARENT_TURN_RAD = math.radians(35.0)
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
 #: Situations whose direction binds every candidate heading (lambda = -1, starboard).
 RULE_BOUND = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT)
+#: Rule 14(c): a crossing with both bearings within this is taken as head-on [rad].
+DOUBT_HEAD_ON_RAD = math.radians(22.5)
 #: Situations in which the own ship stands on.
 STAND_ON = (Situation.CROSSING_FROM_LEFT, Situation.OVERTAKEN)
 
@@ -80,14 +111,27 @@ def encounter_type(
     *, x_m: float, y_m: float, psi_rad: float, speed_mps: float, obstacle: ObstacleState
 ) -> Situation:
     """Woerner's bearing/aspect sectors (:func:`~setbased.mobile.classify_bearing`), with the
-    paper's contact-angle sectors where Woerner's leave a gap; ``STATIONARY`` for islands."""
+    paper's contact-angle sectors where Woerner's leave a gap; ``STATIONARY`` for islands.
+
+    Rule 14(c), "in doubt, assume head-on" (extension): a crossing in Woerner's sectors whose
+    bearing ``beta`` and contact angle ``alpha`` are both within :data:`DOUBT_HEAD_ON_RAD`
+    (each ship within two points of the other's bow; the paper's own head-on sector is
+    ``|alpha| < 22.5 deg``) is head-on. Woerner's 13 deg sector called a ship 17 deg off the
+    reciprocal course with the own ship on its bow a give-way crossing: the starboard turn
+    then had to cross its bow (rule 15 failed at 639-680 m).
+    """
     if obstacle.vx_mps == 0.0 and obstacle.vy_mps == 0.0:
         return Situation.STATIONARY
     sit = classify_bearing(
         x_m=x_m, y_m=y_m, psi_rad=psi_rad, speed_mps=speed_mps, obstacle=obstacle
     )
+    alpha = contact_angle(x_m, y_m, obstacle)
     if sit is Situation.NO_CONFLICT:
-        sit = classify_omega(contact_angle(x_m, y_m, obstacle))
+        sit = classify_omega(alpha)
+    if sit in (Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT):
+        beta = angle_diff(math.atan2(obstacle.y_m - y_m, obstacle.x_m - x_m), psi_rad)
+        if abs(alpha) < DOUBT_HEAD_ON_RAD and abs(beta) < DOUBT_HEAD_ON_RAD:
+            sit = Situation.HEAD_ON
     return sit
 
 
@@ -101,6 +145,12 @@ class Encounter:
         tracked_radius_m: ``R_t`` of the hold-distance law [m].
         action_radius_m: ``R_act`` [m] (``R_m`` unless the own ship stands on).
         heading_at_action_rad: Own heading when avoidance of this target started (NaN before).
+        in_action: It was acting in the last avoidance step (its action radius is then
+            widened by :data:`ACTION_BAND_FRACTION` of the margin, hysteresis).
+        hold_heading_rad: Stand-on: the heading kept from first engagement until action
+            (rule 17, keep course; NaN: none, or given up once avoidance ran).
+        apparent_done: Give-way: the own heading has turned :data:`APPARENT_TURN_RAD` to
+            starboard of ``heading_at_action_rad`` (rule 16, apparent action).
     """
 
     situation: Situation
@@ -108,6 +158,9 @@ class Encounter:
     tracked_radius_m: float
     action_radius_m: float
     heading_at_action_rad: float = math.nan
+    in_action: bool = False
+    hold_heading_rad: float = math.nan
+    apparent_done: bool = False
 
 
 class ColregsGuidance:
@@ -144,15 +197,16 @@ class ColregsGuidance:
         self.mode = Mode.PATH_FOLLOWING
         self.active = -1
         self.dwell_s = 0.0
+        self.active_s = 0.0
 
-    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float]:
+    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float, float]:
         """The memory, to :meth:`restore` after a trial :meth:`step`."""
         enc = {i: dataclasses.replace(e) for i, e in self.encounters.items()}
-        return enc, self.mode, self.active, self.dwell_s
+        return enc, self.mode, self.active, self.dwell_s, self.active_s
 
-    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float]) -> None:
+    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float, float]) -> None:
         """Put back a :meth:`snapshot`."""
-        self.encounters, self.mode, self.active, self.dwell_s = saved
+        self.encounters, self.mode, self.active, self.dwell_s, self.active_s = saved
 
     def _update_encounters(
         self,
@@ -163,6 +217,7 @@ class ColregsGuidance:
         obstacles: Sequence[ObstacleState],
         geos: Sequence[ObstacleGeometry],
         beta: float,
+        psi_pf: float,
     ) -> None:
         for i, (o, g) in enumerate(zip(obstacles, geos)):
             enc = self.encounters.get(i)
@@ -184,19 +239,63 @@ class ColregsGuidance:
                             lookahead_oa_m=self.params.lookahead_oa_m,
                         )
                         act = min(act, o.safe_radius_m + margin)
-                    self.encounters[i] = Encounter(
+                    enc = self.encounters[i] = Encounter(
                         sit, lam, max(o.safe_radius_m, g.distance_m), act
                     )
+                    if sit in STAND_ON and self.mode is Mode.PATH_FOLLOWING:
+                        enc.hold_heading_rad = psi  # rule 17: keep course until action
                 continue
             enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
-            if g.distance_m > o.mode_radius_m and _opening(x, y, psi, speed, beta, o) >= 0.0:
-                del self.encounters[i]  # CPA passed and clear
+            if (
+                g.distance_m > o.mode_radius_m
+                and _opening(x, y, psi, speed, beta, o) >= 0.0
+                and (
+                    g.distance_m > FORGET_RANGE_FACTOR * o.mode_radius_m
+                    or _opening(x, y, psi_pf, speed, beta, o) >= 0.0
+                )
+            ):
+                del self.encounters[i]  # CPA passed and clear, also once back on the path
 
     def _geometry(self, i: int, x: float, y: float, o: ObstacleState) -> ObstacleGeometry:
         enc = self.encounters.get(i)
         if self.hold and enc is not None and enc.situation is not Situation.STATIONARY:
             o = o._replace(safe_radius_m=enc.tracked_radius_m)
         return obstacle_geometry(x, y, o)
+
+    def _safe_turn_back(
+        self,
+        g: ObstacleGeometry,
+        safe_radius_m: float,
+        psi: float,
+        psi_pf: float,
+        speed: float,
+        beta: float,
+    ) -> bool:
+        """Whether turning from ``psi`` to ``psi_pf`` keeps ``R_s`` of this obstacle (item 5).
+
+        The distance rate (42) is a cosine of the heading, so along the turn (the shorter
+        way, as the autopilot turns) its least value is at an end unless the turn sweeps
+        through the heading pointing at the obstacle (then ``-U - V_o``). The turn takes
+        ``T + |psi_pf - psi| / r_max``; leaving is safe if the range stays above ``R_s``
+        when it falls at that least rate for the whole turn. (The previous rule asked for a
+        non-negative rate at the present heading, which the hold-distance circle holds only
+        to within about 1 % of ``U``: a give-way ship kept circling past the target's stern
+        and crossed ahead of it.)
+        """
+        turn = angle_diff(psi_pf, psi)
+        inward = angle_diff(g.phi_rad + math.pi - beta, psi)
+        if inward * turn > 0.0 and abs(inward) < abs(turn):
+            least = -speed - g.radial_speed_mps
+        else:
+            now = speed * math.cos(g.phi_rad - psi - beta) - g.radial_speed_mps
+            least = min(now, speed * math.cos(g.phi_rad - psi_pf - beta) - g.radial_speed_mps)
+        if least >= 0.0:
+            return True
+        if self.turning is not None:
+            t_turn = self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
+        else:
+            t_turn = DEFAULT_HORIZON_S
+        return g.distance_m + least * t_turn >= safe_radius_m
 
     def step(
         self,
@@ -212,7 +311,12 @@ class ColregsGuidance:
         """One decision: path following or avoidance of one obstacle with its latched lambda."""
         x, y, psi, speed, beta = x_m, y_m, psi_rad, speed_mps, beta_rad
         geos = [obstacle_geometry(x, y, o) for o in obstacles]
-        self._update_encounters(x, y, psi, speed, obstacles, geos, beta)
+        self._update_encounters(x, y, psi, speed, obstacles, geos, beta, psi_pf_rad)
+        if self.mode is Mode.PATH_FOLLOWING:
+            for e in self.encounters.values():
+                if e.hold_heading_rad == e.hold_heading_rad:
+                    psi_pf_rad = e.hold_heading_rad  # stand-on: keep course, not LOS (28)
+                    break
         rates = tuple(
             speed * math.cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps for g in geos
         )  # eq. (42) under path following
@@ -221,7 +325,8 @@ class ColregsGuidance:
         acting = [
             i
             for i, g in enumerate(geos)
-            if i in self.encounters and g.distance_m <= self.encounters[i].action_radius_m
+            if i in self.encounters
+            and g.distance_m <= _acting_radius(self.encounters[i], obstacles[i].safe_radius_m)
         ]
         ok = all(
             in_tangent_cone(geos[i].distance_m, rates[i], self.encounters[i].action_radius_m, _INF)
@@ -233,13 +338,25 @@ class ColregsGuidance:
                 ok = False  # minimum dwell in avoidance (no chattering)
             if ok and any(
                 rates[i] < EXIT_RATE_FRACTION * speed
-                or speed * math.cos(geos[i].phi_rad - psi - beta) - geos[i].radial_speed_mps < 0.0
+                or not self._safe_turn_back(
+                    geos[i], obstacles[i].safe_radius_m, psi, psi_pf_rad, speed, beta
+                )
                 for i in acting
             ):
-                ok = False  # hysteresis: leave only when clearly opening, also at the heading
-                # the ship has now (it turns slowly back to psi_pf)
+                ok = False  # hysteresis: leave only when clearly opening, and only if the
+                # turn back to psi_pf (the ship turns slowly) keeps R_s
+            if ok and any(
+                self.encounters[i].situation is Situation.CROSSING_FROM_RIGHT
+                and not self.encounters[i].apparent_done
+                and self.encounters[i].heading_at_action_rad
+                == self.encounters[i].heading_at_action_rad
+                for i in acting
+            ):
+                ok = False  # the give-way turn is not yet apparent (rule 16)
         if ok or not acting:
             self.mode, self.active, self.dwell_s = Mode.PATH_FOLLOWING, -1, 0.0
+            for e in self.encounters.values():
+                e.in_action = False
             return GuidanceOutput(
                 psi_pf_rad,
                 Mode.PATH_FOLLOWING,
@@ -263,7 +380,9 @@ class ColregsGuidance:
             )
         else:
             horizon = DEFAULT_HORIZON_S
-        best: tuple[int, int, float, int, float, float, bool, int] | None = None
+        incumbent = self.active if self.active in acting else -1
+        margin = SWITCH_COST_FRACTION * self.params.k2 * speed
+        best: tuple[tuple[int, float, int, int, float], int, float, float, bool, int] | None = None
         for j in acting:
             enc = self.encounters[j]
             geo_j = self._geometry(j, x, y, obstacles[j])
@@ -280,9 +399,24 @@ class ColregsGuidance:
                 ref = psi if ref != ref else ref
                 if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
                     psi_j = ref
+            elif enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.apparent_done:
+                ref = enc.heading_at_action_rad
+                ref = psi if ref != ref else ref
+                if angle_diff(psi, ref) >= APPARENT_TURN_RAD:
+                    enc.apparent_done = True
+                elif angle_diff(psi_j, ref) < APPARENT_TURN_RAD:  # rule 16: apparent action
+                    psi_j = math.remainder(ref + APPARENT_TURN_RAD, 2.0 * math.pi)
             violations = 0
             unsafe = 0
+            depth = 0.0
             cost = self.params.k1 * abs(angle_diff(psi, psi_j))
+            turn = angle_diff(psi_j, psi)
+            if self.turning is not None:
+                t_turn = min(
+                    horizon, self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
+                )
+            else:
+                t_turn = 0.0
             for i in range(len(obstacles)):
                 if i == j or not engaged[i]:
                     continue
@@ -290,8 +424,18 @@ class ColregsGuidance:
                 rate = speed * math.cos(g.phi_rad - psi_j - beta) - g.radial_speed_mps
                 if i in acting:
                     cost -= self.params.k2 * rate  # Algorithm 5 line 15
-                    if g.distance_m + rate * horizon < obstacles[i].safe_radius_m:
+                    # the range after the turn to psi_j (at the least rate swept on the
+                    # way) and the rest of the horizon at psi_j
+                    inward = angle_diff(g.phi_rad + math.pi - beta, psi)
+                    if inward * turn > 0.0 and abs(inward) < abs(turn):
+                        least = -speed - g.radial_speed_mps
+                    else:
+                        now = speed * math.cos(g.phi_rad - psi - beta) - g.radial_speed_mps
+                        least = min(now, rate)
+                    ahead = g.distance_m + least * t_turn + rate * (horizon - t_turn)
+                    if ahead < obstacles[i].safe_radius_m:
                         unsafe += 1
+                        depth += obstacles[i].safe_radius_m - ahead
                 enc_i = self.encounters.get(i)
                 if (
                     enc_i is not None
@@ -300,15 +444,25 @@ class ColregsGuidance:
                     and enc_i.lam * _circling(x, y, psi_j, speed, beta, obstacles[i]) < 0.0
                 ):
                     violations += 1
-            if best is None or (unsafe, violations, cost) < best[:3]:
-                best = (unsafe, violations, cost, j, psi_j, k_j, feas, lam_j)
+            rank = (unsafe, depth, violations, 0, cost)
+            if incumbent >= 0 and j != incumbent:  # hysteresis on the active obstacle
+                if self.active_s < self.min_dwell_s:
+                    rank = (unsafe, depth, violations, 1, cost)
+                else:
+                    rank = (unsafe, depth, violations, 0, cost + margin)
+            if best is None or rank < best[0]:
+                best = (rank, j, psi_j, k_j, feas, lam_j)
         assert best is not None  # acting is not empty
-        _, _, _, j, psi_des, k, feasible, lam = best
+        _, j, psi_des, k, feasible, lam = best
+        self.active_s = self.active_s + self.dt_s if j == self.active else 0.0
         enc = self.encounters[j]
         enc.lam = lam
         if enc.heading_at_action_rad != enc.heading_at_action_rad:
             enc.heading_at_action_rad = psi
         self.mode, self.active = Mode.OBSTACLE_AVOIDANCE, j
+        for i, e in self.encounters.items():
+            e.in_action = i in acting
+            e.hold_heading_rad = math.nan  # manoeuvring now: the course is no longer kept
         return GuidanceOutput(
             psi_des,
             Mode.OBSTACLE_AVOIDANCE,
@@ -322,6 +476,13 @@ class ColregsGuidance:
             feasible,
             GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, enc.lam, j, enc.situation),
         )
+
+
+def _acting_radius(enc: Encounter, safe_radius_m: float) -> float:
+    """``R_act``, widened by the hysteresis band while the target is in action."""
+    if enc.in_action:
+        return enc.action_radius_m + ACTION_BAND_FRACTION * (enc.action_radius_m - safe_radius_m)
+    return enc.action_radius_m
 
 
 def _rel_velocity(psi: float, speed: float, beta: float, o: ObstacleState) -> tuple[float, float]:
