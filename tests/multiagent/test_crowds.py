@@ -73,6 +73,35 @@ def test_kernel_equals_reference_step_for_step_in_crowds(velocities):
     assert yielded > 0  # yields (escape headings) were held
 
 
+def test_kernel_equals_reference_through_watchdog_and_release():
+    """Seed 31 (measured velocities): the progress watchdog stalls an agent that chatters at
+    R_m and the agent parked on its path is released; kernel and reference agree throughout."""
+    setup, _ = _arena(31, 11, "gternal", "measured")
+    p = setup.params
+    fast = SwarmController(setup.path_arrays, p, setup.theta0)
+    slow = ReferenceController(setup.paths, p, setup.theta0)
+    poses = setup.poses0
+    watchdog = released = 0
+    for _ in range(1250):
+        stall_before = fast.stall.copy()
+        a, b = fast.step(poses), slow.step(poses)
+        np.testing.assert_allclose(a.dxi, b.dxi, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(a.active, b.active)
+        np.testing.assert_array_equal(a.arrived, b.arrived)
+        np.testing.assert_array_equal(fast.stall, np.array(slow.stall))
+        np.testing.assert_array_equal(fast.idle, np.array(slow.idle))
+        np.testing.assert_array_equal(fast.released, np.array(slow.released))
+        np.testing.assert_array_equal(fast.pusher, np.array(slow.pusher))
+        # a watchdog stall: the stall count of an agent not released jumped into the yield
+        jumped = (stall_before < STALL_STEPS - 1) & (fast.stall >= STALL_STEPS)
+        watchdog += int(np.count_nonzero(jumped & ~fast.released))
+        released += int(np.count_nonzero(fast.released))
+        cmd = si_to_uni(a.dxi, poses, angular_velocity_limit=setup.angular_velocity_limit)
+        poses = integrate(poses, cmd, setup.preset.robot)
+    assert watchdog > 0
+    assert released > 0
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.integers(2, 30), st.booleans())
 def test_one_step_keeps_every_pair_and_wall(seed, n, parked):
@@ -250,16 +279,21 @@ def test_arrival_within_the_radius_just_short_of_the_path_end(crowd):
 
 
 @pytest.mark.parametrize(
-    ("seed", "n"),
+    ("seed", "n", "velocities"),
     [
-        (5, 7),  # four agents deadlocked at zero slack mid-arena (a stall lasted one step)
-        (85, 10),  # an agent 1 cm from its goal, projection 5 mm short of the end, blocked
+        (5, 7, "planned"),  # four agents deadlocked at zero slack mid-arena (a stall lasted
+        # one step)
+        (85, 10, "planned"),  # an agent 1 cm from its goal, projection 5 mm short of the end
+        (31, 11, "measured"),  # an agent chattering at R_m against an agent parked on its path
+        (285, 12, "planned"),  # an agent by a wall blocked by a parked agent of higher priority
     ],
 )
-def test_liveness_regressions(seed, n):
+def test_liveness_regressions(seed, n, velocities):
     """GTernal crowds in which agents did not arrive before yields were held, backed away and
-    arrival was judged by the distance to the goal (docs/multiagent.md, rules 2 and 4)."""
-    setup, params = _arena(seed, n, "gternal", "planned")
+    arrival was judged by the distance to the goal (seeds 5, 85), and before the progress
+    watchdog and the release of parked agents (seeds 31, 285; docs/multiagent.md, rules 2, 4
+    and 5)."""
+    setup, params = _arena(seed, n, "gternal", velocities)
     result = simulate_setup(setup, stop_when_arrived=True)
     assert result.arrived[-1].all()
     assert result.t_s[-1] <= params["time_limit_s"]

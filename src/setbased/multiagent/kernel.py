@@ -23,8 +23,11 @@ Per step, for all agents at once:
 
 Extension (``ControllerParams.crowd``, beyond the paper): the forward speed as a further
 set-based degree of freedom on every pair distance and arena wall
-(:func:`crowd_speed_factors`), yielding for stalled agents, circles ``ORBIT_BAND_M`` outside
-R_s and arrival at the goal point; ``crowd=False`` is exactly the paper's method.
+(:func:`crowd_speed_factors`), yielding for stalled agents (stalled by their speed or by the
+progress watchdog ``WATCHDOG_STEPS``; agents parked at their goals within R_m of a newly
+stalled agent are released and yield too, stepping away from it while it keeps to its path,
+then return to their goals), circles ``ORBIT_BAND_M`` outside R_s and arrival at the goal
+point; ``crowd=False`` is exactly the paper's method.
 
 Obstacle velocities: ``planned=True`` uses the higher-priority agents' velocities planned in
 this same step (the paper's reading: "based on the planned motion of agent 1 and 2, agent 3
@@ -95,6 +98,12 @@ ARRIVAL_RADIUS_M = 0.03
 #: Crowd extension: agents circle their obstacles (eq. (30)) this far outside R_s, so that
 #: the speed task keeps some slack while they go round [m].
 ORBIT_BAND_M = 0.02
+#: Crowd extension, progress watchdog: an agent (not arrived, not yielding) whose distance to
+#: its end point has not dropped by PROGRESS_M below its best for WATCHDOG_STEPS consecutive
+#: steps is stalled as if blocked (it chatters or circles without getting closer) [steps].
+WATCHDOG_STEPS = 300
+#: Crowd extension, progress watchdog: the least progress towards the end point that counts [m].
+PROGRESS_M = 0.02
 _EMPTY = np.zeros(0, dtype=np.int64)
 
 
@@ -609,6 +618,54 @@ class SwarmController:
         self.arrived = np.zeros(n, dtype=bool)
         self.last_xy: F | None = None
         self.stall = np.zeros(n, dtype=np.int64)  # crowd extension: consecutive slow steps
+        # crowd extension: progress watchdog (best distance to the end point, steps since)
+        self.best = np.full(n, np.inf)
+        self.idle = np.zeros(n, dtype=np.int64)
+        # crowd extension: parked agents released to yield, and the heading they step away on
+        self.released = np.zeros(n, dtype=bool)
+        self.push = np.full(n, np.nan)
+        self.pusher = np.zeros(n, dtype=bool)
+
+    def _watchdog(self, goal_d: F) -> None:
+        """Crowd extension: stall the agents without progress for WATCHDOG_STEPS steps."""
+        reset = (goal_d < self.best - PROGRESS_M) | self.arrived | (self.stall >= STALL_STEPS)
+        self.best = np.where(reset, goal_d, self.best)
+        self.idle = np.where(reset, 0, self.idle + 1)
+        self.stall = np.where(self.idle >= WATCHDOG_STEPS, STALL_STEPS, self.stall)
+
+    def _release(self, x: F, y: F, found: tuple[I, I, F]) -> None:
+        """Crowd extension: parked agents within R_m of an agent that stalls this step are
+        released: no longer arrived, they yield for YIELD_STEPS, heading away from it (the
+        sum of the unit vectors from all such agents) where no escape heading applies, and
+        cannot arrive until the yield ends. The stalled agent (``pusher``) then keeps its
+        path heading during its own yield instead of the escape heading: its way is
+        clearing."""
+        n = x.shape[0]
+        start = (self.stall == STALL_STEPS) & ~self.arrived
+        i, j, d = found
+        near = d <= self.params.mode_radius_m
+        ux = (x[i] - x[j]) / np.maximum(d, 1e-12)
+        uy = (y[i] - y[j]) / np.maximum(d, 1e-12)
+        to_i = near & start[j] & self.arrived[i]  # i parked, j stalls: i steps away along u
+        to_j = near & start[i] & self.arrived[j]
+        sx = np.zeros(n)
+        sy = np.zeros(n)
+        np.add.at(sx, i[to_i], ux[to_i])
+        np.add.at(sx, j[to_j], -ux[to_j])
+        np.add.at(sy, i[to_i], uy[to_i])
+        np.add.at(sy, j[to_j], -uy[to_j])
+        rel = np.zeros(n, dtype=bool)
+        rel[i[to_i]] = True
+        rel[j[to_j]] = True
+        self.pusher[j[to_i]] = True
+        self.pusher[i[to_j]] = True
+        if not np.any(rel):
+            return
+        push = np.where(np.hypot(sx, sy) > 1e-6, np.arctan2(sy, sx), np.nan)
+        self.push = np.where(rel, push, self.push)
+        self.arrived &= ~rel
+        self.released |= rel
+        self.stall = np.where(rel, STALL_STEPS, self.stall)
 
     def step(self, poses: F) -> StepOutput:
         """One control step (updates the memory in place).
@@ -621,10 +678,12 @@ class SwarmController:
         self.theta = update_theta(self.paths, self.theta, x, y)
         past_end = self.theta >= self.paths.theta_end
         psi_pf, y_e = los_headings(self.paths, self.theta, x, y, p.lookahead_m)
+        goal_d = np.zeros_like(x)
         if p.crowd:  # extension: arrive at the end point, heading for it past the path's end
             gx, gy, _, _ = self.paths.points(self.paths.theta_end)
             near_end = self.theta >= self.paths.theta_end - p.lookahead_m
-            self.arrived |= near_end & (np.hypot(gx - x, gy - y) <= ARRIVAL_RADIUS_M)
+            goal_d = np.hypot(gx - x, gy - y)
+            self.arrived |= near_end & (goal_d <= ARRIVAL_RADIUS_M) & ~self.released
             homing = past_end & ~self.arrived
             psi_pf = np.where(homing, np.arctan2(gy - y, gx - x), psi_pf)
         else:
@@ -633,13 +692,16 @@ class SwarmController:
         stalled = np.zeros_like(fixed)
         found = None
         if p.crowd:
+            found = _filter_pairs(x, y, p)
+            self._watchdog(goal_d)
+            self._release(x, y, found)
             stalled = self.stall >= STALL_STEPS
             fixed = self.arrived | stalled
             flip = (self.stall == STALL_STEPS) & (self.last_active >= 0)
             self.lam = np.where(flip, -self.lam, self.lam)
-            found = _filter_pairs(x, y, p)
             away = escape_headings(x, y, found, p)
-            backs = stalled & ~self.arrived & ~np.isnan(away)
+            away = np.where(np.isnan(away) & self.released, self.push, away)
+            backs = stalled & ~self.arrived & ~np.isnan(away) & ~self.pusher
             psi_pf = np.where(backs, away, psi_pf)
         pairs = _engaged(x, y, p, self.arrived, fixed, stalled, _within(found, p.mode_radius_m))
         moving = np.where(self.arrived, 0.0, p.speed_mps)
@@ -666,6 +728,8 @@ class SwarmController:
             slow = (factor < STALL_FACTOR) & ~self.arrived & aligned & ~stalled
             hold = stalled & (self.stall + 1 < STALL_STEPS + YIELD_STEPS)
             self.stall = np.where(slow | hold, self.stall + 1, 0)
+            self.released &= self.stall >= STALL_STEPS
+            self.pusher &= self.stall >= STALL_STEPS
         dxi = speed * np.stack((np.cos(plan.psi), np.sin(plan.psi)))  # eq. (50)-(51)
         n_engaged = np.bincount(pairs.i, minlength=x.shape[0]).astype(np.int64)
         return StepOutput(

@@ -26,11 +26,13 @@ from setbased.multiagent.kernel import (
     ARRIVAL_RADIUS_M,
     ORBIT_BAND_M,
     PATH_FOLLOWING,
+    PROGRESS_M,
     SAFETY_BAND_M,
     SPEED_FLOOR,
     STALL_ALIGN_RAD,
     STALL_FACTOR,
     STALL_STEPS,
+    WATCHDOG_STEPS,
     YIELD_REACH_M,
     YIELD_STEPS,
     ControllerParams,
@@ -66,6 +68,11 @@ class ReferenceController:
         self.arrived = [False] * n
         self.last_xy: FloatArray | None = None
         self.stall = [0] * n  # crowd extension: consecutive slow steps
+        self.best = [math.inf] * n  # crowd extension: progress watchdog
+        self.idle = [0] * n
+        self.released = [False] * n  # crowd extension: parked agents released to yield
+        self.push: list[float | None] = [None] * n
+        self.pusher = [False] * n
 
     def step(self, poses: FloatArray) -> StepOutput:
         """One control step for all agents, in priority order (updates the memory)."""
@@ -84,6 +91,7 @@ class ReferenceController:
         engaged = np.zeros(n, dtype=np.int64)
         cross = np.zeros(n)
         guidance = []
+        goal_d = [0.0] * n
         for i in range(n):  # path parameters first: who has arrived is known before planning
             x, y = float(poses[0, i]), float(poses[1, i])
             los = los_guidance(
@@ -100,7 +108,8 @@ class ReferenceController:
             psi_pf = los.psi_pf_rad
             if p.crowd:  # extension: arrive at the end point, heading for it past the end
                 gx, gy = self.paths[i].point_xy(self.paths[i].theta_end)
-                close = math.hypot(gx - x, gy - y) <= ARRIVAL_RADIUS_M
+                goal_d[i] = math.hypot(gx - x, gy - y)
+                close = goal_d[i] <= ARRIVAL_RADIUS_M and not self.released[i]
                 near_end = los.theta >= self.paths[i].theta_end - p.lookahead_m
                 self.arrived[i] = self.arrived[i] or (near_end and close)
                 if past_end and not self.arrived[i]:
@@ -111,6 +120,8 @@ class ReferenceController:
         fixed = list(self.arrived)
         yielding = [False] * n
         if p.crowd:  # extension: stalled agents reverse lambda, yield, and are avoided
+            self._watchdog(goal_d)
+            self._release(poses)
             for i in range(n):
                 yielding[i] = self.stall[i] >= STALL_STEPS
                 fixed[i] = fixed[i] or yielding[i]
@@ -118,7 +129,10 @@ class ReferenceController:
                 if self.stall[i] == STALL_STEPS and memory.active >= 0:
                     self.memory[i] = memory._replace(lam=-memory.lam)
                 away = _escape_heading(poses, i, p)
-                if yielding[i] and not self.arrived[i] and away is not None:
+                if away is None and self.released[i]:
+                    away = self.push[i]
+                backs = yielding[i] and not self.arrived[i] and not self.pusher[i]
+                if backs and away is not None:
                     guidance[i] = away  # a yielding agent backs away from its neighbours
         # crowd extension: the circles of eq. (30) ORBIT_BAND_M outside R_s
         orbit_m = p.safe_radius_m + (ORBIT_BAND_M if p.crowd else 0.0)
@@ -174,6 +188,8 @@ class ReferenceController:
                 slow = slow and not yielding[i]
                 hold = yielding[i] and self.stall[i] + 1 < STALL_STEPS + YIELD_STEPS
                 self.stall[i] = self.stall[i] + 1 if slow or hold else 0
+                self.released[i] = self.released[i] and self.stall[i] >= STALL_STEPS
+                self.pusher[i] = self.pusher[i] and self.stall[i] >= STALL_STEPS
         return StepOutput(
             dxi=dxi,
             psi_des=psi_des,
@@ -186,6 +202,39 @@ class ReferenceController:
             sweeps=1,
             speed_factor=factor,
         )
+
+    def _watchdog(self, goal_d: list[float]) -> None:
+        """Crowd extension: stall the agents without progress for WATCHDOG_STEPS steps."""
+        for i, d in enumerate(goal_d):
+            if d < self.best[i] - PROGRESS_M or self.arrived[i] or self.stall[i] >= STALL_STEPS:
+                self.best[i], self.idle[i] = d, 0
+            else:
+                self.idle[i] += 1
+            if self.idle[i] >= WATCHDOG_STEPS:
+                self.stall[i] = STALL_STEPS
+
+    def _release(self, poses: FloatArray) -> None:
+        """Crowd extension: parked agents within R_m of an agent that stalls this step yield
+        too, heading away from it (pair by pair, the scalar form of the kernel's)."""
+        n = poses.shape[1]
+        start = [self.stall[i] == STALL_STEPS and not self.arrived[i] for i in range(n)]
+        sums: dict[int, list[float]] = {}
+        for i in range(n):
+            for j in range(n):
+                if i == j or not (self.arrived[i] and start[j]):
+                    continue
+                dx, dy = float(poses[0, i] - poses[0, j]), float(poses[1, i] - poses[1, j])
+                sigma = math.hypot(dx, dy)
+                if sigma <= self.params.mode_radius_m:
+                    total = sums.setdefault(i, [0.0, 0.0])
+                    total[0] += dx / max(sigma, 1e-12)
+                    total[1] += dy / max(sigma, 1e-12)
+                    self.pusher[j] = True
+        for i, (sx, sy) in sums.items():
+            self.push[i] = math.atan2(sy, sx) if math.hypot(sx, sy) > 1e-6 else None
+            self.arrived[i] = False
+            self.released[i] = True
+            self.stall[i] = STALL_STEPS
 
 
 def _local(memory: GuidanceMemory, ids: list[int]) -> GuidanceMemory:
