@@ -78,7 +78,7 @@ def test_kernel_equals_reference_through_watchdog_and_release():
     R_m and the agent parked on its path is released; kernel and reference agree throughout."""
     setup, _ = _arena(31, 11, "gternal", "measured")
     p = setup.params
-    fast = SwarmController(setup.path_arrays, p, setup.theta0)
+    fast = FleetKernel(setup.path_arrays, p, setup.theta0)
     slow = ReferenceController(setup.paths, p, setup.theta0)
     poses = setup.poses0
     watchdog = released = 0
