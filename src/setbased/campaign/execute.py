@@ -38,6 +38,7 @@ __all__ = [
     "check_scheduler",
     "flatten_metrics",
     "run_campaign",
+    "run_chunk",
     "run_task",
     "scenario_for",
 ]
@@ -170,15 +171,30 @@ def run_task(task: Task) -> dict[str, Any]:
     A scenario the family cannot build or the platform rejects (a :class:`SetbasedError`)
     gives a row with ``status = "error"`` and the message, so a campaign records it.
     """
+    start = time.perf_counter()
+    begun = _begin(task)
+    if isinstance(begun, dict):
+        return begun
+    row, scenario, params = begun
+    fam = FAMILIES[task.spec.family]
+    try:
+        result = _simulate(fam, scenario, task.controller)
+    except SetbasedError as exc:
+        row.update(status="error", error=str(exc), wall_time_s=time.perf_counter() - start)
+        return row
+    return _finish(task, row, result, params, start)
+
+
+def _begin(task: Task) -> dict[str, Any] | tuple[dict[str, Any], Any, dict[str, Any]]:
+    """The row's key and parameter columns and the scenario, or the error row of a draw
+    the family cannot build."""
     spec = task.spec
-    fam = FAMILIES[spec.family]
     row: dict[str, Any] = {
         "family": spec.family,
         "seed": spec.seed,
         "index": task.index,
         "controller": task.controller,
     }
-    start = time.perf_counter()
     try:
         scenario, params = scenario_for(spec, task.index)
     except (SetbasedError, PydanticValidationError) as exc:  # a draw the schema rejects
@@ -186,8 +202,16 @@ def run_task(task: Task) -> dict[str, Any]:
         row.update(status="error", error=f"generate: {message}", wall_time_s=0.0)
         return row
     row.update({f"param.{k}": v for k, v in flatten_metrics(params).items()})
+    return row, scenario, params
+
+
+def _finish(
+    task: Task, row: dict[str, Any], result: Any, params: dict[str, Any], start: float
+) -> dict[str, Any]:
+    """The row of a finished simulation: its metrics (``wall_time_s`` since ``start``)."""
+    spec = task.spec
+    fam = FAMILIES[spec.family]
     try:
-        result = _simulate(fam, scenario, task.controller)
         sim = importlib.import_module(_SIM_MODULES[fam.platform])
         metrics = dict(sim.compute_metrics(result))
         metrics.update(fam.measure(result, params))
@@ -208,6 +232,52 @@ def run_task(task: Task) -> dict[str, Any]:
     row.update(status="ok", error="", wall_time_s=wall)
     row.update(flat)
     return row
+
+
+def run_chunk(tasks: list[Task], batch: bool = True) -> list[dict[str, Any]]:
+    """The rows of ``tasks``, in order: those of :func:`run_task`.
+
+    With ``batch`` (vessel families), the set-based runs that
+    :func:`setbased.sim.vessel_batch.supports` accepts are simulated together by the batch
+    simulator (the same results, bit for bit); every other run falls back to
+    :func:`run_task`, with the reason logged. A batched row's ``wall_time_s`` is its own
+    generation and metrics time plus an equal share of the batch's simulation time.
+    """
+    if not batch or not tasks or FAMILIES[tasks[0].spec.family].platform != "vessel":
+        return [run_task(t) for t in tasks]
+    from setbased.sim import vessel as vessel_sim
+    from setbased.sim import vessel_batch
+
+    rows: dict[int, dict[str, Any]] = {}
+    batched: list[tuple[int, dict[str, Any], Any, dict[str, Any], float]] = []
+    for i, task in enumerate(tasks):
+        start = time.perf_counter()
+        reason = "controller " + repr(task.controller) if task.controller != "setbased" else None
+        begun = _begin(task) if reason is None else None
+        if isinstance(begun, dict):
+            rows[i] = begun
+            continue
+        if begun is not None:
+            reason = vessel_batch.supports(begun[1])
+            if reason is None:
+                try:
+                    vessel_sim.check(begun[1])
+                except SetbasedError as exc:
+                    reason = f"{type(exc).__name__}"
+        if begun is None or reason is not None:
+            log.info(
+                "run %d (%s): scalar loop, not batched: %s", task.index, task.controller, reason
+            )
+            rows[i] = run_task(task)
+            continue
+        batched.append((i, *begun, time.perf_counter() - start))
+    if batched:
+        start = time.perf_counter()
+        results = vessel_batch.simulate_batch([b[2] for b in batched])
+        share = (time.perf_counter() - start) / len(batched)
+        for (i, row, _, params, own), result in zip(batched, results):
+            rows[i] = _finish(tasks[i], row, result, params, time.perf_counter() - own - share)
+    return [rows[i] for i in range(len(tasks))]
 
 
 def _first(exc: PydanticValidationError) -> str:
@@ -248,18 +318,18 @@ def check_runnable(spec: CampaignSpec) -> None:
             )
 
 
-def _serial(tasks: list[Task]) -> Iterator[dict[str, Any]]:
-    for task in tasks:
-        yield run_task(task)
+def _serial(chunks: list[list[Task]], batch: bool) -> Iterator[dict[str, Any]]:
+    for chunk in chunks:
+        yield from run_chunk(chunk, batch)
 
 
-def _pool(tasks: list[Task], workers: int) -> Iterator[dict[str, Any]]:
+def _pool(chunks: list[list[Task]], workers: int, batch: bool) -> Iterator[dict[str, Any]]:
     # spawn: no fork of a process that may hold threads (numba, BLAS)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(run_task, t) for t in tasks]
+        futures = [pool.submit(run_chunk, c, batch) for c in chunks]
         try:
             for fut in as_completed(futures):
-                yield fut.result()
+                yield from fut.result()
         finally:
             for fut in futures:
                 fut.cancel()
@@ -307,7 +377,9 @@ def check_scheduler(address: str, timeout_s: float) -> None:
         ) from None
 
 
-def _dask(tasks: list[Task], address: str, timeout_s: float) -> Iterator[dict[str, Any]]:
+def _dask(
+    chunks: list[list[Task]], address: str, timeout_s: float, batch: bool
+) -> Iterator[dict[str, Any]]:
     from distributed import Client
     from distributed import as_completed as dask_completed
 
@@ -320,11 +392,24 @@ def _dask(tasks: list[Task], address: str, timeout_s: float) -> Iterator[dict[st
     except (ValueError, TypeError) as exc:  # e.g. an unknown inproc:// name, no TLS context
         raise CampaignError(address, "scheduler", f"cannot use this address: {exc}") from None
     try:
-        futures = client.map(run_task, tasks, pure=False)
+        futures = client.map(run_chunk, chunks, batch=batch, pure=False)
         for fut in dask_completed(futures):
-            yield fut.result()
+            yield from fut.result()
     finally:
         client.close()
+
+
+#: Largest chunk of vessel tasks run together by the batch simulator.
+BATCH_CHUNK = 32
+
+
+def _chunks(tasks: list[Task], spec: CampaignSpec, workers: int, batch: bool) -> list[list[Task]]:
+    """One task per chunk, or, for a vessel family with ``batch``, chunks of up to
+    :data:`BATCH_CHUNK` (about four per worker, so that every worker stays busy)."""
+    if not batch or FAMILIES[spec.family].platform != "vessel":
+        return [[t] for t in tasks]
+    size = max(1, min(BATCH_CHUNK, -(-len(tasks) // (4 * max(1, workers)))))
+    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
 
 
 def run_campaign(
@@ -336,6 +421,7 @@ def run_campaign(
     progress: ProgressFn | None = None,
     flush_every_s: float = 30.0,
     scheduler_timeout_s: float = 10.0,
+    batch: bool = True,
 ) -> CampaignRun:
     """Run every (run, controller) of ``spec`` not yet in ``out_dir/runs.parquet``.
 
@@ -348,6 +434,8 @@ def run_campaign(
         flush_every_s: The table is rewritten at least this often while running (so an
             interrupted campaign keeps its finished rows).
         scheduler_timeout_s: How long to try to reach the scheduler [s].
+        batch: Run the supported vessel runs of each chunk of tasks on the batch simulator
+            (:func:`run_chunk`; the same rows); False: every run on the scalar loop.
 
     Raises:
         CampaignError: the table in ``out_dir`` belongs to another campaign, a controller or
@@ -378,13 +466,14 @@ def run_campaign(
     created = not Path(out_dir).exists()
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    chunks = _chunks(tasks, spec, n_workers if scheduler is None else 4, batch)
     stream: Iterable[dict[str, Any]]
     if scheduler is not None:
-        stream = _dask(tasks, scheduler, scheduler_timeout_s)
-    elif n_workers <= 1 or len(tasks) == 1:
-        stream = _serial(tasks)
+        stream = _dask(chunks, scheduler, scheduler_timeout_s, batch)
+    elif n_workers <= 1 or len(chunks) == 1:
+        stream = _serial(chunks, batch)
     else:
-        stream = _pool(tasks, min(n_workers, len(tasks)))
+        stream = _pool(chunks, min(n_workers, len(chunks)), batch)
     last = time.monotonic()
     try:
         for row in stream:

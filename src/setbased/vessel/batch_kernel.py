@@ -1,0 +1,1191 @@
+"""numba kernel of the vessel batch simulator (imported by :mod:`setbased.vessel.batch`).
+
+One closed-loop vessel run per batch entry: ``observe -> VesselGuidanceController.step ->
+record -> VesselPlant.step`` until the path parameter reaches the path's end or the step
+budget is spent. Each function below mirrors one scalar function, named in its docstring,
+with the same floating-point operations in the same order, so that a run is bit-identical
+to :func:`setbased.sim.vessel.simulate` (tested over whole runs). Two CPython functions
+numba does not reproduce are restated: :func:`hypot` (CPython's ``math.hypot`` is its own
+compensated algorithm, not the C library's) and :func:`remainder` (not in numba).
+
+Behaviour changes in the scalar controller (``setbased.vessel.controller``,
+``setbased.vessel.rules``, ``setbased.mobile``) must be ported here function by function;
+the equality test (``tests/test_vessel_batch.py``) fails until they are.
+
+Layout: per run an integer row ``ip[b]`` and a float row ``fp[b]`` (indices ``I_*`` and
+``F_*``), obstacles ``obs[b, i]`` (islands first, then targets; columns ``O_*``), the path as
+a polyline (a straight path is one segment), and the recording in flat arrays with one row
+per step starting at ``offsets[b]`` (the columns of :data:`setbased.sim.vessel.SERIES`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _jit(fn: F) -> F:
+    return cast(F, numba.njit(cache=True, nogil=True)(fn))
+
+
+_TWO_PI = 2.0 * math.pi
+_HALF_PI = 0.5 * math.pi
+_INF = math.inf
+_NAN = math.nan
+_RAD2DEG = 180.0 / math.pi  # math.degrees multiplies by this constant
+_DBL_MIN = 2.2250738585072014e-308
+_HEAD_ON_HALF_ANGLE = math.radians(22.5)
+_STERN_SECTOR = math.radians(112.5)
+_INFEASIBLE_RATIO = 0.99
+_EXIT_RATE_FRACTION = 0.05
+_DEFAULT_HORIZON_S = 60.0
+
+# Situation codes (declaration order of setbased.mobile.colregs.Situation)
+STATIONARY = 0
+HEAD_ON = 1
+CROSSING_FROM_RIGHT = 2
+CROSSING_FROM_LEFT = 3
+OVERTAKING = 4
+OVERTAKEN = 5
+NO_CONFLICT = 6
+
+PATH_FOLLOWING = 0
+OBSTACLE_AVOIDANCE = 1
+
+# integer parameters per run
+I_MODEL = 0  # 0 kinematic, 1 gunnerus
+I_N_OBS = 1
+I_N_SEG = 2
+I_STEPS = 3
+I_CLASSIFIER = 4  # 0 omega, 1 bearing
+I_SLIP = 5  # 1: side_slip = "ground"
+I_RULES = 6  # 0 paper, 1 colregs
+I_HOLD = 7  # 1: approach = "hold-distance"
+I_TURNING = 8  # 1: turning ability known
+I_N_ISLANDS = 9
+N_I = 10
+
+# float parameters per run
+F_DT = 0
+F_U_DES = 1
+F_LA_PF = 2
+F_LA_OA = 3
+F_ALPHA_SLIP = 4
+F_K1 = 5
+F_K2 = 6
+F_MIN_DWELL = 7
+F_LAG = 8
+F_MAX_YAW = 9
+F_CUR_N = 10
+F_CUR_E = 11
+F_THETA0 = 12
+F_THETA_START = 13
+F_THETA_END = 14
+F_X0 = 15  # ... F_X0 + 5: the initial state
+F_KIN = 21  # T_psi, T_u, r_max, a_max
+F_GUN = 25  # the _GunnerusKernel constants, G_* below
+G_M11_KU = 0
+G_M33_KR = 1
+G_K_PSI = 2
+G_R_MAX = 3
+G_X_MAX = 4
+G_Y_MAX = 5
+G_X_THR = 6
+G_M = 7
+G_NEG_M = 8
+G_XU = 9
+G_YV = 10
+G_YR = 11
+G_MA5 = 12
+G_DL = 13  # 3
+G_DQ = 16  # 3
+G_MI = 19  # 9
+N_F = F_GUN + 28
+
+# obstacle columns
+O_X = 0
+O_Y = 1
+O_VX = 2
+O_VY = 3
+O_RS = 4
+O_RM = 5
+N_O = 6
+
+# recorded columns (setbased.sim.vessel_outputs.SERIES)
+N_REC = 24
+
+
+# --- CPython math ---------------------------------------------------------------------------
+
+
+@_jit
+def _dl_split(x: float) -> tuple[float, float]:
+    t = x * 134217729.0  # Veltkamp constant 2**27 + 1
+    hi = t - (t - x)
+    return hi, x - hi
+
+
+@_jit
+def _dl_mul(x: float, y: float) -> tuple[float, float]:
+    xh, xl = _dl_split(x)
+    yh, yl = _dl_split(y)
+    p = xh * yh
+    q = xh * yl + xl * yh
+    z = p + q
+    return z, p - z + q + xl * yl
+
+
+@_jit
+def hypot(x: float, y: float) -> float:
+    """CPython's ``math.hypot(x, y)`` (``vector_norm`` in ``Modules/mathmodule.c``)."""
+    ax, ay = abs(x), abs(y)
+    mx = 0.0
+    if ax > mx:
+        mx = ax
+    if ay > mx:
+        mx = ay
+    if math.isinf(mx):
+        return mx
+    if ax != ax or ay != ay:
+        return _NAN
+    if mx == 0.0:
+        return mx
+    post = 1.0
+    _, max_e = math.frexp(mx)
+    if max_e < -1023:  # subnormals: scale to normals first (CPython recurses once)
+        ax /= _DBL_MIN
+        ay /= _DBL_MIN
+        mx /= _DBL_MIN
+        post = _DBL_MIN
+        _, max_e = math.frexp(mx)
+    scale = math.ldexp(1.0, -max_e)
+    csum = 1.0
+    frac1 = 0.0
+    frac2 = 0.0
+    for i in range(2):
+        v = (ax if i == 0 else ay) * scale
+        hi, lo = _dl_mul(v, v)
+        s = csum + hi  # dl_fast_sum
+        lo2 = hi - (s - csum)
+        csum = s
+        frac1 += lo
+        frac2 += lo2
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _dl_mul(-h, h)
+    s = csum + hi
+    lo2 = hi - (s - csum)
+    csum = s
+    frac1 += lo
+    frac2 += lo2
+    v = csum - 1.0 + (frac1 + frac2)
+    h += v / (2.0 * h)
+    return post * (h / scale)
+
+
+@_jit
+def remainder(x: float, y: float) -> float:
+    """CPython's ``math.remainder`` (``m_remainder``) for finite ``x`` and ``y > 0``."""
+    if not (math.isfinite(x) and math.isfinite(y)):
+        if x != x:
+            return x
+        if y != y:
+            return y
+        if math.isinf(x):
+            return _NAN
+        return x
+    if y == 0.0:
+        return _NAN
+    absx = abs(x)
+    absy = abs(y)
+    # m = fmod(absx, absy), exact; the two common cases without the library call
+    if absx < absy:
+        m = absx
+    elif absx < 2.0 * absy:
+        m = absx - absy  # exact (Sterbenz: absy <= absx < 2 absy)
+    else:
+        m = absx % absy  # fmod of non-negative operands
+    c = absy - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:
+        r = m - 2.0 * ((0.5 * (absx - m)) % absy)
+    return math.copysign(1.0, x) * r
+
+
+# --- setbased.mobile.angles -----------------------------------------------------------------
+
+
+@_jit
+def wrap_to_pi(a: float) -> float:
+    """:func:`setbased.mobile.angles.wrap_to_pi`."""
+    return remainder(a, _TWO_PI)
+
+
+@_jit
+def wrap_to_2pi(a: float) -> float:
+    """:func:`setbased.mobile.angles.wrap_to_2pi` (``math.fmod`` with the sign of ``a``)."""
+    out = math.copysign(abs(a) % _TWO_PI, a)
+    return out + _TWO_PI if out < 0.0 else out
+
+
+@_jit
+def angle_diff(a: float, b: float) -> float:
+    """:func:`setbased.mobile.angles.angle_diff`."""
+    return remainder(a - b, _TWO_PI)
+
+
+@_jit
+def _clip(value: float, limit: float) -> float:
+    """``setbased.platforms.vessel._clip``."""
+    return limit if value > limit else -limit if value < -limit else value
+
+
+# --- setbased.core.tangent_cone -------------------------------------------------------------
+
+
+@_jit
+def in_tangent_cone(sigma: float, sigma_dot: float, sigma_min: float, sigma_max: float) -> bool:
+    """:func:`setbased.core.tangent_cone.in_tangent_cone` (Algorithm 1)."""
+    if sigma_min < sigma < sigma_max:
+        return True
+    return (sigma <= sigma_min and sigma_dot >= 0.0) or (sigma >= sigma_max and sigma_dot <= 0.0)
+
+
+# --- setbased.mobile.paths (polyline; a straight path is one segment) -----------------------
+
+
+@_jit
+def _segment(seg_s: np.ndarray, n_seg: int, theta: float) -> int:
+    """``PolylinePath._segment`` (``searchsorted(side="right") - 1``, clamped)."""
+    i = 0
+    for k in range(n_seg + 1):
+        if seg_s[k] <= theta:
+            i = k + 1
+    i -= 1
+    if i < 0:
+        i = 0
+    if i > n_seg - 1:
+        i = n_seg - 1
+    return i
+
+
+@_jit
+def point_xy(
+    wp: np.ndarray, seg_s: np.ndarray, dirs: np.ndarray, n_seg: int, theta: float
+) -> tuple[float, float]:
+    """``PolylinePath.point_xy`` (``StraightPath.point_xy`` with ``s = 0``)."""
+    i = _segment(seg_s, n_seg, theta)
+    ds = theta - seg_s[i]
+    return wp[i, 0] + dirs[i, 0] * ds, wp[i, 1] + dirs[i, 1] * ds
+
+
+@_jit
+def update_theta(
+    wp: np.ndarray,
+    seg_s: np.ndarray,
+    dirs: np.ndarray,
+    n_seg: int,
+    theta_start: float,
+    theta: float,
+    x: float,
+    y: float,
+) -> float:
+    """:meth:`setbased.mobile.paths.Path.update_theta` (two Gauss-Newton iterations)."""
+    for _ in range(2):
+        xp, yp = point_xy(wp, seg_s, dirs, n_seg, theta)
+        i = _segment(seg_s, n_seg, theta)
+        dx, dy = dirs[i, 0], dirs[i, 1]
+        step = (dx * (x - xp) + dy * (y - yp)) / (dx * dx + dy * dy)
+        t = theta + step
+        theta = t if t > theta_start else theta_start  # max(theta_start, t)
+    return theta
+
+
+@_jit
+def cross_track_xy(
+    wp: np.ndarray,
+    seg_s: np.ndarray,
+    dirs: np.ndarray,
+    n_seg: int,
+    theta: float,
+    x: float,
+    y: float,
+) -> tuple[float, float]:
+    """:meth:`setbased.mobile.paths.Path.cross_track_xy`: ``(gamma_p, y_e)``."""
+    xp, yp = point_xy(wp, seg_s, dirs, n_seg, theta)
+    i = _segment(seg_s, n_seg, theta)
+    dx, dy = dirs[i, 0], dirs[i, 1]
+    norm = hypot(dx, dy)
+    return math.atan2(dy, dx), (-dy * (x - xp) + dx * (y - yp)) / norm
+
+
+# --- setbased.mobile.los --------------------------------------------------------------------
+
+
+@_jit
+def los_heading(
+    gamma_p: float, cross_track: float, lookahead: float, sway: float, surge_des: float
+) -> float:
+    """:func:`setbased.mobile.los.los_heading`, eq. (28), with ``side_slip``."""
+    return wrap_to_pi(gamma_p - math.atan(cross_track / lookahead) - math.atan2(sway, surge_des))
+
+
+# --- setbased.mobile.avoidance and records --------------------------------------------------
+
+
+@_jit
+def obstacle_geometry(
+    x: float, y: float, ox: float, oy: float, vx: float, vy: float, rs: float, geo: np.ndarray
+) -> None:
+    """:func:`setbased.mobile.avoidance.obstacle_geometry`, eqs. (31)-(35), into ``geo``:
+    ``(distance, phi, U_o, course, V_o, e)``."""
+    dx, dy = x - ox, y - oy
+    dist = hypot(dx, dy)
+    phi = math.atan2(dy, dx)
+    u_o = hypot(vx, vy)
+    course = math.atan2(vy, vx) if u_o > 0.0 else 0.0
+    v_o = (vx * dx + vy * dy) / dist if dist > 0.0 else 0.0
+    geo[0] = dist
+    geo[1] = phi
+    geo[2] = u_o
+    geo[3] = course
+    geo[4] = v_o
+    geo[5] = rs - dist
+
+
+@_jit
+def k_term(speed: float, v_o: float, e: float, lookahead: float) -> float:
+    """:func:`setbased.mobile.avoidance.k_term`, eqs. (36)-(40) (``a > 0`` guaranteed by the
+    caller, :func:`k_term_saturated`)."""
+    if v_o == 0.0:
+        return 0.0
+    a = speed * speed - v_o * v_o
+    v2 = v_o * v_o
+    b = -2.0 * v2 * e
+    c = -v2 * (lookahead * lookahead + e * e)
+    root = math.sqrt(b * b - 4.0 * a * c)
+    return (-b + math.copysign(root, v_o)) / (2.0 * a)
+
+
+@_jit
+def k_term_saturated(speed: float, v_o: float, e: float, lookahead: float) -> tuple[float, bool]:
+    """:func:`setbased.mobile.avoidance.k_term_saturated`."""
+    limit = _INFEASIBLE_RATIO * speed
+    if abs(v_o) < limit:
+        return k_term(speed, v_o, e, lookahead), True
+    return k_term(speed, math.copysign(limit, v_o), e, lookahead), False
+
+
+@_jit
+def avoidance_heading(
+    phi: float, e: float, k: float, lam: int, lookahead: float, beta: float
+) -> float:
+    """:func:`setbased.mobile.avoidance.avoidance_heading`, eq. (30)."""
+    psi = phi + lam * (_HALF_PI - math.atan((e + k) / lookahead)) - beta
+    return remainder(psi, _TWO_PI)
+
+
+@_jit
+def oa_heading(
+    geo: np.ndarray, e: float, lam: int, speed: float, beta: float, lookahead: float
+) -> tuple[float, float, bool]:
+    """:func:`setbased.mobile.records.oa_heading` (``e`` given: the hold-distance geometry
+    differs from ``geo`` only in ``e``)."""
+    k, feasible = k_term_saturated(speed, geo[4], e, lookahead)
+    return avoidance_heading(geo[1], e, k, lam, lookahead, beta), k, feasible
+
+
+# --- setbased.mobile.colregs ----------------------------------------------------------------
+
+
+@_jit
+def contact_angle(x: float, y: float, ox: float, oy: float, vx: float, vy: float) -> float:
+    """:func:`setbased.mobile.colregs.contact_angle`."""
+    phi = math.atan2(y - oy, x - ox)
+    return wrap_to_pi(phi - math.atan2(vy, vx))
+
+
+@_jit
+def classify_omega(omega: float) -> int:
+    """:func:`setbased.mobile.colregs.classify_omega`."""
+    if abs(omega) > _STERN_SECTOR:
+        return OVERTAKING
+    if omega >= _HEAD_ON_HALF_ANGLE:
+        return CROSSING_FROM_LEFT
+    if omega <= -_HEAD_ON_HALF_ANGLE:
+        return CROSSING_FROM_RIGHT
+    return HEAD_ON
+
+
+@_jit
+def classify_bearing(
+    x: float, y: float, psi: float, speed: float, ox: float, oy: float, vx: float, vy: float
+) -> int:
+    """:func:`setbased.mobile.colregs.classify_bearing`."""
+    beta = angle_diff(math.atan2(oy - y, ox - x), psi)
+    alpha = contact_angle(x, y, ox, oy, vx, vy)
+    beta360, alpha360 = wrap_to_2pi(beta) * _RAD2DEG, wrap_to_2pi(alpha) * _RAD2DEG
+    beta180, alpha180 = beta * _RAD2DEG, alpha * _RAD2DEG
+    u_o = hypot(vx, vy)
+    if 112.5 < beta360 < 247.5 and abs(alpha180) < 45.0 and speed < u_o:
+        return OVERTAKEN
+    if 112.5 < alpha360 < 247.5 and abs(beta180) < 45.0 and speed > u_o:
+        return OVERTAKING
+    if abs(beta180) < 13.0 and abs(alpha180) < 13.0:
+        return HEAD_ON
+    if 0.0 < beta180 < 112.5 and -112.5 < alpha180 < 10.0:
+        return CROSSING_FROM_RIGHT
+    if 0.0 < alpha180 < 112.5 and -112.5 < beta180 < 10.0:
+        return CROSSING_FROM_LEFT
+    return NO_CONFLICT
+
+
+@_jit
+def classify(
+    classifier: int,
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    ox: float,
+    oy: float,
+    vx: float,
+    vy: float,
+) -> int:
+    """:func:`setbased.mobile.colregs.classify` (0: ``"omega"``, 1: ``"bearing"``)."""
+    if vx == 0.0 and vy == 0.0:
+        return STATIONARY
+    if classifier == 0:
+        return classify_omega(contact_angle(x, y, ox, oy, vx, vy))
+    return classify_bearing(x, y, psi, speed, ox, oy, vx, vy)
+
+
+@_jit
+def less_sharp_lambda(psi: float, psi_cw: float, psi_ccw: float) -> int:
+    """:func:`setbased.mobile.colregs.less_sharp_lambda`."""
+    cw = abs(angle_diff(psi, psi_cw))
+    ccw = abs(angle_diff(psi, psi_ccw))
+    return 1 if cw < ccw else -1
+
+
+@_jit
+def colregs_lambda(situation: int, psi: float, psi_cw: float, psi_ccw: float) -> int:
+    """:func:`setbased.mobile.colregs.colregs_lambda`."""
+    if situation in (HEAD_ON, CROSSING_FROM_RIGHT, CROSSING_FROM_LEFT):
+        return -1
+    return less_sharp_lambda(psi, psi_cw, psi_ccw)
+
+
+# --- setbased.mobile.algorithms (Algorithm 4 with single_rule = "colregs") and cost ---------
+
+
+@_jit
+def _evaluate(
+    x: float,
+    y: float,
+    psi_pf: float,
+    speed: float,
+    beta: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    rates: np.ndarray,
+    engaged: np.ndarray,
+) -> bool:
+    """``setbased.mobile.algorithms._evaluate``: geometry, PF rates, engaged flags, verdict."""
+    ok = True
+    for i in range(n):
+        o = obs[i]
+        g = geos[i]
+        obstacle_geometry(x, y, o[O_X], o[O_Y], o[O_VX], o[O_VY], o[O_RS], g)
+        rate = speed * math.cos(g[1] - psi_pf - beta) - g[4]  # eq. (42), PF
+        sigma = g[0]
+        e = sigma <= o[O_RM]
+        rates[i] = rate
+        engaged[i] = e
+        if e and ok:
+            ok = in_tangent_cone(sigma, rate, o[O_RM], _INF)  # Algorithm 1
+    return ok
+
+
+@_jit
+def _colregs_choice(
+    classifier: int,
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    beta: float,
+    o: np.ndarray,
+    g: np.ndarray,
+    lookahead: float,
+) -> tuple[int, int]:
+    """``setbased.mobile.algorithms._colregs_choice``: ``(lambda, situation)``."""
+    situation = classify(classifier, x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])
+    psi_cw = oa_heading(g, g[5], 1, speed, beta, lookahead)[0]
+    psi_ccw = oa_heading(g, g[5], -1, speed, beta, lookahead)[0]
+    return colregs_lambda(situation, psi, psi_cw, psi_ccw), situation
+
+
+@_jit
+def minimize_cost(
+    psi: float,
+    speed: float,
+    beta: float,
+    geos: np.ndarray,
+    engaged: np.ndarray,
+    n: int,
+    k1: float,
+    k2: float,
+    lookahead: float,
+) -> tuple[int, int]:
+    """:func:`setbased.mobile.cost.minimize_cost` with two or more engaged obstacles
+    (Algorithm 5 lines 12-16; one engaged obstacle never reaches it with
+    ``single_rule = "colregs"``)."""
+    best_cost = _INF
+    best_j = -1
+    best_lam = -1
+    for j in range(n):
+        if not engaged[j]:
+            continue
+        if best_j < 0:
+            best_j = j
+        for lam in (-1, 1):
+            psi_j = oa_heading(geos[j], geos[j, 5], lam, speed, beta, lookahead)[0]
+            total = 0.0
+            for i in range(n):
+                if engaged[i] and i != j:
+                    total += speed * math.cos(geos[i, 1] - psi_j - beta) - geos[i, 4]
+            cost = k1 * abs(angle_diff(psi, psi_j)) - k2 * total
+            if cost < best_cost:
+                best_cost, best_j, best_lam = cost, j, lam
+    return best_j, best_lam
+
+
+@_jit
+def algorithm4(
+    x: float,
+    y: float,
+    psi: float,
+    psi_pf: float,
+    speed: float,
+    beta: float,
+    obs: np.ndarray,
+    n: int,
+    mem: np.ndarray,
+    classifier: int,
+    k1: float,
+    k2: float,
+    lookahead: float,
+    geos: np.ndarray,
+    rates: np.ndarray,
+    engaged: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:func:`setbased.mobile.algorithms.algorithm4` with ``single_rule = "colregs"``.
+
+    ``mem``: ``(last_mode, lam, active, situation)`` of :class:`~setbased.mobile.GuidanceMemory`
+    (read only); ``out``: ``(psi_des, mode, active, lam, situation, k, feasible)``, the new
+    memory being ``(mode, lam, active, situation)``.
+    """
+    ok = _evaluate(x, y, psi_pf, speed, beta, obs, n, geos, rates, engaged)
+    if ok:  # lines 15-17, _path_following
+        out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
+            psi_pf, PATH_FOLLOWING, -1, mem[1], mem[3], 0.0, 1.0
+        )  # fmt: skip
+        return
+    count = 0
+    first = -1
+    for i in range(n):
+        if engaged[i]:
+            count += 1
+            if first < 0:
+                first = i
+    lam, situation = int(mem[1]), int(mem[3])
+    if count == 1:
+        active = first
+        if mem[0] == PATH_FOLLOWING or active != mem[2]:  # line 21-22
+            lam, situation = _colregs_choice(
+                classifier, x, y, psi, speed, beta, obs[active], geos[active], lookahead
+            )
+    else:
+        active, lam_new = minimize_cost(psi, speed, beta, geos, engaged, n, k1, k2, lookahead)
+        if mem[0] == PATH_FOLLOWING or active != mem[2]:  # line 21-22
+            lam = lam_new
+            o = obs[active]
+            situation = classify(classifier, x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])
+    g = geos[active]
+    psi_oa, k, feasible = oa_heading(g, g[5], lam, speed, beta, lookahead)  # line 23, eq. (30)
+    out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
+        psi_oa, OBSTACLE_AVOIDANCE, active, lam, situation, k, 1.0 if feasible else 0.0
+    )  # fmt: skip
+
+
+# --- setbased.vessel.derived and setbased.vessel.rules (rules = "colregs") ------------------
+
+
+@_jit
+def min_mode_margin_m(
+    speed: float, target_speed: float, lag: float, max_yaw: float, la: float
+) -> float:
+    """:func:`setbased.vessel.derived.min_mode_margin_m`."""
+    closing = speed + target_speed
+    t_turn = lag + 0.5 * math.pi / max_yaw
+    return closing * t_turn + la
+
+
+@_jit
+def encounter_type(
+    x: float, y: float, psi: float, speed: float, ox: float, oy: float, vx: float, vy: float
+) -> int:
+    """:func:`setbased.vessel.rules.encounter_type`."""
+    if vx == 0.0 and vy == 0.0:
+        return STATIONARY
+    sit = classify_bearing(x, y, psi, speed, ox, oy, vx, vy)
+    if sit == NO_CONFLICT:
+        sit = classify_omega(contact_angle(x, y, ox, oy, vx, vy))
+    return sit
+
+
+@_jit
+def _rule_bound(s: int) -> bool:
+    """``s in setbased.vessel.rules.RULE_BOUND``."""
+    return s in (HEAD_ON, CROSSING_FROM_RIGHT, CROSSING_FROM_LEFT)
+
+
+@_jit
+def _stand_on(s: int) -> bool:
+    """``s in setbased.vessel.rules.STAND_ON``."""
+    return s in (CROSSING_FROM_LEFT, OVERTAKEN)
+
+
+@_jit
+def _rel_velocity(psi: float, speed: float, beta: float, o: np.ndarray) -> tuple[float, float]:
+    """``setbased.vessel.rules._rel_velocity``."""
+    return speed * math.cos(psi + beta) - o[O_VX], speed * math.sin(psi + beta) - o[O_VY]
+
+
+@_jit
+def _circling(x: float, y: float, psi: float, speed: float, beta: float, o: np.ndarray) -> float:
+    """``setbased.vessel.rules._circling``."""
+    wx, wy = _rel_velocity(psi, speed, beta, o)
+    return (x - o[O_X]) * wy - (y - o[O_Y]) * wx
+
+
+@_jit
+def _opening(x: float, y: float, psi: float, speed: float, beta: float, o: np.ndarray) -> float:
+    """``setbased.vessel.rules._opening``."""
+    wx, wy = _rel_velocity(psi, speed, beta, o)
+    return (x - o[O_X]) * wx + (y - o[O_Y]) * wy
+
+
+# encounter columns (setbased.vessel.rules.Encounter), per obstacle
+E_ON = 0  # 1.0: an encounter is kept
+E_SIT = 1
+E_LAM = 2
+E_TRACKED = 3
+E_ACTION = 4
+E_HEADING = 5
+N_E = 6
+
+
+@_jit
+def _update_encounters(
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    beta: float,
+    enc: np.ndarray,
+    turning: int,
+    lag: float,
+    max_yaw: float,
+    la: float,
+) -> None:
+    """``ColregsGuidance._update_encounters``."""
+    for i in range(n):
+        o = obs[i]
+        g = geos[i]
+        if enc[i, E_ON] == 0.0:
+            if g[0] <= o[O_RM]:
+                sit = encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])
+                if _rule_bound(sit):
+                    lam = -1
+                else:
+                    cw = oa_heading(g, g[5], 1, speed, beta, la)[0]
+                    ccw = oa_heading(g, g[5], -1, speed, beta, la)[0]
+                    lam = less_sharp_lambda(psi, cw, ccw)
+                act = o[O_RM]
+                if _stand_on(sit) and turning == 1:
+                    margin = min_mode_margin_m(speed, g[2], lag, max_yaw, la)
+                    cand = o[O_RS] + margin
+                    act = cand if cand < act else act  # min(act, ...)
+                enc[i, E_ON] = 1.0
+                enc[i, E_SIT] = sit
+                enc[i, E_LAM] = lam
+                enc[i, E_TRACKED] = g[0] if g[0] > o[O_RS] else o[O_RS]  # max(R_s, sigma)
+                enc[i, E_ACTION] = act
+                enc[i, E_HEADING] = _NAN
+            continue
+        t = enc[i, E_TRACKED]
+        t = g[0] if g[0] < t else t  # min(tracked, sigma)
+        enc[i, E_TRACKED] = t if t > o[O_RS] else o[O_RS]  # max(R_s, ...)
+        if g[0] > o[O_RM] and _opening(x, y, psi, speed, beta, o) >= 0.0:
+            enc[i, E_ON] = 0.0  # CPA passed and clear
+
+
+@_jit
+def rules_step(
+    x: float,
+    y: float,
+    psi: float,
+    psi_pf: float,
+    speed: float,
+    beta: float,
+    obs: np.ndarray,
+    n: int,
+    enc: np.ndarray,
+    rmem: np.ndarray,
+    ip: np.ndarray,
+    fp: np.ndarray,
+    geos: np.ndarray,
+    rates: np.ndarray,
+    engaged: np.ndarray,
+    acting: np.ndarray,
+    geo_j: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:meth:`setbased.vessel.rules.ColregsGuidance.step`.
+
+    ``rmem``: ``(mode, active, dwell_s)``; ``enc``: the encounters (``E_*`` columns);
+    ``out`` as in :func:`algorithm4`.
+    """
+    la = fp[F_LA_OA]
+    turning, lag, max_yaw = ip[I_TURNING], fp[F_LAG], fp[F_MAX_YAW]
+    k1, k2 = fp[F_K1], fp[F_K2]
+    for i in range(n):
+        o = obs[i]
+        obstacle_geometry(x, y, o[O_X], o[O_Y], o[O_VX], o[O_VY], o[O_RS], geos[i])
+    _update_encounters(x, y, psi, speed, obs, n, geos, beta, enc, turning, lag, max_yaw, la)
+    n_acting = 0
+    for i in range(n):
+        g = geos[i]
+        rates[i] = speed * math.cos(g[1] - psi_pf - beta) - g[4]  # eq. (42) under PF
+        engaged[i] = g[0] <= obs[i, O_RM]
+        acting[i] = enc[i, E_ON] != 0.0 and g[0] <= enc[i, E_ACTION]
+        if acting[i]:
+            n_acting += 1
+    ok = True
+    for i in range(n):
+        if acting[i] and not in_tangent_cone(geos[i, 0], rates[i], enc[i, E_ACTION], _INF):
+            ok = False
+            break  # Algorithm 1 on sigma_a with C = [R_act, inf)
+    if rmem[0] == OBSTACLE_AVOIDANCE:
+        rmem[2] += fp[F_DT]
+        if ok and n_acting > 0 and rmem[2] < fp[F_MIN_DWELL]:
+            ok = False  # minimum dwell in avoidance (no chattering)
+        if ok:
+            for i in range(n):
+                if acting[i] and (
+                    rates[i] < _EXIT_RATE_FRACTION * speed
+                    or speed * math.cos(geos[i, 1] - psi - beta) - geos[i, 4] < 0.0
+                ):
+                    ok = False  # hysteresis
+                    break
+    if ok or n_acting == 0:
+        rmem[0], rmem[1], rmem[2] = PATH_FOLLOWING, -1.0, 0.0
+        out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
+            psi_pf, PATH_FOLLOWING, -1, -1, NO_CONFLICT, 0.0, 1.0
+        )  # fmt: skip
+        return
+    if rmem[0] == PATH_FOLLOWING:
+        rmem[2] = 0.0
+    if turning == 1:
+        horizon = lag + 0.5 * math.pi / max_yaw + la / (1e-6 if speed < 1e-6 else speed)
+    else:
+        horizon = _DEFAULT_HORIZON_S
+    have = False
+    b_unsafe, b_viol, b_cost = 0, 0, 0.0
+    b_j, b_psi, b_k, b_feas, b_lam = -1, 0.0, 0.0, True, -1
+    for j in range(n):
+        if not acting[j]:
+            continue
+        # self._geometry(j, ...): the tracked radius for a moving target with hold-distance
+        o = obs[j]
+        sit_j = int(enc[j, E_SIT])
+        r_s = o[O_RS]
+        if ip[I_HOLD] == 1 and sit_j != STATIONARY:
+            r_s = enc[j, E_TRACKED]
+        obstacle_geometry(x, y, o[O_X], o[O_Y], o[O_VX], o[O_VY], r_s, geo_j)
+        if not _rule_bound(sit_j) and j != rmem[1]:
+            cw = oa_heading(geo_j, geo_j[5], 1, speed, beta, la)[0]
+            ccw = oa_heading(geo_j, geo_j[5], -1, speed, beta, la)[0]
+            lam_j = less_sharp_lambda(psi, cw, ccw)
+        else:
+            lam_j = int(enc[j, E_LAM])
+        psi_j, k_j, feas = oa_heading(geo_j, geo_j[5], lam_j, speed, beta, la)
+        if _stand_on(sit_j):
+            ref = enc[j, E_HEADING]
+            ref = psi if ref != ref else ref
+            if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
+                psi_j = ref
+        violations = 0
+        unsafe = 0
+        cost = k1 * abs(angle_diff(psi, psi_j))
+        for i in range(n):
+            if i == j or not engaged[i]:
+                continue
+            g = geos[i]
+            rate = speed * math.cos(g[1] - psi_j - beta) - g[4]
+            if acting[i]:
+                cost -= k2 * rate  # Algorithm 5 line 15
+                if g[0] + rate * horizon < obs[i, O_RS]:
+                    unsafe += 1
+            if (
+                enc[i, E_ON] != 0.0
+                and _rule_bound(int(enc[i, E_SIT]))
+                and rate < 0.0
+                and enc[i, E_LAM] * _circling(x, y, psi_j, speed, beta, obs[i]) < 0.0
+            ):
+                violations += 1
+        better = not have
+        if have:  # (unsafe, violations, cost) < best[:3]
+            if unsafe != b_unsafe:
+                better = unsafe < b_unsafe
+            elif violations != b_viol:
+                better = violations < b_viol
+            else:
+                better = cost < b_cost
+        if better:
+            have = True
+            b_unsafe, b_viol, b_cost = unsafe, violations, cost
+            b_j, b_psi, b_k, b_feas, b_lam = j, psi_j, k_j, feas, lam_j
+    enc[b_j, E_LAM] = b_lam
+    if enc[b_j, E_HEADING] != enc[b_j, E_HEADING]:
+        enc[b_j, E_HEADING] = psi
+    rmem[0], rmem[1] = OBSTACLE_AVOIDANCE, b_j
+    out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
+        b_psi, OBSTACLE_AVOIDANCE, b_j, b_lam, enc[b_j, E_SIT], b_k, 1.0 if b_feas else 0.0
+    )  # fmt: skip
+
+
+# --- setbased.vessel.controller.VesselGuidanceController ------------------------------------
+
+
+@_jit
+def _ground_body_velocity(
+    psi: float, u_r: float, v_r: float, cur_n: float, cur_e: float
+) -> tuple[float, float]:
+    """``setbased.vessel.controller._ground_body_velocity``."""
+    c, s = math.cos(psi), math.sin(psi)
+    return u_r + c * cur_n + s * cur_e, v_r - s * cur_n + c * cur_e
+
+
+@_jit
+def _guide(
+    x: float,
+    y: float,
+    psi: float,
+    psi_pf: float,
+    sway: float,
+    surge: float,
+    obs: np.ndarray,
+    n: int,
+    ip: np.ndarray,
+    fp: np.ndarray,
+    mem: np.ndarray,
+    enc: np.ndarray,
+    rmem: np.ndarray,
+    geos: np.ndarray,
+    rates: np.ndarray,
+    engaged: np.ndarray,
+    acting: np.ndarray,
+    geo_j: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``VesselGuidanceController._guide``: Algorithm 4 or the COLREGs rules extension."""
+    u = surge if ip[I_SLIP] == 1 else fp[F_U_DES]
+    speed, beta = hypot(u, sway), math.atan2(sway, u)  # _speed_beta
+    if ip[I_RULES] == 1:
+        rules_step(
+            x, y, psi, psi_pf, speed, beta, obs, n, enc, rmem, ip, fp,
+            geos, rates, engaged, acting, geo_j, out,
+        )  # fmt: skip
+        return
+    algorithm4(
+        x, y, psi, psi_pf, speed, beta, obs, n, mem, ip[I_CLASSIFIER], fp[F_K1], fp[F_K2],
+        fp[F_LA_OA], geos, rates, engaged, out,
+    )  # fmt: skip
+
+
+# --- setbased.platforms.vessel ---------------------------------------------------------------
+
+
+@_jit
+def gunnerus_control(
+    gk: np.ndarray, psi: float, u: float, v: float, r: float, u_des: float, psi_des: float
+) -> tuple[float, float, float]:
+    """``_GunnerusKernel.control`` (:func:`setbased.platforms.vessel.gunnerus_control`)."""
+    coriolis_1 = gk[G_NEG_M] * v * r + (gk[G_YV] * v - gk[G_MA5] * r) * r
+    x_force = _clip(
+        gk[G_M11_KU] * (u_des - u) + coriolis_1 + (gk[G_DL] + gk[G_DQ] * abs(u)) * u, gk[G_X_MAX]
+    )
+    err = remainder(psi_des - psi, _TWO_PI)
+    r_ref = _clip(gk[G_K_PSI] * err, gk[G_R_MAX])
+    n_req = gk[G_M33_KR] * (r_ref - r) + (gk[G_DL + 2] + gk[G_DQ + 2] * abs(r)) * r
+    x_thr = gk[G_X_THR]
+    y_force = _clip(n_req / x_thr, gk[G_Y_MAX])
+    return x_force, y_force, x_thr * y_force
+
+
+@_jit
+def _gunnerus_stage(
+    gk: np.ndarray, p: float, u: float, v: float, r: float, t0: float, t1: float, t2: float,
+    cn: float, ce: float,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """One right-hand side of ``_GunnerusKernel.step``: ``(x', y', u', v', r')``."""
+    m, neg_m, xu, yv, yr = gk[G_M], gk[G_NEG_M], gk[G_XU], gk[G_YV], gk[G_YR]
+    c, s = math.cos(p), math.sin(p)
+    a13 = yv * v + yr * r
+    f1 = m * v * r - a13 * r - (gk[G_DL] + gk[G_DQ] * abs(u)) * u + t0
+    f2 = neg_m * u * r + xu * u * r - (gk[G_DL + 1] + gk[G_DQ + 1] * abs(v)) * v + t1
+    f3 = a13 * u - xu * u * v - (gk[G_DL + 2] + gk[G_DQ + 2] * abs(r)) * r + t2
+    mi = G_MI
+    return (
+        c * u - s * v + cn,
+        s * u + c * v + ce,
+        gk[mi] * f1 + gk[mi + 1] * f2 + gk[mi + 2] * f3,
+        gk[mi + 3] * f1 + gk[mi + 4] * f2 + gk[mi + 5] * f3,
+        gk[mi + 6] * f1 + gk[mi + 7] * f2 + gk[mi + 8] * f3,
+    )
+
+
+@_jit
+def gunnerus_step(
+    gk: np.ndarray, st: np.ndarray, t0: float, t1: float, t2: float, dt: float, cn: float, ce: float
+) -> None:
+    """``_GunnerusKernel.step`` (:func:`setbased.platforms.vessel.gunnerus_step`), in place."""
+    x, y, psi, u, v, r = st[0], st[1], st[2], st[3], st[4], st[5]
+    half = 0.5 * dt
+    x1, y1, u1, v1, r1 = _gunnerus_stage(gk, psi, u, v, r, t0, t1, t2, cn, ce)
+    ua, va, ra = u + half * u1, v + half * v1, r + half * r1
+    x2, y2, u2, v2, r2 = _gunnerus_stage(gk, psi + half * r, ua, va, ra, t0, t1, t2, cn, ce)
+    ub, vb, rb = u + half * u2, v + half * v2, r + half * r2
+    x3, y3, u3, v3, r3 = _gunnerus_stage(gk, psi + half * ra, ub, vb, rb, t0, t1, t2, cn, ce)
+    uc, vc, rc = u + dt * u3, v + dt * v3, r + dt * r3
+    x4, y4, u4, v4, r4 = _gunnerus_stage(gk, psi + dt * rb, uc, vc, rc, t0, t1, t2, cn, ce)
+    h = dt / 6.0
+    st[0] = x + h * (x1 + 2.0 * x2 + 2.0 * x3 + x4)
+    st[1] = y + h * (y1 + 2.0 * y2 + 2.0 * y3 + y4)
+    st[2] = psi + h * (r + 2.0 * ra + 2.0 * rb + rc)
+    st[3] = u + h * (u1 + 2.0 * u2 + 2.0 * u3 + u4)
+    st[4] = v + h * (v1 + 2.0 * v2 + 2.0 * v3 + v4)
+    st[5] = r + h * (r1 + 2.0 * r2 + 2.0 * r3 + r4)
+
+
+@_jit
+def _kin_rhs(
+    kp: np.ndarray, psi: float, u: float, u_des: float, psi_des: float, cn: float, ce: float
+) -> tuple[float, float, float, float]:
+    """``setbased.platforms.vessel._kin_rhs``: ``(x', y', psi', u')`` (sway rates are 0)."""
+    r = _clip(remainder(psi_des - psi, _TWO_PI) / kp[0], kp[2])
+    du = _clip((u_des - u) / kp[1], kp[3])
+    return math.cos(psi) * u + cn, math.sin(psi) * u + ce, r, du
+
+
+@_jit
+def kinematic_step(
+    kp: np.ndarray, st: np.ndarray, u_des: float, psi_des: float, dt: float, cn: float, ce: float
+) -> None:
+    """:func:`setbased.platforms.vessel.kinematic_step`, in place."""
+    x, y, psi, u, v = st[0], st[1], st[2], st[3], st[4]
+    h2 = 0.5 * dt
+    ax, ay, ap, au = _kin_rhs(kp, psi, u, u_des, psi_des, cn, ce)
+    bx, by, bp, bu = _kin_rhs(kp, psi + h2 * ap, u + h2 * au, u_des, psi_des, cn, ce)
+    cx, cy, cp, cu = _kin_rhs(kp, psi + h2 * bp, u + h2 * bu, u_des, psi_des, cn, ce)
+    dx, dy, dp, du = _kin_rhs(kp, psi + dt * cp, u + dt * cu, u_des, psi_des, cn, ce)
+    h = dt / 6.0
+    nx = x + h * (ax + 2.0 * bx + 2.0 * cx + dx)
+    ny = y + h * (ay + 2.0 * by + 2.0 * cy + dy)
+    npsi = psi + h * (ap + 2.0 * bp + 2.0 * cp + dp)
+    nu = u + h * (au + 2.0 * bu + 2.0 * cu + du)
+    st[0], st[1], st[2], st[3], st[4] = nx, ny, npsi, nu, 0.0
+    st[5] = _kin_rhs(kp, npsi, nu, u_des, psi_des, cn, ce)[2]
+    _ = v
+
+
+# --- the closed loop (setbased.sim.loop.run_loop with VesselRecorder) ------------------------
+
+
+@_jit
+def run_one(
+    b: int,
+    ip_all: np.ndarray,
+    fp_all: np.ndarray,
+    obs_all: np.ndarray,
+    wp_all: np.ndarray,
+    seg_s_all: np.ndarray,
+    dirs_all: np.ndarray,
+    offsets: np.ndarray,
+    rec: np.ndarray,
+    oxy: np.ndarray,
+    dist: np.ndarray,
+    n_steps: np.ndarray,
+) -> None:
+    """Run entry ``b`` of the batch into its rows of ``rec``, ``oxy``, ``dist``.
+
+    Mirrors :func:`setbased.sim.vessel.simulate`: per step ``plant.observe``,
+    ``VesselGuidanceController.step``, ``VesselRecorder.record``, ``plant.step``; stop when
+    the recorded ``theta >= theta_end``. ``n_steps[b]`` receives the steps run.
+    """
+    ip, fp, obs0 = ip_all[b], fp_all[b], obs_all[b]
+    wp, seg_s, dirs = wp_all[b], seg_s_all[b], dirs_all[b]
+    n, n_isl, n_seg = ip[I_N_OBS], ip[I_N_ISLANDS], ip[I_N_SEG]
+    dt, u_des, la_pf = fp[F_DT], fp[F_U_DES], fp[F_LA_PF]
+    cn, ce = fp[F_CUR_N], fp[F_CUR_E]
+    theta_start, theta_end = fp[F_THETA_START], fp[F_THETA_END]
+    slip = ip[I_SLIP] == 1
+    rules = ip[I_RULES] == 1
+    dynamic = ip[I_MODEL] == 1
+    alpha = fp[F_ALPHA_SLIP]
+    gk = fp[F_GUN:]
+    kp = fp[F_KIN : F_KIN + 4]
+    st = fp[F_X0 : F_X0 + 6].copy()
+    obs = obs0[:n].copy()  # this step's obstacles (targets move)
+    geos = np.empty((max(n, 1), 6))
+    rates = np.empty(max(n, 1))
+    engaged = np.zeros(max(n, 1), dtype=np.bool_)
+    acting = np.zeros(max(n, 1), dtype=np.bool_)
+    geo_j = np.empty(6)
+    enc = np.zeros((max(n, 1), N_E))
+    enc_saved = np.zeros((max(n, 1), N_E))
+    rmem = np.array([PATH_FOLLOWING, -1.0, 0.0])  # ColregsGuidance mode, active, dwell
+    rmem_saved = rmem.copy()
+    mem = np.array([PATH_FOLLOWING, -1.0, -1.0, NO_CONFLICT])  # GuidanceMemory
+    out = np.empty(7)
+    theta = fp[F_THETA0]
+    u_filt = _NAN
+    v_filt = _NAN
+    trial = slip and (cn != 0.0 or ce != 0.0)
+    row0 = offsets[b]
+    steps = ip[I_STEPS]
+    done = steps
+    for k in range(steps):
+        t_s = k * dt
+        # VesselPlant.observe
+        x, y, psi, u_r, v_r, r = st[0], st[1], st[2], st[3], st[4], st[5]
+        c, s = math.cos(psi), math.sin(psi)
+        u_g = u_r + c * cn + s * ce
+        v_g = v_r - s * cn + c * ce
+        for i in range(n_isl, n):
+            obs[i, O_X] = obs0[i, O_X] + obs0[i, O_VX] * t_s
+            obs[i, O_Y] = obs0[i, O_Y] + obs0[i, O_VY] * t_s
+        # VesselGuidanceController.step
+        theta = update_theta(wp, seg_s, dirs, n_seg, theta_start, theta, x, y)
+        gamma, y_e = cross_track_xy(wp, seg_s, dirs, n_seg, theta, x, y)
+        surge = u_des
+        sway = 0.0
+        if slip:
+            c, s = math.cos(psi), math.sin(psi)
+            u_rr = u_g - (c * cn + s * ce)
+            v_rr = v_g - (-s * cn + c * ce)
+            if u_filt != u_filt:
+                u_filt, v_filt = u_rr, v_rr
+            else:
+                u_filt += alpha * (u_rr - u_filt)
+                v_filt += alpha * (v_rr - v_filt)
+            surge, sway = _ground_body_velocity(psi, u_filt, v_filt, cn, ce)
+        psi_pf = los_heading(gamma, y_e, la_pf, sway, surge)  # eq. (28)
+        if rules and trial:  # rules.snapshot()
+            enc_saved[:] = enc
+            rmem_saved[:] = rmem
+        _guide(
+            x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
+            geos, rates, engaged, acting, geo_j, out,
+        )  # fmt: skip
+        if trial:
+            if rules:  # rules.restore(saved)
+                enc[:] = enc_saved
+                rmem[:] = rmem_saved
+            surge, sway = _ground_body_velocity(out[0], u_filt, v_filt, cn, ce)
+            psi_pf = los_heading(gamma, y_e, la_pf, sway, surge)
+            _guide(
+                x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
+                geos, rates, engaged, acting, geo_j, out,
+            )  # fmt: skip
+        psi_des = out[0]
+        if not rules:  # self.memory = out.memory
+            mem[0], mem[1], mem[2], mem[3] = out[1], out[3], out[2], out[4]
+        # VesselRecorder.record
+        if dynamic:
+            t0, t1, t2 = gunnerus_control(gk, psi, u_r, v_r, r, u_des, psi_des)
+        else:
+            t0, t1, t2 = _NAN, _NAN, _NAN
+        row = rec[row0 + k]
+        row[0], row[1], row[2], row[3], row[4], row[5], row[6] = t_s, x, y, psi, u_r, v_r, r
+        row[7], row[8], row[9], row[10], row[11] = u_des, psi_des, psi_pf, theta, y_e
+        row[12], row[13], row[14], row[15] = out[1], out[2], out[3], out[4]
+        row[16], row[17], row[18], row[19], row[20] = out[5], out[6], t0, t1, t2
+        row[21], row[22], row[23] = _NAN, _NAN, _NAN
+        for i in range(n):
+            oxy[row0 + k, i, 0] = obs[i, O_X]
+            oxy[row0 + k, i, 1] = obs[i, O_Y]
+            dist[row0 + k, i] = hypot(x - obs[i, O_X], y - obs[i, O_Y])
+        # VesselPlant.step
+        if dynamic:
+            gunnerus_step(gk, st, t0, t1, t2, dt, cn, ce)
+        else:
+            kinematic_step(kp, st, u_des, psi_des, dt, cn, ce)
+        if theta >= theta_end:
+            done = k + 1
+            break
+    n_steps[b] = done
+
+
+@numba.njit(cache=True, nogil=True)
+def run_batch(
+    ip: np.ndarray,
+    fp: np.ndarray,
+    obs: np.ndarray,
+    wp: np.ndarray,
+    seg_s: np.ndarray,
+    dirs: np.ndarray,
+    offsets: np.ndarray,
+    rec: np.ndarray,
+    oxy: np.ndarray,
+    dist: np.ndarray,
+    n_steps: np.ndarray,
+) -> None:
+    """Every entry of the batch, one after the other (:func:`run_one`)."""
+    for b in range(ip.shape[0]):
+        run_one(b, ip, fp, obs, wp, seg_s, dirs, offsets, rec, oxy, dist, n_steps)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def run_batch_parallel(
+    ip: np.ndarray,
+    fp: np.ndarray,
+    obs: np.ndarray,
+    wp: np.ndarray,
+    seg_s: np.ndarray,
+    dirs: np.ndarray,
+    offsets: np.ndarray,
+    rec: np.ndarray,
+    oxy: np.ndarray,
+    dist: np.ndarray,
+    n_steps: np.ndarray,
+) -> None:
+    """:func:`run_batch` with the entries spread over numba's threads (``prange``)."""
+    for b in numba.prange(ip.shape[0]):
+        run_one(b, ip, fp, obs, wp, seg_s, dirs, offsets, rec, oxy, dist, n_steps)

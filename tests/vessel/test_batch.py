@@ -1,0 +1,101 @@
+"""The vessel batch simulator against the scalar loop, step for step over whole runs."""
+
+import numpy as np
+import pytest
+
+from setbased.errors import InvalidParameterError
+from setbased.scenarios.vessel import VesselScenario
+from setbased.sim.vessel import SERIES, compute_metrics, simulate
+from setbased.sim.vessel_batch import simulate_batch, supports
+from setbased.vessel.encounters import random_encounter
+
+
+def _variant(i: int) -> VesselScenario:
+    """Run ``i`` of a seeded random family: 1-3 targets, both models, both rules, both
+    classifiers, with and without side slip, currents of 0-0.5 m/s from every direction."""
+    rng = np.random.default_rng(1000 + i)
+    model = ("kinematic", "gunnerus")[i % 2]
+    sc, _ = random_encounter(rng, n_targets=1 + i % 3, speed_mps=3.0 + 0.5 * (i % 4), model=model)
+    d = sc.model_dump()
+    d["current"] = {"speed_mps": 0.25 * (i % 3), "direction_deg": 47.0 * i}
+    if i % 4 == 3:
+        d.update(rules="paper", approach="paper", min_dwell_s=0.0)
+    if i % 5 == 4:
+        d.update(colregs_classifier="bearing")
+    if i % 6 == 5:
+        d.update(side_slip="off")
+    if i % 4 == 2:  # a polyline with a kink and an island near it
+        length = d["path"]["end_m"][0]
+        d["path"] = {
+            "kind": "polyline",
+            "waypoints_m": [[0.0, 0.0], [0.4 * length, 300.0], [length, 0.0]],
+        }
+        d["islands"] = [
+            {"name": "i0", "center_m": [0.25 * length, 900.0], "safe_radius_m": 150.0,
+             "mode_radius_m": 800.0}
+        ]  # fmt: skip
+    return VesselScenario.model_validate(d)
+
+
+SCENARIOS = [_variant(i) for i in range(8)]
+
+
+def _assert_same(batch, scalar) -> None:
+    assert batch.steps == scalar.steps
+    for name in SERIES:
+        a, b = getattr(batch, name), getattr(scalar, name)
+        np.testing.assert_array_equal(a, b, err_msg=name)  # NaN == NaN here, bit for bit
+    np.testing.assert_array_equal(batch.distance_m, scalar.distance_m)
+    np.testing.assert_array_equal(batch.obstacle_xy_m, scalar.obstacle_xy_m)
+    assert batch.names == scalar.names
+    assert batch.kinds == scalar.kinds
+    np.testing.assert_array_equal(batch.velocity_ne_mps, scalar.velocity_ne_mps)
+    assert repr(compute_metrics(batch)) == repr(compute_metrics(scalar))  # exact, NaN too
+
+
+@pytest.fixture(scope="module")
+def batch_results():
+    return simulate_batch(SCENARIOS)
+
+
+@pytest.mark.parametrize("i", range(len(SCENARIOS)))
+def test_bit_identical_to_the_scalar_loop(batch_results, i):
+    scalar = simulate(SCENARIOS[i])
+    _assert_same(batch_results[i], scalar)
+    assert (scalar.mode == 1).any()  # the run avoided something
+    assert (
+        scalar.theta[-1] >= scalar.path.theta_end
+        or scalar.steps == round(SCENARIOS[i].duration_s / SCENARIOS[i].dt_s) + 1
+    )
+
+
+def test_the_family_covers_what_the_batch_claims():
+    kinds = {
+        (s.vessel_model, s.rules, len(s.targets) > 1, s.current.speed_mps > 0) for s in SCENARIOS
+    }
+    for model in ("kinematic", "gunnerus"):
+        assert any(k[0] == model and k[2] for k in kinds)
+        assert any(k[0] == model and k[3] for k in kinds)
+    assert {s.rules for s in SCENARIOS} == {"paper", "colregs"}
+    assert {s.path.kind for s in SCENARIOS} == {"straight", "polyline"}
+    assert {s.colregs_classifier for s in SCENARIOS} == {"omega", "bearing"}
+    assert {s.side_slip for s in SCENARIOS} == {"ground", "off"}
+
+
+def test_parallel_gives_the_same_results(batch_results):
+    par = simulate_batch(SCENARIOS[:3], parallel=True)
+    for a, b in zip(par, batch_results[:3]):
+        _assert_same(a, b)
+
+
+def test_supports_names_what_it_cannot_run():
+    base = SCENARIOS[0].model_dump()
+    assert supports(SCENARIOS[0]) is None
+    sine = {**base, "path": {"kind": "sine", "amplitude_m": 10.0, "omega_radpm": 0.01}}
+    assert "sine" in supports(VesselScenario.model_validate(sine))
+    assert "controller" in supports(VesselScenario.model_validate({**base, "controller": "vo"}))
+    two = {**base, "targets": base["targets"] * 2, "overlap_handling": "merge", "rules": "paper",
+           "approach": "paper"}  # fmt: skip
+    assert "merge" in supports(VesselScenario.model_validate(two))
+    with pytest.raises(InvalidParameterError, match="not supported"):
+        simulate_batch([VesselScenario.model_validate(sine)])
