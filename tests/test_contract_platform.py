@@ -94,7 +94,7 @@ def test_an_unknown_platform_key_names_the_known_ones():
 
 def test_bench_targets_come_from_the_platforms():
     targets = bench_targets()
-    assert set(targets) == {"ur5-column", "arm-model", "core", "vessel", "swarm"}
+    assert set(targets) == {"ur5-column", "arm-model", "core", "vessel", "vessel-batch", "swarm"}
     for name in PLATFORMS:
         for target, run in PLATFORMS[name]().benchmarks.items():
             assert targets[target] is run

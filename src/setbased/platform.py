@@ -324,7 +324,10 @@ def vessel_platform() -> Platform[VesselScenario, VesselResult, VesselAssembly]:
         compute_metrics=vessel.compute_metrics,
         save_series=vessel.save_series,
         write_figures=_vessel_figures,
-        benchmarks={"vessel": lazy_bench("setbased.bench.vessel")},
+        benchmarks={
+            "vessel": lazy_bench("setbased.bench.vessel"),
+            "vessel-batch": lazy_bench("setbased.bench.vessel_batch"),
+        },
         build=vessel.build,
     )
 

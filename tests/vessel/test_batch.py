@@ -1,8 +1,11 @@
 """The vessel batch simulator against the scalar loop, step for step over whole runs."""
 
+import json
+
 import numpy as np
 import pytest
 
+from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import SERIES, compute_metrics, simulate
@@ -99,3 +102,13 @@ def test_supports_names_what_it_cannot_run():
     assert "merge" in supports(VesselScenario.model_validate(two))
     with pytest.raises(InvalidParameterError, match="not supported"):
         simulate_batch([VesselScenario.model_validate(sine)])
+
+
+def test_bench_prints_the_step_rates(capsys):
+    assert main(["bench", "vessel-batch", "--agents", "2", "--steps", "300", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out.strip())
+    assert figures["encounters"] == 2
+    assert figures["vessel_steps"] == 2 * 301
+    for key in ("batch_steps_per_s", "batch_parallel_steps_per_s", "scalar_steps_per_s"):
+        assert figures[key] > 0.0
+    assert main(["bench", "vessel-batch", "--agents", "100000"]) == 2

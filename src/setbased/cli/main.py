@@ -121,7 +121,12 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     bar = ProgressBar(spec.name)
     try:
         run = run_campaign(
-            spec, out_dir, workers=args.workers, scheduler=args.scheduler, progress=bar
+            spec,
+            out_dir,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=bar,
+            batch=not args.no_batch,
         )
     finally:
         bar.close()
@@ -218,6 +223,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
+    p.add_argument(
+        "--no-batch",
+        action="store_true",
+        help="run every vessel run on the scalar loop (default: the batch simulator where it can)",
+    )
     p.set_defaults(func=_cmd_campaign)
 
     p = sub.add_parser("export-robotarium", help="write an uploadable Robotarium script")

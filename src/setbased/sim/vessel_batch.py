@@ -27,11 +27,11 @@ import numpy as np
 
 from setbased.errors import InvalidParameterError
 from setbased.mobile.paths import PolylinePath, StraightPath
+from setbased.platforms.vessel import VesselPlant
 from setbased.sim.vessel import VesselRecorder, VesselResult, build
 from setbased.vessel.controller import VesselGuidanceController
 
 if TYPE_CHECKING:
-    from setbased.platforms.vessel import VesselPlant
     from setbased.scenarios.vessel import VesselScenario
 
 __all__ = ["BatchInputs", "pack", "simulate_batch", "supports"]
@@ -66,8 +66,18 @@ class BatchInputs:
         from setbased.vessel import batch_kernel as bk
 
         n_b = len(scenarios)
+        for b, sc in enumerate(scenarios):
+            reason = supports(sc)
+            if reason is not None:
+                raise InvalidParameterError(f"scenarios[{b}]", sc.name, f"not supported: {reason}")
         assemblies = [build(sc) for sc in scenarios]
-        paths = [a.controller.path for a in assemblies]
+        controllers, plants = [], []
+        for asm in assemblies:
+            assert isinstance(asm.controller, VesselGuidanceController)
+            assert isinstance(asm.plant, VesselPlant)
+            controllers.append(asm.controller)
+            plants.append(asm.plant)
+        paths = [c.path for c in controllers]
         n_obs = [len(sc.islands) + len(sc.targets) for sc in scenarios]
         n_max = max([1, *n_obs])
         n_wp = [len(p.waypoints) if isinstance(p, PolylinePath) else 2 for p in paths]
@@ -78,19 +88,11 @@ class BatchInputs:
         self.wp = wp = np.zeros((n_b, w_max, 2))
         self.seg_s = seg_s = np.full((n_b, w_max), np.inf)
         self.dirs = dirs = np.zeros((n_b, w_max - 1, 2))
-        self.plants: list[VesselPlant] = []
         steps = np.array([a.steps for a in assemblies], dtype=np.int64)
         self.offsets = np.concatenate(([0], np.cumsum(steps)[:-1])).astype(np.int64)
         self.rows = int(steps.sum())
-        for b, (sc, asm) in enumerate(zip(scenarios, assemblies)):
-            reason = supports(sc)
-            if reason is not None:
-                raise InvalidParameterError(f"scenarios[{b}]", sc.name, f"not supported: {reason}")
-            ctl = asm.controller
-            assert isinstance(ctl, VesselGuidanceController)
-            plant = asm.plant
-            assert hasattr(plant, "target_p0_ne_m")
-            self.plants.append(plant)  # type: ignore[arg-type]
+        self.plants = plants
+        for b, (asm, ctl, plant) in enumerate(zip(assemblies, controllers, plants)):
             p = ctl.params
             path = ctl.path
             if isinstance(path, StraightPath):
@@ -105,7 +107,7 @@ class BatchInputs:
                 seg_s[b, : n_seg + 1] = path._s
                 dirs[b, :n_seg] = path._dirs
             turning = p.turning
-            ip[b, bk.I_MODEL] = 1 if plant.dynamic else 0  # type: ignore[attr-defined]
+            ip[b, bk.I_MODEL] = 1 if plant.dynamic else 0
             ip[b, bk.I_N_OBS] = n_obs[b]
             ip[b, bk.I_N_ISLANDS] = len(ctl.islands)
             ip[b, bk.I_N_SEG] = n_seg
@@ -116,7 +118,7 @@ class BatchInputs:
             ip[b, bk.I_HOLD] = 1 if p.approach == "hold-distance" else 0
             ip[b, bk.I_TURNING] = 0 if turning is None else 1
             x0, y0, _psi0 = np.array(asm.state0.own[:3]).tolist()  # as observe() hands them
-            cur = plant.current_ne_mps  # type: ignore[attr-defined]
+            cur = plant.current_ne_mps
             fp[b, bk.F_DT] = asm.dt_s
             fp[b, bk.F_U_DES] = p.surge_des_mps
             fp[b, bk.F_LA_PF] = p.lookahead_pf_m
@@ -130,14 +132,14 @@ class BatchInputs:
             fp[b, bk.F_THETA0] = path.project(x0, y0)
             fp[b, bk.F_THETA_START], fp[b, bk.F_THETA_END] = path.theta_start, path.theta_end
             fp[b, bk.F_X0 : bk.F_X0 + 6] = asm.state0.own
-            kin = plant.kinematic  # type: ignore[attr-defined]
+            kin = plant.kinematic
             fp[b, bk.F_KIN : bk.F_KIN + 4] = (
                 kin.heading_time_constant_s,
                 kin.speed_time_constant_s,
                 kin.max_yaw_rate_radps,
                 kin.max_accel_mps2,
             )
-            gk = plant._kernel  # type: ignore[attr-defined]
+            gk = plant._kernel
             g = bk.F_GUN
             fp[b, g : g + bk.G_DL] = (
                 gk.m11_ku, gk.m33_kr, gk.k_psi, gk.r_max, gk.x_max, gk.y_max, gk.x_thr,
@@ -150,8 +152,8 @@ class BatchInputs:
             for isl in ctl.islands:
                 obs[b, j] = (*isl.center_ne_m, 0.0, 0.0, isl.safe_radius_m, isl.mode_radius_m)
                 j += 1
-            p0 = plant.target_p0_ne_m  # type: ignore[attr-defined]
-            v = plant.target_v_ne_mps  # type: ignore[attr-defined]
+            p0 = plant.target_p0_ne_m
+            v = plant.target_v_ne_mps
             for t, spec in enumerate(ctl.targets):
                 obs[b, j] = (p0[t, 0], p0[t, 1], v[t, 0], v[t, 1], spec.safe_radius_m,
                              spec.mode_radius_m)  # fmt: skip

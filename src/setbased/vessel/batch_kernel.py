@@ -677,14 +677,14 @@ def _rel_velocity(psi: float, speed: float, beta: float, o: np.ndarray) -> tuple
 def _circling(x: float, y: float, psi: float, speed: float, beta: float, o: np.ndarray) -> float:
     """``setbased.vessel.rules._circling``."""
     wx, wy = _rel_velocity(psi, speed, beta, o)
-    return (x - o[O_X]) * wy - (y - o[O_Y]) * wx
+    return float((x - o[O_X]) * wy - (y - o[O_Y]) * wx)
 
 
 @_jit
 def _opening(x: float, y: float, psi: float, speed: float, beta: float, o: np.ndarray) -> float:
     """``setbased.vessel.rules._opening``."""
     wx, wy = _rel_velocity(psi, speed, beta, o)
-    return (x - o[O_X]) * wx + (y - o[O_Y]) * wy
+    return float((x - o[O_X]) * wx + (y - o[O_Y]) * wy)
 
 
 # encounter columns (setbased.vessel.rules.Encounter), per obstacle
