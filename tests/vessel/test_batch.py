@@ -40,7 +40,16 @@ def _variant(i: int) -> VesselScenario:
     return VesselScenario.model_validate(d)
 
 
-SCENARIOS = [_variant(i) for i in range(8)]
+def _fast(seed: int) -> VesselScenario:
+    """The COLREGs extension's regression seeds, fast (tests/vessel/test_colregs_seeds.py)."""
+    model = ("kinematic", "gunnerus")[seed % 2]
+    rng = np.random.default_rng(seed)
+    return random_encounter(
+        rng, n_targets=1 + seed % 3, speed_mps=10.0 if model == "kinematic" else 8.0, model=model
+    )[0]
+
+
+SCENARIOS = [_variant(i) for i in range(8)] + [_fast(s) for s in range(4)]
 
 
 def _assert_same(batch, scalar) -> None:
@@ -83,6 +92,18 @@ def test_the_family_covers_what_the_batch_claims():
     assert {s.path.kind for s in SCENARIOS} == {"straight", "polyline"}
     assert {s.colregs_classifier for s in SCENARIOS} == {"omega", "bearing"}
     assert {s.side_slip for s in SCENARIOS} == {"ground", "off"}
+
+
+def test_the_family_exercises_the_decisions(batch_results):
+    """Stand-on and give-way encounters, several active obstacles in one run."""
+    situations = set()
+    switched = False
+    for r in batch_results:
+        avoiding = r.mode == 1
+        situations |= set(r.situation[avoiding].astype(int).tolist())
+        switched |= len(set(r.active[avoiding].astype(int).tolist())) > 1
+    assert {2, 3} <= situations  # crossing from right (give way) and from left (stand on)
+    assert switched
 
 
 def test_parallel_gives_the_same_results(batch_results):

@@ -44,6 +44,9 @@ _HEAD_ON_HALF_ANGLE = math.radians(22.5)
 _STERN_SECTOR = math.radians(112.5)
 _INFEASIBLE_RATIO = 0.99
 _EXIT_RATE_FRACTION = 0.05
+_ACTION_BAND_FRACTION = 0.1
+_FORGET_RANGE_FACTOR = 2.0
+_SWITCH_COST_FRACTION = 0.05
 _DEFAULT_HORIZON_S = 60.0
 
 # Situation codes (declaration order of setbased.mobile.colregs.Situation)
@@ -694,7 +697,18 @@ E_LAM = 2
 E_TRACKED = 3
 E_ACTION = 4
 E_HEADING = 5
-N_E = 6
+E_IN_ACTION = 6  # 1.0: acting in the last avoidance step
+E_HOLD = 7  # stand-on: the heading kept until action (NaN: none)
+E_ORDER = 8  # insertion order of the dict entry (hold_heading_rad: the first one counts)
+N_E = 9
+
+# ColregsGuidance memory (rmem)
+R_MODE = 0
+R_ACTIVE = 1
+R_DWELL = 2
+R_ACTIVE_S = 3
+R_ORDER = 4  # the next E_ORDER
+N_R = 5
 
 
 @_jit
@@ -707,7 +721,9 @@ def _update_encounters(
     n: int,
     geos: np.ndarray,
     beta: float,
+    psi_pf: float,
     enc: np.ndarray,
+    rmem: np.ndarray,
     turning: int,
     lag: float,
     max_yaw: float,
@@ -737,12 +753,60 @@ def _update_encounters(
                 enc[i, E_TRACKED] = g[0] if g[0] > o[O_RS] else o[O_RS]  # max(R_s, sigma)
                 enc[i, E_ACTION] = act
                 enc[i, E_HEADING] = _NAN
+                enc[i, E_IN_ACTION] = 0.0
+                enc[i, E_HOLD] = _NAN
+                enc[i, E_ORDER] = rmem[R_ORDER]
+                rmem[R_ORDER] += 1.0
+                if _stand_on(sit) and rmem[R_MODE] == PATH_FOLLOWING:
+                    enc[i, E_HOLD] = psi  # rule 17: keep course until action
             continue
         t = enc[i, E_TRACKED]
         t = g[0] if g[0] < t else t  # min(tracked, sigma)
         enc[i, E_TRACKED] = t if t > o[O_RS] else o[O_RS]  # max(R_s, ...)
-        if g[0] > o[O_RM] and _opening(x, y, psi, speed, beta, o) >= 0.0:
-            enc[i, E_ON] = 0.0  # CPA passed and clear
+        if (
+            g[0] > o[O_RM]
+            and _opening(x, y, psi, speed, beta, o) >= 0.0
+            and (
+                g[0] > _FORGET_RANGE_FACTOR * o[O_RM]
+                or _opening(x, y, psi_pf, speed, beta, o) >= 0.0
+            )
+        ):
+            enc[i, E_ON] = 0.0  # CPA passed and clear, also once back on the path
+
+
+@_jit
+def _acting_radius(enc: np.ndarray, i: int, safe_radius: float) -> float:
+    """``setbased.vessel.rules._acting_radius``: ``R_act``, widened while in action."""
+    if enc[i, E_IN_ACTION] != 0.0:
+        return float(enc[i, E_ACTION] + _ACTION_BAND_FRACTION * (enc[i, E_ACTION] - safe_radius))
+    return float(enc[i, E_ACTION])
+
+
+@_jit
+def _safe_turn_back(
+    g: np.ndarray,
+    safe_radius: float,
+    psi: float,
+    psi_pf: float,
+    speed: float,
+    beta: float,
+    turning: int,
+    lag: float,
+    max_yaw: float,
+) -> bool:
+    """``ColregsGuidance._safe_turn_back``: turning from ``psi`` to ``psi_pf`` keeps R_s."""
+    turn = angle_diff(psi_pf, psi)
+    inward = angle_diff(g[1] + math.pi - beta, psi)
+    if inward * turn > 0.0 and abs(inward) < abs(turn):
+        least = -speed - g[4]
+    else:
+        now = speed * math.cos(g[1] - psi - beta) - g[4]
+        then = speed * math.cos(g[1] - psi_pf - beta) - g[4]
+        least = then if then < now else now  # min(now, then)
+    if least >= 0.0:
+        return True
+    t_turn = lag + abs(turn) / max_yaw if turning == 1 else _DEFAULT_HORIZON_S
+    return bool(g[0] + least * t_turn >= safe_radius)
 
 
 @_jit
@@ -768,7 +832,7 @@ def rules_step(
 ) -> None:
     """:meth:`setbased.vessel.rules.ColregsGuidance.step`.
 
-    ``rmem``: ``(mode, active, dwell_s)``; ``enc``: the encounters (``E_*`` columns);
+    ``rmem``: the memory (``R_*``); ``enc``: the encounters (``E_*`` columns);
     ``out`` as in :func:`algorithm4`.
     """
     la = fp[F_LA_OA]
@@ -777,13 +841,28 @@ def rules_step(
     for i in range(n):
         o = obs[i]
         obstacle_geometry(x, y, o[O_X], o[O_Y], o[O_VX], o[O_VY], o[O_RS], geos[i])
-    _update_encounters(x, y, psi, speed, obs, n, geos, beta, enc, turning, lag, max_yaw, la)
+    _update_encounters(
+        x, y, psi, speed, obs, n, geos, beta, psi_pf, enc, rmem, turning, lag, max_yaw, la
+    )
+    if rmem[R_MODE] == PATH_FOLLOWING:
+        first = -1.0
+        psi_hold = psi_pf
+        for i in range(n):  # the first in insertion order with a kept heading
+            if (
+                enc[i, E_ON] != 0.0
+                and enc[i, E_HOLD] == enc[i, E_HOLD]
+                and (first < 0.0 or enc[i, E_ORDER] < first)
+            ):
+                first = enc[i, E_ORDER]
+                psi_hold = enc[i, E_HOLD]
+        if first >= 0.0:
+            psi_pf = psi_hold  # stand-on: keep course, not LOS (28)
     n_acting = 0
     for i in range(n):
         g = geos[i]
         rates[i] = speed * math.cos(g[1] - psi_pf - beta) - g[4]  # eq. (42) under PF
         engaged[i] = g[0] <= obs[i, O_RM]
-        acting[i] = enc[i, E_ON] != 0.0 and g[0] <= enc[i, E_ACTION]
+        acting[i] = enc[i, E_ON] != 0.0 and g[0] <= _acting_radius(enc, i, obs[i, O_RS])
         if acting[i]:
             n_acting += 1
     ok = True
@@ -799,12 +878,16 @@ def rules_step(
             for i in range(n):
                 if acting[i] and (
                     rates[i] < _EXIT_RATE_FRACTION * speed
-                    or speed * math.cos(geos[i, 1] - psi - beta) - geos[i, 4] < 0.0
+                    or not _safe_turn_back(
+                        geos[i], obs[i, O_RS], psi, psi_pf, speed, beta, turning, lag, max_yaw
+                    )
                 ):
-                    ok = False  # hysteresis
+                    ok = False  # hysteresis, and the turn back to psi_pf keeps R_s
                     break
     if ok or n_acting == 0:
         rmem[0], rmem[1], rmem[2] = PATH_FOLLOWING, -1.0, 0.0
+        for i in range(n):
+            enc[i, E_IN_ACTION] = 0.0
         out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
             psi_pf, PATH_FOLLOWING, -1, -1, NO_CONFLICT, 0.0, 1.0
         )  # fmt: skip
@@ -815,8 +898,12 @@ def rules_step(
         horizon = lag + 0.5 * math.pi / max_yaw + la / (1e-6 if speed < 1e-6 else speed)
     else:
         horizon = _DEFAULT_HORIZON_S
+    incumbent = -1
+    if rmem[R_ACTIVE] >= 0.0 and acting[int(rmem[R_ACTIVE])]:
+        incumbent = int(rmem[R_ACTIVE])
+    margin = _SWITCH_COST_FRACTION * k2 * speed
     have = False
-    b_unsafe, b_viol, b_cost = 0, 0, 0.0
+    b_unsafe, b_viol, b_tier, b_cost = 0, 0, 0, 0.0
     b_j, b_psi, b_k, b_feas, b_lam = -1, 0.0, 0.0, True, -1
     for j in range(n):
         if not acting[j]:
@@ -859,22 +946,35 @@ def rules_step(
                 and enc[i, E_LAM] * _circling(x, y, psi_j, speed, beta, obs[i]) < 0.0
             ):
                 violations += 1
+        tier = 0
+        if incumbent >= 0 and j != incumbent:  # hysteresis on the active obstacle
+            if rmem[R_ACTIVE_S] < fp[F_MIN_DWELL]:
+                tier = 1
+            else:
+                cost = cost + margin
         better = not have
-        if have:  # (unsafe, violations, cost) < best[:3]
+        if have:  # rank = (unsafe, violations, tier, cost) < best rank
             if unsafe != b_unsafe:
                 better = unsafe < b_unsafe
             elif violations != b_viol:
                 better = violations < b_viol
+            elif tier != b_tier:
+                better = tier < b_tier
             else:
                 better = cost < b_cost
         if better:
             have = True
-            b_unsafe, b_viol, b_cost = unsafe, violations, cost
+            b_unsafe, b_viol, b_tier, b_cost = unsafe, violations, tier, cost
             b_j, b_psi, b_k, b_feas, b_lam = j, psi_j, k_j, feas, lam_j
+    rmem[R_ACTIVE_S] = rmem[R_ACTIVE_S] + fp[F_DT] if b_j == rmem[R_ACTIVE] else 0.0
     enc[b_j, E_LAM] = b_lam
     if enc[b_j, E_HEADING] != enc[b_j, E_HEADING]:
         enc[b_j, E_HEADING] = psi
     rmem[0], rmem[1] = OBSTACLE_AVOIDANCE, b_j
+    for i in range(n):
+        if enc[i, E_ON] != 0.0:
+            enc[i, E_IN_ACTION] = 1.0 if acting[i] else 0.0
+            enc[i, E_HOLD] = _NAN  # manoeuvring now: the course is no longer kept
     out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
         b_psi, OBSTACLE_AVOIDANCE, b_j, b_lam, enc[b_j, E_SIT], b_k, 1.0 if b_feas else 0.0
     )  # fmt: skip
@@ -1070,7 +1170,8 @@ def run_one(
     geo_j = np.empty(6)
     enc = np.zeros((max(n, 1), N_E))
     enc_saved = np.zeros((max(n, 1), N_E))
-    rmem = np.array([PATH_FOLLOWING, -1.0, 0.0])  # ColregsGuidance mode, active, dwell
+    rmem = np.zeros(N_R)  # ColregsGuidance: mode, active, dwell, active_s, the entry counter
+    rmem[R_MODE], rmem[R_ACTIVE] = PATH_FOLLOWING, -1.0
     rmem_saved = rmem.copy()
     mem = np.array([PATH_FOLLOWING, -1.0, -1.0, NO_CONFLICT])  # GuidanceMemory
     out = np.empty(7)
