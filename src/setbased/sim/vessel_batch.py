@@ -150,12 +150,12 @@ class BatchInputs:
             fp[b, g + bk.G_MI : g + bk.G_MI + 9] = gk.mi
             j = 0
             for isl in ctl.islands:
-                obs[b, j] = (*isl.center_ne_m, 0.0, 0.0, isl.safe_radius_m, isl.mode_radius_m)
+                obs[b, j, :6] = (*isl.center_ne_m, 0.0, 0.0, isl.safe_radius_m, isl.mode_radius_m)
                 j += 1
             p0 = plant.target_p0_ne_m
             v = plant.target_v_ne_mps
             for t, spec in enumerate(ctl.targets):
-                obs[b, j] = (p0[t, 0], p0[t, 1], v[t, 0], v[t, 1], spec.safe_radius_m,
+                obs[b, j, :6] = (p0[t, 0], p0[t, 1], v[t, 0], v[t, 1], spec.safe_radius_m,
                              spec.mode_radius_m)  # fmt: skip
                 j += 1
         self.scenarios = list(scenarios)

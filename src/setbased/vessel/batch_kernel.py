@@ -118,7 +118,9 @@ O_VX = 2
 O_VY = 3
 O_RS = 4
 O_RM = 5
-N_O = 6
+O_UO = 6  # U_o (31), filled by the kernel
+O_COURSE = 7  # beta_o (33), filled by the kernel
+N_O = 8
 
 # recorded columns (setbased.sim.vessel_outputs.SERIES)
 N_REC = 24
@@ -345,23 +347,30 @@ def los_heading(
 
 
 @_jit
-def obstacle_geometry(
-    x: float, y: float, ox: float, oy: float, vx: float, vy: float, rs: float, geo: np.ndarray
-) -> None:
+def obstacle_geometry(x: float, y: float, o: np.ndarray, rs: float, geo: np.ndarray) -> None:
     """:func:`setbased.mobile.avoidance.obstacle_geometry`, eqs. (31)-(35), into ``geo``:
-    ``(distance, phi, U_o, course, V_o, e)``."""
-    dx, dy = x - ox, y - oy
+    ``(distance, phi, U_o, course, V_o, e)``. ``U_o`` (31) and ``beta_o`` (33) depend on the
+    obstacle's constant velocity only: computed once per run (:func:`obstacle_motion`)."""
+    dx, dy = x - o[O_X], y - o[O_Y]
     dist = hypot(dx, dy)
     phi = math.atan2(dy, dx)
-    u_o = hypot(vx, vy)
-    course = math.atan2(vy, vx) if u_o > 0.0 else 0.0
+    vx, vy = o[O_VX], o[O_VY]
     v_o = (vx * dx + vy * dy) / dist if dist > 0.0 else 0.0
     geo[0] = dist
     geo[1] = phi
-    geo[2] = u_o
-    geo[3] = course
+    geo[2] = o[O_UO]
+    geo[3] = o[O_COURSE]
     geo[4] = v_o
     geo[5] = rs - dist
+
+
+@_jit
+def obstacle_motion(o: np.ndarray) -> None:
+    """``U_o`` (31) and ``beta_o`` (33) of :func:`obstacle_geometry`, into ``o``."""
+    vx, vy = o[O_VX], o[O_VY]
+    u_o = hypot(vx, vy)
+    o[O_UO] = u_o
+    o[O_COURSE] = math.atan2(vy, vx) if u_o > 0.0 else 0.0
 
 
 @_jit
@@ -508,7 +517,7 @@ def _evaluate(
     for i in range(n):
         o = obs[i]
         g = geos[i]
-        obstacle_geometry(x, y, o[O_X], o[O_Y], o[O_VX], o[O_VY], o[O_RS], g)
+        obstacle_geometry(x, y, o, o[O_RS], g)
         rate = speed * math.cos(g[1] - psi_pf - beta) - g[4]  # eq. (42), PF
         sigma = g[0]
         e = sigma <= o[O_RM]
@@ -840,7 +849,7 @@ def rules_step(
     k1, k2 = fp[F_K1], fp[F_K2]
     for i in range(n):
         o = obs[i]
-        obstacle_geometry(x, y, o[O_X], o[O_Y], o[O_VX], o[O_VY], o[O_RS], geos[i])
+        obstacle_geometry(x, y, o, o[O_RS], geos[i])
     _update_encounters(
         x, y, psi, speed, obs, n, geos, beta, psi_pf, enc, rmem, turning, lag, max_yaw, la
     )
@@ -914,7 +923,7 @@ def rules_step(
         r_s = o[O_RS]
         if ip[I_HOLD] == 1 and sit_j != STATIONARY:
             r_s = enc[j, E_TRACKED]
-        obstacle_geometry(x, y, o[O_X], o[O_Y], o[O_VX], o[O_VY], r_s, geo_j)
+        obstacle_geometry(x, y, o, r_s, geo_j)
         if not _rule_bound(sit_j) and j != rmem[1]:
             cw = oa_heading(geo_j, geo_j[5], 1, speed, beta, la)[0]
             ccw = oa_heading(geo_j, geo_j[5], -1, speed, beta, la)[0]
@@ -1163,6 +1172,8 @@ def run_one(
     kp = fp[F_KIN : F_KIN + 4]
     st = fp[F_X0 : F_X0 + 6].copy()
     obs = obs0[:n].copy()  # this step's obstacles (targets move)
+    for i in range(n):
+        obstacle_motion(obs[i])
     geos = np.empty((max(n, 1), 6))
     rates = np.empty(max(n, 1))
     engaged = np.zeros(max(n, 1), dtype=np.bool_)
@@ -1242,7 +1253,7 @@ def run_one(
         for i in range(n):
             oxy[row0 + k, i, 0] = obs[i, O_X]
             oxy[row0 + k, i, 1] = obs[i, O_Y]
-            dist[row0 + k, i] = hypot(x - obs[i, O_X], y - obs[i, O_Y])
+            dist[row0 + k, i] = geos[i, 0]  # = hypot(x - x_o, y - y_o), as the recorder
         # VesselPlant.step
         if dynamic:
             gunnerus_step(gk, st, t0, t1, t2, dt, cn, ce)
