@@ -263,7 +263,7 @@ def run_chunk(tasks: list[Task], batch: bool = True) -> list[dict[str, Any]]:
                 try:
                     vessel_sim.check(begun[1])
                 except SetbasedError as exc:
-                    reason = f"{type(exc).__name__}"
+                    reason = f"{type(exc).__name__}: {exc}"
         if begun is None or reason is not None:
             log.info(
                 "run %d (%s): scalar loop, not batched: %s", task.index, task.controller, reason
@@ -273,7 +273,13 @@ def run_chunk(tasks: list[Task], batch: bool = True) -> list[dict[str, Any]]:
         batched.append((i, *begun, time.perf_counter() - start))
     if batched:
         start = time.perf_counter()
-        results = vessel_batch.simulate_batch([b[2] for b in batched])
+        try:
+            results = vessel_batch.simulate_batch([b[2] for b in batched])
+        except SetbasedError as exc:  # not expected after supports() and check(): run alone
+            log.warning("batch of %d runs failed (%s): scalar loop", len(batched), exc)
+            for i, *_ in batched:
+                rows[i] = run_task(tasks[i])
+            return [rows[i] for i in range(len(tasks))]
         share = (time.perf_counter() - start) / len(batched)
         for (i, row, _, params, own), result in zip(batched, results):
             rows[i] = _finish(tasks[i], row, result, params, time.perf_counter() - own - share)

@@ -1209,7 +1209,7 @@ def run_one(
         surge = u_des
         sway = 0.0
         if slip:
-            c, s = math.cos(psi), math.sin(psi)
+            # c, s = cos(psi), sin(psi): the values observe() computed (the same psi)
             u_rr = u_g - (c * cn + s * ce)
             v_rr = v_g - (-s * cn + c * ce)
             if u_filt != u_filt:
@@ -1217,7 +1217,8 @@ def run_one(
             else:
                 u_filt += alpha * (u_rr - u_filt)
                 v_filt += alpha * (v_rr - v_filt)
-            surge, sway = _ground_body_velocity(psi, u_filt, v_filt, cn, ce)
+            # _ground_body_velocity(psi, ...) with the same cos(psi), sin(psi) once more
+            surge, sway = u_filt + c * cn + s * ce, v_filt - s * cn + c * ce
         psi_pf = los_heading(gamma, y_e, la_pf, sway, surge)  # eq. (28)
         if rules and trial:  # rules.snapshot()
             enc_saved[:] = enc
