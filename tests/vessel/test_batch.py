@@ -40,16 +40,17 @@ def _variant(i: int) -> VesselScenario:
     return VesselScenario.model_validate(d)
 
 
-def _fast(seed: int) -> VesselScenario:
-    """The COLREGs extension's regression seeds, fast (tests/vessel/test_colregs_seeds.py)."""
-    model = ("kinematic", "gunnerus")[seed % 2]
+def _seed(seed: int, speed: float, model: str) -> VesselScenario:
+    """A regression seed of the COLREGs extension (tests/vessel/test_colregs_seeds.py)."""
     rng = np.random.default_rng(seed)
-    return random_encounter(
-        rng, n_targets=1 + seed % 3, speed_mps=10.0 if model == "kinematic" else 8.0, model=model
-    )[0]
+    return random_encounter(rng, n_targets=1 + seed % 3, speed_mps=speed, model=model)[0]
 
 
-SCENARIOS = [_variant(i) for i in range(8)] + [_fast(s) for s in range(4)]
+#: the regression seeds: give-way exit, hysteresis, apparent turn, in-doubt head-on ...
+SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"),
+         (85, 4.0, "gunnerus"), (35, 4.0, "gunnerus"), (112, 4.0, "gunnerus"),
+         (135, 4.0, "gunnerus"), (1, 8.0, "gunnerus")]  # fmt: skip
+SCENARIOS = [_variant(i) for i in range(8)] + [_seed(*s) for s in SEEDS]
 
 
 def _assert_same(batch, scalar) -> None:

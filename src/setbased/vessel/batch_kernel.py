@@ -47,6 +47,8 @@ _EXIT_RATE_FRACTION = 0.05
 _ACTION_BAND_FRACTION = 0.1
 _FORGET_RANGE_FACTOR = 2.0
 _SWITCH_COST_FRACTION = 0.05
+_APPARENT_TURN_RAD = math.radians(35.0)
+_DOUBT_HEAD_ON_RAD = math.radians(22.5)
 _DEFAULT_HORIZON_S = 60.0
 
 # Situation codes (declaration order of setbased.mobile.colregs.Situation)
@@ -662,8 +664,13 @@ def encounter_type(
     if vx == 0.0 and vy == 0.0:
         return STATIONARY
     sit = classify_bearing(x, y, psi, speed, ox, oy, vx, vy)
+    alpha = contact_angle(x, y, ox, oy, vx, vy)
     if sit == NO_CONFLICT:
-        sit = classify_omega(contact_angle(x, y, ox, oy, vx, vy))
+        sit = classify_omega(alpha)
+    if sit in (CROSSING_FROM_RIGHT, CROSSING_FROM_LEFT):  # rule 14(c): in doubt, head-on
+        beta = angle_diff(math.atan2(oy - y, ox - x), psi)
+        if abs(alpha) < _DOUBT_HEAD_ON_RAD and abs(beta) < _DOUBT_HEAD_ON_RAD:
+            sit = HEAD_ON
     return sit
 
 
@@ -709,7 +716,8 @@ E_HEADING = 5
 E_IN_ACTION = 6  # 1.0: acting in the last avoidance step
 E_HOLD = 7  # stand-on: the heading kept until action (NaN: none)
 E_ORDER = 8  # insertion order of the dict entry (hold_heading_rad: the first one counts)
-N_E = 9
+E_APPARENT = 9  # 1.0: apparent_done (give-way turned APPARENT_TURN_RAD)
+N_E = 10
 
 # ColregsGuidance memory (rmem)
 R_MODE = 0
@@ -764,6 +772,7 @@ def _update_encounters(
                 enc[i, E_HEADING] = _NAN
                 enc[i, E_IN_ACTION] = 0.0
                 enc[i, E_HOLD] = _NAN
+                enc[i, E_APPARENT] = 0.0
                 enc[i, E_ORDER] = rmem[R_ORDER]
                 rmem[R_ORDER] += 1.0
                 if _stand_on(sit) and rmem[R_MODE] == PATH_FOLLOWING:
@@ -893,6 +902,16 @@ def rules_step(
                 ):
                     ok = False  # hysteresis, and the turn back to psi_pf keeps R_s
                     break
+        if ok:
+            for i in range(n):
+                if (
+                    acting[i]
+                    and enc[i, E_SIT] == CROSSING_FROM_RIGHT
+                    and enc[i, E_APPARENT] == 0.0
+                    and enc[i, E_HEADING] == enc[i, E_HEADING]
+                ):
+                    ok = False  # the give-way turn is not yet apparent (rule 16)
+                    break
     if ok or n_acting == 0:
         rmem[0], rmem[1], rmem[2] = PATH_FOLLOWING, -1.0, 0.0
         for i in range(n):
@@ -912,7 +931,7 @@ def rules_step(
         incumbent = int(rmem[R_ACTIVE])
     margin = _SWITCH_COST_FRACTION * k2 * speed
     have = False
-    b_unsafe, b_viol, b_tier, b_cost = 0, 0, 0, 0.0
+    b_unsafe, b_depth, b_viol, b_tier, b_cost = 0, 0.0, 0, 0, 0.0
     b_j, b_psi, b_k, b_feas, b_lam = -1, 0.0, 0.0, True, -1
     for j in range(n):
         if not acting[j]:
@@ -936,9 +955,23 @@ def rules_step(
             ref = psi if ref != ref else ref
             if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
                 psi_j = ref
+        elif sit_j == CROSSING_FROM_RIGHT and enc[j, E_APPARENT] == 0.0:
+            ref = enc[j, E_HEADING]
+            ref = psi if ref != ref else ref
+            if angle_diff(psi, ref) >= _APPARENT_TURN_RAD:
+                enc[j, E_APPARENT] = 1.0
+            elif angle_diff(psi_j, ref) < _APPARENT_TURN_RAD:  # rule 16: apparent action
+                psi_j = remainder(ref + _APPARENT_TURN_RAD, _TWO_PI)
         violations = 0
         unsafe = 0
+        depth = 0.0
         cost = k1 * abs(angle_diff(psi, psi_j))
+        turn = angle_diff(psi_j, psi)
+        if turning == 1:
+            t_turn = lag + abs(turn) / max_yaw
+            t_turn = t_turn if t_turn < horizon else horizon  # min(horizon, ...)
+        else:
+            t_turn = 0.0
         for i in range(n):
             if i == j or not engaged[i]:
                 continue
@@ -946,8 +979,18 @@ def rules_step(
             rate = speed * math.cos(g[1] - psi_j - beta) - g[4]
             if acting[i]:
                 cost -= k2 * rate  # Algorithm 5 line 15
-                if g[0] + rate * horizon < obs[i, O_RS]:
+                # the range after the turn to psi_j (at the least rate swept on the way)
+                # and the rest of the horizon at psi_j
+                inward = angle_diff(g[1] + math.pi - beta, psi)
+                if inward * turn > 0.0 and abs(inward) < abs(turn):
+                    least = -speed - g[4]
+                else:
+                    now = speed * math.cos(g[1] - psi - beta) - g[4]
+                    least = rate if rate < now else now  # min(now, rate)
+                ahead = g[0] + least * t_turn + rate * (horizon - t_turn)
+                if ahead < obs[i, O_RS]:
                     unsafe += 1
+                    depth += obs[i, O_RS] - ahead
             if (
                 enc[i, E_ON] != 0.0
                 and _rule_bound(int(enc[i, E_SIT]))
@@ -962,9 +1005,11 @@ def rules_step(
             else:
                 cost = cost + margin
         better = not have
-        if have:  # rank = (unsafe, violations, tier, cost) < best rank
+        if have:  # rank = (unsafe, depth, violations, tier, cost) < best rank (tuple order)
             if unsafe != b_unsafe:
                 better = unsafe < b_unsafe
+            elif depth != b_depth:
+                better = depth < b_depth
             elif violations != b_viol:
                 better = violations < b_viol
             elif tier != b_tier:
@@ -973,7 +1018,7 @@ def rules_step(
                 better = cost < b_cost
         if better:
             have = True
-            b_unsafe, b_viol, b_tier, b_cost = unsafe, violations, tier, cost
+            b_unsafe, b_depth, b_viol, b_tier, b_cost = unsafe, depth, violations, tier, cost
             b_j, b_psi, b_k, b_feas, b_lam = j, psi_j, k_j, feas, lam_j
     rmem[R_ACTIVE_S] = rmem[R_ACTIVE_S] + fp[F_DT] if b_j == rmem[R_ACTIVE] else 0.0
     enc[b_j, E_LAM] = b_lam
