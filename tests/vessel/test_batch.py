@@ -7,6 +7,7 @@ import pytest
 
 from setbased.cli.main import main
 from setbased.errors import InvalidParameterError
+from setbased.scenarios.base import read_scenario
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import SERIES, compute_metrics, simulate
 from setbased.sim.vessel_batch import simulate_batch, supports
@@ -82,6 +83,18 @@ def test_bit_identical_to_the_scalar_loop(batch_results, i):
     )
 
 
+#: the built-in vessel scenarios the batch supports (sine paths among them)
+BUILTINS = ["gunnerus-head-on", "gunnerus-overtaking", "gunnerus-crossing-right",
+            "gunnerus-current", "gunnerus-munkholmen", "usv-overlapping"]  # fmt: skip
+
+
+def test_the_built_in_scenarios_are_bit_identical():
+    scenarios = [read_scenario(name, VesselScenario) for name in BUILTINS]
+    assert {s.path.kind for s in scenarios} == {"straight", "sine"}
+    for sc, batch in zip(scenarios, simulate_batch(scenarios)):
+        _assert_same(batch, simulate(sc))
+
+
 def test_the_family_covers_what_the_batch_claims():
     kinds = {
         (s.vessel_model, s.rules, len(s.targets) > 1, s.current.speed_mps > 0) for s in SCENARIOS
@@ -116,14 +129,14 @@ def test_parallel_gives_the_same_results(batch_results):
 def test_supports_names_what_it_cannot_run():
     base = SCENARIOS[0].model_dump()
     assert supports(SCENARIOS[0]) is None
-    sine = {**base, "path": {"kind": "sine", "amplitude_m": 10.0, "omega_radpm": 0.01}}
-    assert "sine" in supports(VesselScenario.model_validate(sine))
+    land = read_scenario("gunnerus-strait", VesselScenario)
+    assert "land" in supports(land)
     assert "controller" in supports(VesselScenario.model_validate({**base, "controller": "vo"}))
     two = {**base, "targets": base["targets"] * 2, "overlap_handling": "merge", "rules": "paper",
            "approach": "paper"}  # fmt: skip
     assert "merge" in supports(VesselScenario.model_validate(two))
     with pytest.raises(InvalidParameterError, match="not supported"):
-        simulate_batch([VesselScenario.model_validate(sine)])
+        simulate_batch([SCENARIOS[0], land])
 
 
 def test_bench_prints_the_step_rates(capsys):

@@ -11,11 +11,11 @@ arrays, one row per step, and the batch dimension is a loop in compiled code (op
 over numba's threads, ``parallel=True``).
 
 Supported (:func:`supports` says why not otherwise): the set-based controller
-(``controller = "setbased"``); straight and polyline paths; any number of islands and target
-ships; the kinematic and Gunnerus models; currents; ``rules = "paper"`` and ``"colregs"``,
-both approaches, both classifiers, ``side_slip = "ground"`` and ``"off"``. Not supported:
-sine paths, land polygons, ``overlap_handling = "merge"`` with more than one obstacle, and
-baseline controllers; those run on the scalar loop.
+(``controller = "setbased"``); straight, polyline and sine paths; any number of islands and
+target ships; the kinematic and Gunnerus models; currents; ``rules = "paper"`` and
+``"colregs"``, both approaches, both classifiers, ``side_slip = "ground"`` and ``"off"``.
+Not supported: land polygons, ``overlap_handling = "merge"`` with more than one obstacle,
+and baseline controllers; those run on the scalar loop.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from setbased.errors import InvalidParameterError
-from setbased.mobile.paths import PolylinePath, StraightPath
+from setbased.mobile.paths import PolylinePath, SinePath, StraightPath
 from setbased.platforms.vessel import VesselPlant
 from setbased.sim.vessel import VesselRecorder, VesselResult, build
 from setbased.vessel.controller import VesselGuidanceController
@@ -41,8 +41,6 @@ def supports(scenario: VesselScenario) -> str | None:
     """Why the batch simulator cannot run ``scenario`` (None: it can)."""
     if scenario.controller != "setbased":
         return f"controller {scenario.controller!r} (the batch runs the set-based guidance)"
-    if scenario.path.kind not in ("straight", "polyline"):
-        return f"path kind {scenario.path.kind!r} (straight and polyline only)"
     if scenario.land:
         return "land polygons"
     if scenario.overlap_handling == "merge" and len(scenario.islands) + len(scenario.targets) > 1:
@@ -81,7 +79,7 @@ class BatchInputs:
         n_obs = [len(sc.islands) + len(sc.targets) for sc in scenarios]
         n_max = max([1, *n_obs])
         n_wp = [len(p.waypoints) if isinstance(p, PolylinePath) else 2 for p in paths]
-        w_max = max([2, *n_wp])
+        w_max = max([4, *n_wp])
         self.ip = ip = np.zeros((n_b, bk.N_I), dtype=np.int64)
         self.fp = fp = np.zeros((n_b, bk.N_F))
         self.obs = obs = np.zeros((n_b, n_max, bk.N_O))
@@ -100,6 +98,10 @@ class BatchInputs:
                 seg_s[b, :2] = (0.0, path.theta_end)
                 dirs[b, 0] = (path.ux, path.uy)
                 n_seg = 1
+            elif isinstance(path, SinePath):  # n_seg = 0: the parameters in wp
+                wp[b, :4] = ((path.ax, path.ay), (path.wx, path.wy), (path.x0, path.y0),
+                             (path.a, path.b))  # fmt: skip
+                n_seg = 0
             else:
                 assert isinstance(path, PolylinePath)
                 n_seg = len(path.waypoints) - 1

@@ -266,7 +266,7 @@ def in_tangent_cone(sigma: float, sigma_dot: float, sigma_min: float, sigma_max:
     return (sigma <= sigma_min and sigma_dot >= 0.0) or (sigma >= sigma_max and sigma_dot <= 0.0)
 
 
-# --- setbased.mobile.paths (polyline; a straight path is one segment) -----------------------
+# --- setbased.mobile.paths (polyline, a straight path is one segment; sine) -------------------
 
 
 @_jit
@@ -288,10 +288,31 @@ def _segment(seg_s: np.ndarray, n_seg: int, theta: float) -> int:
 def point_xy(
     wp: np.ndarray, seg_s: np.ndarray, dirs: np.ndarray, n_seg: int, theta: float
 ) -> tuple[float, float]:
-    """``PolylinePath.point_xy`` (``StraightPath.point_xy`` with ``s = 0``)."""
+    """``PolylinePath.point_xy`` (``StraightPath.point_xy`` with ``s = 0``); with
+    ``n_seg = 0`` ``SinePath.point_xy``, its parameters ``(A_x, A_y, w_x, w_y, x0, y0, a,
+    b)`` in ``wp[:4]``."""
+    if n_seg == 0:
+        ax, ay, wx, wy = wp[0, 0], wp[0, 1], wp[1, 0], wp[1, 1]
+        x0, y0, a, b = wp[2, 0], wp[2, 1], wp[3, 0], wp[3, 1]
+        return ax * math.sin(wx * theta) + x0 + a * theta, ay * math.sin(
+            wy * theta
+        ) + y0 + b * theta
     i = _segment(seg_s, n_seg, theta)
     ds = theta - seg_s[i]
     return wp[i, 0] + dirs[i, 0] * ds, wp[i, 1] + dirs[i, 1] * ds
+
+
+@_jit
+def derivative_xy(
+    wp: np.ndarray, seg_s: np.ndarray, dirs: np.ndarray, n_seg: int, theta: float
+) -> tuple[float, float]:
+    """``PolylinePath.derivative_xy``, or ``SinePath.derivative_xy`` (``n_seg = 0``)."""
+    if n_seg == 0:
+        ax, ay, wx, wy = wp[0, 0], wp[0, 1], wp[1, 0], wp[1, 1]
+        a, b = wp[3, 0], wp[3, 1]
+        return ax * wx * math.cos(wx * theta) + a, ay * wy * math.cos(wy * theta) + b
+    i = _segment(seg_s, n_seg, theta)
+    return dirs[i, 0], dirs[i, 1]
 
 
 @_jit
@@ -308,8 +329,7 @@ def update_theta(
     """:meth:`setbased.mobile.paths.Path.update_theta` (two Gauss-Newton iterations)."""
     for _ in range(2):
         xp, yp = point_xy(wp, seg_s, dirs, n_seg, theta)
-        i = _segment(seg_s, n_seg, theta)
-        dx, dy = dirs[i, 0], dirs[i, 1]
+        dx, dy = derivative_xy(wp, seg_s, dirs, n_seg, theta)
         step = (dx * (x - xp) + dy * (y - yp)) / (dx * dx + dy * dy)
         t = theta + step
         theta = t if t > theta_start else theta_start  # max(theta_start, t)
@@ -328,8 +348,7 @@ def cross_track_xy(
 ) -> tuple[float, float]:
     """:meth:`setbased.mobile.paths.Path.cross_track_xy`: ``(gamma_p, y_e)``."""
     xp, yp = point_xy(wp, seg_s, dirs, n_seg, theta)
-    i = _segment(seg_s, n_seg, theta)
-    dx, dy = dirs[i, 0], dirs[i, 1]
+    dx, dy = derivative_xy(wp, seg_s, dirs, n_seg, theta)
     norm = hypot(dx, dy)
     return math.atan2(dy, dx), (-dy * (x - xp) + dx * (y - yp)) / norm
 
