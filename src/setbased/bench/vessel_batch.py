@@ -7,7 +7,8 @@ the path) on :mod:`setbased.sim.vessel_batch`: the compiled loop alone, serial a
 numba's threads (``parallel=True``), and end to end (packing, loop, the results). The scalar
 loop (:func:`setbased.sim.vessel.simulate`) runs the first few encounters of the same batch in
 the same process, for the ratio. A vessel-step is one control period of one encounter with
-its recording. Figures are medians of three repetitions; the benchmark asserts nothing.
+its recording. Figures are medians of three repetitions (``*_per_cpu_s``: per second of this
+process's CPU time, which a loaded machine inflates less); the benchmark asserts nothing.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import platform
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numba
@@ -54,12 +56,12 @@ def _scenarios(n: int, steps: int | None) -> list[Any]:
     return out
 
 
-def _median_time(fn: Any) -> float:
+def _median_time(fn: Callable[[], object], clock: Callable[[], float] = time.perf_counter) -> float:
     times = []
     for _ in range(_REPEATS):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return statistics.median(times)
 
 
@@ -92,21 +94,24 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     rec = vb.run(inputs)
     total = int(rec.n_steps.sum())
     serial = _median_time(lambda: vb.run(inputs))
+    serial_cpu = _median_time(lambda: vb.run(inputs), time.process_time)
     parallel = _median_time(lambda: vb.run(inputs, parallel=True))
     end_to_end = _median_time(lambda: vb.simulate_batch(scenarios))
     few = scenarios[: min(SCALAR_ENCOUNTERS, n)]
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     scalar_steps = sum(simulate(sc).steps for sc in few)
-    scalar = time.perf_counter() - start
+    scalar, scalar_cpu = time.perf_counter() - start, time.process_time() - start_cpu
     avoiding = int((rec.rec[:, 12] == 1.0).sum())  # the mode column (unused rows are NaN)
     return {
         "encounters": n,
         "vessel_steps": total,
         "avoidance_steps": avoiding,
         "batch_steps_per_s": total / serial,
+        "batch_steps_per_cpu_s": total / serial_cpu,
         "batch_parallel_steps_per_s": total / parallel,
         "batch_end_to_end_steps_per_s": total / end_to_end,
         "scalar_steps_per_s": scalar_steps / scalar,
+        "scalar_steps_per_cpu_s": scalar_steps / scalar_cpu,
         "scalar_encounters": len(few),
         "speedup_serial": (total / serial) / (scalar_steps / scalar),
         "speedup_parallel": (total / parallel) / (scalar_steps / scalar),
