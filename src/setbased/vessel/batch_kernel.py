@@ -956,12 +956,13 @@ def rules_step(
         if not acting[j]:
             continue
         # self._geometry(j, ...): the tracked radius for a moving target with hold-distance
-        o = obs[j]
         sit_j = int(enc[j, E_SIT])
-        r_s = o[O_RS]
+        r_s = obs[j, O_RS]
         if ip[I_HOLD] == 1 and sit_j != STATIONARY:
             r_s = enc[j, E_TRACKED]
-        obstacle_geometry(x, y, o, r_s, geo_j)
+        # obstacle_geometry(x, y, o with R_s = r_s): geos[j] but for e = r_s - sigma (35)
+        geo_j[:] = geos[j]
+        geo_j[5] = r_s - geos[j, 0]
         if not _rule_bound(sit_j) and j != rmem[1]:
             cw = oa_heading(geo_j, geo_j[5], 1, speed, beta, la)[0]
             ccw = oa_heading(geo_j, geo_j[5], -1, speed, beta, la)[0]
