@@ -83,14 +83,16 @@ def test_bit_identical_to_the_scalar_loop(batch_results, i):
     )
 
 
-#: the built-in vessel scenarios the batch supports (sine paths among them)
+#: the built-in vessel scenarios the batch supports (sine paths and land among them)
 BUILTINS = ["gunnerus-head-on", "gunnerus-overtaking", "gunnerus-crossing-right",
-            "gunnerus-current", "gunnerus-munkholmen", "usv-overlapping"]  # fmt: skip
+            "gunnerus-current", "gunnerus-munkholmen", "usv-overlapping",
+            "gunnerus-strait"]  # fmt: skip
 
 
 def test_the_built_in_scenarios_are_bit_identical():
     scenarios = [read_scenario(name, VesselScenario) for name in BUILTINS]
     assert {s.path.kind for s in scenarios} == {"straight", "sine"}
+    assert any(s.land for s in scenarios)
     for sc, batch in zip(scenarios, simulate_batch(scenarios)):
         _assert_same(batch, simulate(sc))
 
@@ -129,14 +131,14 @@ def test_parallel_gives_the_same_results(batch_results):
 def test_supports_names_what_it_cannot_run():
     base = SCENARIOS[0].model_dump()
     assert supports(SCENARIOS[0]) is None
-    land = read_scenario("gunnerus-strait", VesselScenario)
-    assert "land" in supports(land)
+    merge = read_scenario("usv-overlapping-merge", VesselScenario)
+    assert "merge" in supports(merge)
     assert "controller" in supports(VesselScenario.model_validate({**base, "controller": "vo"}))
     two = {**base, "targets": base["targets"] * 2, "overlap_handling": "merge", "rules": "paper",
            "approach": "paper"}  # fmt: skip
     assert "merge" in supports(VesselScenario.model_validate(two))
     with pytest.raises(InvalidParameterError, match="not supported"):
-        simulate_batch([SCENARIOS[0], land])
+        simulate_batch([SCENARIOS[0], merge])
 
 
 def test_bench_prints_the_step_rates(capsys):

@@ -12,10 +12,10 @@ over numba's threads, ``parallel=True``).
 
 Supported (:func:`supports` says why not otherwise): the set-based controller
 (``controller = "setbased"``); straight, polyline and sine paths; any number of islands and
-target ships; the kinematic and Gunnerus models; currents; ``rules = "paper"`` and
-``"colregs"``, both approaches, both classifiers, ``side_slip = "ground"`` and ``"off"``.
-Not supported: land polygons, ``overlap_handling = "merge"`` with more than one obstacle,
-and baseline controllers; those run on the scalar loop.
+target ships and land polygons; the kinematic and Gunnerus models; currents;
+``rules = "paper"`` and ``"colregs"``, both approaches, both classifiers, ``side_slip =
+"ground"`` and ``"off"``. Not supported: ``overlap_handling = "merge"`` with more than one
+obstacle, and baseline controllers; those run on the scalar loop.
 """
 
 from __future__ import annotations
@@ -41,8 +41,6 @@ def supports(scenario: VesselScenario) -> str | None:
     """Why the batch simulator cannot run ``scenario`` (None: it can)."""
     if scenario.controller != "setbased":
         return f"controller {scenario.controller!r} (the batch runs the set-based guidance)"
-    if scenario.land:
-        return "land polygons"
     if scenario.overlap_handling == "merge" and len(scenario.islands) + len(scenario.targets) > 1:
         return "overlap_handling 'merge' with several obstacles"
     return None
@@ -76,7 +74,12 @@ class BatchInputs:
             controllers.append(asm.controller)
             plants.append(asm.plant)
         paths = [c.path for c in controllers]
-        n_obs = [len(sc.islands) + len(sc.targets) for sc in scenarios]
+        lands = [c.land for c in controllers]
+        n_obs = [len(c.islands) + len(c.targets) + len(c.land) for c in controllers]
+        l_max = max([1, *(len(ls) for ls in lands)])
+        e_max = max([1, *(len(spec._edges) for ls in lands for spec in ls)])
+        self.land = land = np.zeros((n_b, l_max, e_max, 4))
+        self.land_edges = land_edges = np.zeros((n_b, l_max), dtype=np.int64)
         n_max = max([1, *n_obs])
         n_wp = [len(p.waypoints) if isinstance(p, PolylinePath) else 2 for p in paths]
         w_max = max([4, *n_wp])
@@ -112,6 +115,7 @@ class BatchInputs:
             ip[b, bk.I_MODEL] = 1 if plant.dynamic else 0
             ip[b, bk.I_N_OBS] = n_obs[b]
             ip[b, bk.I_N_ISLANDS] = len(ctl.islands)
+            ip[b, bk.I_N_LAND] = len(ctl.land)
             ip[b, bk.I_N_SEG] = n_seg
             ip[b, bk.I_STEPS] = asm.steps
             ip[b, bk.I_CLASSIFIER] = 0 if p.classifier == "omega" else 1
@@ -150,6 +154,7 @@ class BatchInputs:
             fp[b, g + bk.G_DL : g + bk.G_DL + 3] = gk.dl
             fp[b, g + bk.G_DQ : g + bk.G_DQ + 3] = gk.dq
             fp[b, g + bk.G_MI : g + bk.G_MI + 9] = gk.mi
+            fp[b, bk.F_TWO] = 2.0
             j = 0
             for isl in ctl.islands:
                 obs[b, j, :6] = (*isl.center_ne_m, 0.0, 0.0, isl.safe_radius_m, isl.mode_radius_m)
@@ -159,6 +164,12 @@ class BatchInputs:
             for t, spec in enumerate(ctl.targets):
                 obs[b, j, :6] = (p0[t, 0], p0[t, 1], v[t, 0], v[t, 1], spec.safe_radius_m,
                              spec.mode_radius_m)  # fmt: skip
+                j += 1
+            for q, area in enumerate(ctl.land):  # the centre is set every step
+                obs[b, j, :6] = (0.0, 0.0, 0.0, 0.0, area.safe_distance_m, area.mode_distance_m)
+                land_edges[b, q] = len(area._edges)
+                for e, ((ax, ay), (cx, cy)) in enumerate(area._edges):
+                    land[b, q, e] = (ax, ay, cx, cy)
                 j += 1
         self.scenarios = list(scenarios)
         self.paths = paths
@@ -202,6 +213,8 @@ def run(inputs: BatchInputs, *, parallel: bool = False) -> BatchRecording:
         inputs.wp,
         inputs.seg_s,
         inputs.dirs,
+        inputs.land,
+        inputs.land_edges,
         inputs.offsets,
         out.rec,
         out.oxy,

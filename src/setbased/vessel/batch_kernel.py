@@ -74,7 +74,8 @@ I_RULES = 6  # 0 paper, 1 colregs
 I_HOLD = 7  # 1: approach = "hold-distance"
 I_TURNING = 8  # 1: turning ability known
 I_N_ISLANDS = 9
-N_I = 10
+I_N_LAND = 10  # land polygons, the last obstacles
+N_I = 11
 
 # float parameters per run
 F_DT = 0
@@ -111,7 +112,8 @@ G_MA5 = 12
 G_DL = 13  # 3
 G_DQ = 16  # 3
 G_MI = 19  # 9
-N_F = F_GUN + 28
+F_TWO = F_GUN + 28  # 2.0, not a compile-time constant (see nearest_point)
+N_F = F_GUN + 29
 
 # obstacle columns
 O_X = 0
@@ -1199,6 +1201,48 @@ def kinematic_step(
     _ = v
 
 
+# --- setbased.vessel.land ---------------------------------------------------------------------
+
+
+@_jit
+def nearest_point(
+    edges: np.ndarray, n_edges: int, x: float, y: float, two: float
+) -> tuple[float, float, float]:
+    """:meth:`setbased.vessel.land.LandSpec.nearest_point`: the nearest boundary point and the
+    signed distance (negative inside); ``edges`` rows ``(a_x, a_y, c_x, c_y)``.
+
+    CPython's ``v ** 2`` is the C library's ``pow(|v|, 2.0)``, which differs from ``v * v``
+    in the last bit for about 1 in 1000 values; ``math.pow`` with an exponent the compiler
+    cannot see (``two = 2.0`` read at run time) calls that same ``pow`` (LLVM would turn a
+    constant 2 into a multiplication)."""
+    best = _INF
+    bx = by = 0.0
+    inside = False
+    for k in range(n_edges):
+        ax, ay, cx, cy = edges[k, 0], edges[k, 1], edges[k, 2], edges[k, 3]
+        dx, dy = cx - ax, cy - ay
+        t = ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)
+        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+        px, py = ax + t * dx, ay + t * dy
+        d2 = math.pow(abs(x - px), two) + math.pow(abs(y - py), two)
+        if d2 < best:
+            best, bx, by = d2, px, py
+        if (ay > y) != (cy > y) and x < ax + (y - ay) * dx / dy:
+            inside = not inside  # ray casting along +x
+    d = math.sqrt(best)
+    return bx, by, -d if inside else d
+
+
+@_jit
+def land_obstacle(qx: float, qy: float, d: float, x: float, y: float) -> tuple[float, float]:
+    """:func:`setbased.vessel.land.land_obstacle`: the point obstacle's centre."""
+    if d < 0.0:
+        qx, qy = 2.0 * x - qx, 2.0 * y - qy
+        if hypot(qx - x, qy - y) == 0.0:
+            qx += 1e-9
+    return qx, qy
+
+
 # --- the closed loop (setbased.sim.loop.run_loop with VesselRecorder) ------------------------
 
 
@@ -1211,6 +1255,8 @@ def run_one(
     wp_all: np.ndarray,
     seg_s_all: np.ndarray,
     dirs_all: np.ndarray,
+    land_all: np.ndarray,
+    land_edges: np.ndarray,
     offsets: np.ndarray,
     rec: np.ndarray,
     oxy: np.ndarray,
@@ -1226,6 +1272,9 @@ def run_one(
     ip, fp, obs0 = ip_all[b], fp_all[b], obs_all[b]
     wp, seg_s, dirs = wp_all[b], seg_s_all[b], dirs_all[b]
     n, n_isl, n_seg = ip[I_N_OBS], ip[I_N_ISLANDS], ip[I_N_SEG]
+    n_land = ip[I_N_LAND]
+    n_moving = n - n_land  # islands and targets
+    land_xy = np.empty((max(n_land, 1), 3))  # the nearest points and signed distances
     dt, u_des, la_pf = fp[F_DT], fp[F_U_DES], fp[F_LA_PF]
     cn, ce = fp[F_CUR_N], fp[F_CUR_E]
     theta_start, theta_end = fp[F_THETA_START], fp[F_THETA_END]
@@ -1265,9 +1314,13 @@ def run_one(
         c, s = math.cos(psi), math.sin(psi)
         u_g = u_r + c * cn + s * ce
         v_g = v_r - s * cn + c * ce
-        for i in range(n_isl, n):
+        for i in range(n_isl, n_moving):
             obs[i, O_X] = obs0[i, O_X] + obs0[i, O_VX] * t_s
             obs[i, O_Y] = obs0[i, O_Y] + obs0[i, O_VY] * t_s
+        for q in range(n_land):  # VesselGuidanceController.obstacles: land last
+            qx, qy, d = nearest_point(land_all[b, q], land_edges[b, q], x, y, fp[F_TWO])
+            land_xy[q, 0], land_xy[q, 1], land_xy[q, 2] = qx, qy, d
+            obs[n_moving + q, O_X], obs[n_moving + q, O_Y] = land_obstacle(qx, qy, d, x, y)
         # VesselGuidanceController.step
         theta = update_theta(wp, seg_s, dirs, n_seg, theta_start, theta, x, y)
         gamma, y_e = cross_track_xy(wp, seg_s, dirs, n_seg, theta, x, y)
@@ -1316,10 +1369,14 @@ def run_one(
         row[12], row[13], row[14], row[15] = out[1], out[2], out[3], out[4]
         row[16], row[17], row[18], row[19], row[20] = out[5], out[6], t0, t1, t2
         row[21], row[22], row[23] = _NAN, _NAN, _NAN
-        for i in range(n):
+        for i in range(n_moving):
             oxy[row0 + k, i, 0] = obs[i, O_X]
             oxy[row0 + k, i, 1] = obs[i, O_Y]
             dist[row0 + k, i] = geos[i, 0]  # = hypot(x - x_o, y - y_o), as the recorder
+        for q in range(n_land):  # the recorder: the nearest point, the signed distance
+            i = n_moving + q
+            oxy[row0 + k, i, 0], oxy[row0 + k, i, 1] = land_xy[q, 0], land_xy[q, 1]
+            dist[row0 + k, i] = land_xy[q, 2]
         # VesselPlant.step
         if dynamic:
             gunnerus_step(gk, st, t0, t1, t2, dt, cn, ce)
@@ -1339,6 +1396,8 @@ def run_batch(
     wp: np.ndarray,
     seg_s: np.ndarray,
     dirs: np.ndarray,
+    land: np.ndarray,
+    land_edges: np.ndarray,
     offsets: np.ndarray,
     rec: np.ndarray,
     oxy: np.ndarray,
@@ -1347,7 +1406,7 @@ def run_batch(
 ) -> None:
     """Every entry of the batch, one after the other (:func:`run_one`)."""
     for b in range(ip.shape[0]):
-        run_one(b, ip, fp, obs, wp, seg_s, dirs, offsets, rec, oxy, dist, n_steps)
+        run_one(b, ip, fp, obs, wp, seg_s, dirs, land, land_edges, offsets, rec, oxy, dist, n_steps)
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -1358,6 +1417,8 @@ def run_batch_parallel(
     wp: np.ndarray,
     seg_s: np.ndarray,
     dirs: np.ndarray,
+    land: np.ndarray,
+    land_edges: np.ndarray,
     offsets: np.ndarray,
     rec: np.ndarray,
     oxy: np.ndarray,
@@ -1366,4 +1427,4 @@ def run_batch_parallel(
 ) -> None:
     """:func:`run_batch` with the entries spread over numba's threads (``prange``)."""
     for b in numba.prange(ip.shape[0]):
-        run_one(b, ip, fp, obs, wp, seg_s, dirs, offsets, rec, oxy, dist, n_steps)
+        run_one(b, ip, fp, obs, wp, seg_s, dirs, land, land_edges, offsets, rec, oxy, dist, n_steps)
