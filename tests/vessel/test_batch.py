@@ -89,8 +89,20 @@ BUILTINS = ["gunnerus-head-on", "gunnerus-overtaking", "gunnerus-crossing-right"
             "gunnerus-strait"]  # fmt: skip
 
 
+def _island_in_current(side: float) -> VesselScenario:
+    """The island beside the path in a 1 m/s current towards west (test_colregs_seeds.py)."""
+    data = read_scenario("gunnerus-munkholmen", VesselScenario).model_dump(exclude_none=True)
+    for key in ("rules", "approach", "min_dwell_s", "lookahead_pf_m", "lookahead_oa_m"):
+        data.pop(key, None)
+    data["duration_s"] = 2400.0
+    data["islands"][0]["center_m"][0] = side * abs(data["islands"][0]["center_m"][0])
+    data["current"] = {"speed_mps": 1.0, "direction_deg": 270.0}
+    return VesselScenario.model_validate(data)
+
+
 def test_the_built_in_scenarios_are_bit_identical():
     scenarios = [read_scenario(name, VesselScenario) for name in BUILTINS]
+    scenarios += [_island_in_current(1.0), _island_in_current(-1.0)]
     assert {s.path.kind for s in scenarios} == {"straight", "sine"}
     assert any(s.land for s in scenarios)
     for sc, batch in zip(scenarios, simulate_batch(scenarios)):
