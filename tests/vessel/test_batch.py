@@ -1,0 +1,163 @@
+"""The vessel batch simulator against the scalar loop, step for step over whole runs."""
+
+import json
+
+import numpy as np
+import pytest
+
+from setbased.cli.main import main
+from setbased.errors import InvalidParameterError
+from setbased.scenarios.base import read_scenario
+from setbased.scenarios.vessel import VesselScenario
+from setbased.sim.vessel import SERIES, compute_metrics, simulate
+from setbased.sim.vessel_batch import simulate_batch, supports
+from setbased.vessel.encounters import random_encounter
+
+
+def _variant(i: int) -> VesselScenario:
+    """Run ``i`` of a seeded random family: 1-3 targets, both models, both rules, both
+    classifiers, with and without side slip, currents of 0-0.5 m/s from every direction."""
+    rng = np.random.default_rng(1000 + i)
+    model = ("kinematic", "gunnerus")[i % 2]
+    sc, _ = random_encounter(rng, n_targets=1 + i % 3, speed_mps=3.0 + 0.5 * (i % 4), model=model)
+    d = sc.model_dump()
+    d["current"] = {"speed_mps": 0.25 * (i % 3), "direction_deg": 47.0 * i}
+    if i % 4 == 3:
+        d.update(rules="paper", approach="paper", min_dwell_s=0.0)
+    if i % 5 == 4:
+        d.update(colregs_classifier="bearing")
+    if i % 6 == 5:
+        d.update(side_slip="off")
+    if i % 4 == 2:  # a polyline with a kink and an island near it
+        length = d["path"]["end_m"][0]
+        d["path"] = {
+            "kind": "polyline",
+            "waypoints_m": [[0.0, 0.0], [0.4 * length, 300.0], [length, 0.0]],
+        }
+        d["islands"] = [
+            {"name": "i0", "center_m": [0.25 * length, 900.0], "safe_radius_m": 150.0,
+             "mode_radius_m": 800.0}
+        ]  # fmt: skip
+    return VesselScenario.model_validate(d)
+
+
+def _seed(seed: int, speed: float, model: str) -> VesselScenario:
+    """A regression seed of the COLREGs extension (tests/vessel/test_colregs_seeds.py)."""
+    rng = np.random.default_rng(seed)
+    return random_encounter(rng, n_targets=1 + seed % 3, speed_mps=speed, model=model)[0]
+
+
+#: the regression seeds: give-way exit, hysteresis, apparent turn, in-doubt head-on ...
+SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"),
+         (85, 4.0, "gunnerus"), (35, 4.0, "gunnerus"), (112, 4.0, "gunnerus"),
+         (135, 4.0, "gunnerus"), (1, 8.0, "gunnerus")]  # fmt: skip
+SCENARIOS = [_variant(i) for i in range(8)] + [_seed(*s) for s in SEEDS]
+
+
+def _assert_same(batch, scalar) -> None:
+    assert batch.steps == scalar.steps
+    for name in SERIES:
+        a, b = getattr(batch, name), getattr(scalar, name)
+        np.testing.assert_array_equal(a, b, err_msg=name)  # NaN == NaN here, bit for bit
+    np.testing.assert_array_equal(batch.distance_m, scalar.distance_m)
+    np.testing.assert_array_equal(batch.obstacle_xy_m, scalar.obstacle_xy_m)
+    assert batch.names == scalar.names
+    assert batch.kinds == scalar.kinds
+    np.testing.assert_array_equal(batch.velocity_ne_mps, scalar.velocity_ne_mps)
+    assert repr(compute_metrics(batch)) == repr(compute_metrics(scalar))  # exact, NaN too
+
+
+@pytest.fixture(scope="module")
+def batch_results():
+    return simulate_batch(SCENARIOS)
+
+
+@pytest.mark.parametrize("i", range(len(SCENARIOS)))
+def test_bit_identical_to_the_scalar_loop(batch_results, i):
+    scalar = simulate(SCENARIOS[i])
+    _assert_same(batch_results[i], scalar)
+    assert (scalar.mode == 1).any()  # the run avoided something
+    assert (
+        scalar.theta[-1] >= scalar.path.theta_end
+        or scalar.steps == round(SCENARIOS[i].duration_s / SCENARIOS[i].dt_s) + 1
+    )
+
+
+#: the built-in vessel scenarios the batch supports (sine paths and land among them)
+BUILTINS = ["gunnerus-head-on", "gunnerus-overtaking", "gunnerus-crossing-right",
+            "gunnerus-current", "gunnerus-munkholmen", "usv-overlapping",
+            "gunnerus-strait"]  # fmt: skip
+
+
+def _island_in_current(side: float) -> VesselScenario:
+    """The island beside the path in a 1 m/s current towards west (test_colregs_seeds.py)."""
+    data = read_scenario("gunnerus-munkholmen", VesselScenario).model_dump(exclude_none=True)
+    for key in ("rules", "approach", "min_dwell_s", "lookahead_pf_m", "lookahead_oa_m"):
+        data.pop(key, None)
+    data["duration_s"] = 2400.0
+    data["islands"][0]["center_m"][0] = side * abs(data["islands"][0]["center_m"][0])
+    data["current"] = {"speed_mps": 1.0, "direction_deg": 270.0}
+    return VesselScenario.model_validate(data)
+
+
+def test_the_built_in_scenarios_are_bit_identical():
+    scenarios = [read_scenario(name, VesselScenario) for name in BUILTINS]
+    scenarios += [_island_in_current(1.0), _island_in_current(-1.0)]
+    assert {s.path.kind for s in scenarios} == {"straight", "sine"}
+    assert any(s.land for s in scenarios)
+    for sc, batch in zip(scenarios, simulate_batch(scenarios)):
+        _assert_same(batch, simulate(sc))
+
+
+def test_the_family_covers_what_the_batch_claims():
+    kinds = {
+        (s.vessel_model, s.rules, len(s.targets) > 1, s.current.speed_mps > 0) for s in SCENARIOS
+    }
+    for model in ("kinematic", "gunnerus"):
+        assert any(k[0] == model and k[2] for k in kinds)
+        assert any(k[0] == model and k[3] for k in kinds)
+    assert {s.rules for s in SCENARIOS} == {"paper", "colregs"}
+    assert {s.path.kind for s in SCENARIOS} == {"straight", "polyline"}
+    assert {s.colregs_classifier for s in SCENARIOS} == {"omega", "bearing"}
+    assert {s.side_slip for s in SCENARIOS} == {"ground", "off"}
+
+
+def test_the_family_exercises_the_decisions(batch_results):
+    """Stand-on and give-way encounters, several active obstacles in one run."""
+    situations = set()
+    switched = False
+    for r in batch_results:
+        avoiding = r.mode == 1
+        situations |= set(r.situation[avoiding].astype(int).tolist())
+        switched |= len(set(r.active[avoiding].astype(int).tolist())) > 1
+    assert {2, 3} <= situations  # crossing from right (give way) and from left (stand on)
+    assert switched
+
+
+def test_parallel_gives_the_same_results(batch_results):
+    par = simulate_batch(SCENARIOS[:3], parallel=True)
+    for a, b in zip(par, batch_results[:3]):
+        _assert_same(a, b)
+
+
+def test_supports_names_what_it_cannot_run():
+    base = SCENARIOS[0].model_dump()
+    assert supports(SCENARIOS[0]) is None
+    merge = read_scenario("usv-overlapping-merge", VesselScenario)
+    assert "merge" in supports(merge)
+    assert "controller" in supports(VesselScenario.model_validate({**base, "controller": "vo"}))
+    two = {**base, "targets": base["targets"] * 2, "overlap_handling": "merge", "rules": "paper",
+           "approach": "paper"}  # fmt: skip
+    assert "merge" in supports(VesselScenario.model_validate(two))
+    with pytest.raises(InvalidParameterError, match="not supported"):
+        simulate_batch([SCENARIOS[0], merge])
+
+
+def test_bench_prints_the_step_rates(capsys):
+    assert main(["bench", "vessel-batch", "--agents", "2", "--steps", "300", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out.strip())
+    assert figures["encounters"] == 2
+    assert figures["vessel_steps"] == 2 * 301
+    for key in ("batch_steps_per_s", "batch_parallel_steps_per_s", "scalar_steps_per_s"):
+        assert figures[key] > 0.0
+    assert main(["bench", "vessel-batch", "--agents", "100000"]) == 2
