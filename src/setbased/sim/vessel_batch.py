@@ -34,7 +34,7 @@ from setbased.vessel.controller import VesselGuidanceController
 if TYPE_CHECKING:
     from setbased.scenarios.vessel import VesselScenario
 
-__all__ = ["BatchInputs", "pack", "simulate_batch", "supports"]
+__all__ = ["BatchInputs", "BatchRecording", "pack", "results", "run", "simulate_batch", "supports"]
 
 
 def supports(scenario: VesselScenario) -> str | None:
