@@ -79,3 +79,10 @@ def test_a_bandwidth_too_fast_for_the_timestep_is_refused() -> None:
     sc = _physics(load_scenario("arm7-shelf"), servo_bandwidth_hz=200.0)
     with pytest.raises(InvalidParameterError, match="servo_bandwidth_hz"):
         arm_model.build_scene(sc)
+
+
+@pytest.mark.parametrize("hz", [1e-9, 0.5])
+def test_a_bandwidth_too_slow_to_follow_the_controller_is_refused(hz: float) -> None:
+    sc = _physics(load_scenario("arm7-shelf"), servo_bandwidth_hz=hz)
+    with pytest.raises(InvalidParameterError, match="at least 1 Hz"):
+        arm_model.build_scene(sc)

@@ -42,10 +42,13 @@ from setbased.scenarios.arm_model import (
     SphereObstacle,
 )
 
-__all__ = ["EE_SITE", "ObstacleMotion", "Scene", "build_scene"]
+__all__ = ["EE_SITE", "MIN_SERVO_BANDWIDTH_HZ", "ObstacleMotion", "Scene", "build_scene"]
 
 #: Name of the site added at ``model.ee_body``.
 EE_SITE = "setbased_ee"
+#: Slowest joint-servo bandwidth accepted [Hz]: below it the physics plant lags the 125 Hz
+#: controller by seconds and measures the servo rather than the controller.
+MIN_SERVO_BANDWIDTH_HZ = 1.0
 
 _PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 
@@ -169,12 +172,20 @@ def _servo_gains(mujoco: Any, probe: MjArm, cfg: Any) -> tuple[Any, Any, Any] | 
         (kp, kv of the position servo, kv of the velocity servo), each shape (n,).
 
     Raises:
-        InvalidParameterError: w times the physics timestep exceeds 1 (too fast to integrate).
+        InvalidParameterError: w times the physics timestep exceeds 1 (too fast to integrate), or
+            the bandwidth is below :data:`MIN_SERVO_BANDWIDTH_HZ`.
     """
     if cfg.servo_bandwidth_hz is None or len(cfg.start_q_rad) != probe.n:
         return None  # (a wrong start length is reported by the caller)
     model = probe.model
     omega = 2.0 * math.pi * float(cfg.servo_bandwidth_hz)
+    if cfg.servo_bandwidth_hz < MIN_SERVO_BANDWIDTH_HZ:
+        raise InvalidParameterError(
+            "model.servo_bandwidth_hz",
+            cfg.servo_bandwidth_hz,
+            f"must be at least {MIN_SERVO_BANDWIDTH_HZ:g} Hz: a slower servo cannot follow the "
+            "controller, so the physics check would measure the servo, not the controller",
+        )
     if omega * model.opt.timestep > 1.0:
         raise InvalidParameterError(
             "model.servo_bandwidth_hz",
