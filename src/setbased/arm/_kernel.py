@@ -21,6 +21,7 @@ import numba
 import numpy as np
 
 from setbased._validation import FloatArray
+from setbased.core._compiled import damped_cholesky_solve
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -97,47 +98,13 @@ def point_jacobian_xyz(
 @_jit
 def damped_solve(jac: FloatArray, ref: FloatArray, damping: float, out: FloatArray) -> None:
     """out = J^T (J J^T + mu^2 I)^-1 r via Cholesky (mu > 0), or pinv(J) r (mu = 0)."""
-    m, n = jac.shape
+    n = jac.shape[1]
     if damping == 0.0:
         sol = np.linalg.pinv(jac) @ ref
         for i in range(n):
             out[i] = sol[i]
         return
-    g = np.empty((m, m))
-    for i in range(m):
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(n):
-                s += jac[i, k] * jac[j, k]
-            if i == j:
-                s += damping * damping
-            g[i, j] = s
-    for j in range(m):  # Cholesky, lower triangle in place
-        s = g[j, j]
-        for k in range(j):
-            s -= g[j, k] * g[j, k]
-        g[j, j] = math.sqrt(s)
-        for i in range(j + 1, m):
-            t = g[i, j]
-            for k in range(j):
-                t -= g[i, k] * g[j, k]
-            g[i, j] = t / g[j, j]
-    y = np.empty(m)
-    for i in range(m):
-        t = ref[i]
-        for k in range(i):
-            t -= g[i, k] * y[k]
-        y[i] = t / g[i, i]
-    for i in range(m - 1, -1, -1):
-        t = y[i]
-        for k in range(i + 1, m):
-            t -= g[k, i] * y[k]
-        y[i] = t / g[i, i]
-    for k in range(n):
-        s = 0.0
-        for i in range(m):
-            s += jac[i, k] * y[i]
-        out[k] = s
+    damped_cholesky_solve(jac, ref, damping, out)
 
 
 @_jit

@@ -29,7 +29,14 @@ import numpy as np
 from setbased._validation import FloatArray
 from setbased.errors import InvalidParameterError
 
-__all__ = ["MAX_SET_TASKS", "CompiledStack", "StackedSolver", "search", "solve_stacked"]
+__all__ = [
+    "MAX_SET_TASKS",
+    "CompiledStack",
+    "StackedSolver",
+    "damped_cholesky_solve",
+    "search",
+    "solve_stacked",
+]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -196,18 +203,19 @@ def _leaves(
 
 
 @_jit
-def _damped_apply(
-    rows: FloatArray, a: int, b: int, refs: FloatArray, damping: float, out: FloatArray
+def damped_cholesky_solve(
+    jac: FloatArray, ref: FloatArray, damping: float, out: FloatArray
 ) -> None:  # pragma: no cover - compiled
-    """out = J^T (J J^T + mu^2 I)^-1 r for the rows a..b (mu > 0: Cholesky of the damped
-    Gram matrix; the reference's ``solve(gram, J).T @ r``, the same to rounding)."""
-    m, n = b - a, rows.shape[1]
+    """out = J^T (J J^T + mu^2 I)^-1 r for J of shape (m, n), mu > 0: the Cholesky factor of
+    the damped Gram matrix (the reference's ``solve(gram, J).T @ r``, the same to rounding).
+    Shared with the arm kernel (:func:`setbased.arm._kernel.damped_solve`)."""
+    m, n = jac.shape
     g = np.empty((m, m))
     for i in range(m):
         for c in range(i + 1):
             s = 0.0
             for k in range(n):
-                s += rows[a + i, k] * rows[a + c, k]
+                s += jac[i, k] * jac[c, k]
             if i == c:
                 s += damping * damping
             g[i, c] = s
@@ -223,7 +231,7 @@ def _damped_apply(
             g[i, c] = t / g[c, c]
     y = np.empty(m)
     for i in range(m):
-        t = refs[a + i]
+        t = ref[i]
         for k in range(i):
             t -= g[i, k] * y[k]
         y[i] = t / g[i, i]
@@ -235,8 +243,16 @@ def _damped_apply(
     for k in range(n):
         s = 0.0
         for i in range(m):
-            s += rows[a + i, k] * y[i]
+            s += jac[i, k] * y[i]
         out[k] = s
+
+
+@_jit
+def _damped_apply(
+    rows: FloatArray, a: int, b: int, refs: FloatArray, damping: float, out: FloatArray
+) -> None:  # pragma: no cover - compiled
+    """out = J^T (J J^T + mu^2 I)^-1 r for the rows a..b (mu > 0)."""
+    damped_cholesky_solve(rows[a:b], refs[a:b], damping, out)
 
 
 @_jit
