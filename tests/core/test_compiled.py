@@ -328,3 +328,74 @@ def test_a_pickled_stack_rebuilds_its_workspace() -> None:
         oc, orf = copy.step(x), reference.step(x)
         _same_decisions(oc, orf)
         x = _point(x, orf.q_dot)
+
+
+def test_predictions_are_made_only_for_modes_that_need_them() -> None:
+    """A mode that the tangent-cone and linear tests already reject costs no prediction: both
+    backends call the predictor the same number of times at every step (the same lazy rule),
+    and over the 8-task run some steps solve more modes than they predict."""
+    from setbased.arm.fast import ArmPredictor
+    from setbased.arm.kinematics import ArmState
+
+    scenario, chain, levels = _ur5_levels()
+    predictor = ArmPredictor(chain)
+    calls = {"compiled": 0, "numpy": 0}
+
+    def counted(backend: str) -> Callable[[ArmState, FloatArray, float], ArmState]:
+        def predict(state: ArmState, q_dot: FloatArray, dt_s: float) -> ArmState:
+            calls[backend] += 1
+            return predictor(state, q_dot, dt_s)
+
+        return predict
+
+    stacks = {
+        b: TaskStack(
+            levels,
+            chain.n,
+            damping=scenario.solver.damping,
+            band=scenario.solver.band_m,
+            dt_s=scenario.dt_s,
+            velocity_limits=np.full(chain.n, np.pi),
+            predict=counted(b),
+            backend=b,  # type: ignore[arg-type]
+        )
+        for b in ("compiled", "numpy")
+    }
+    q = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
+    saved = 0
+    for _ in range(2000):
+        state = ArmState.compute(chain, q)
+        before = dict(calls)
+        oc, orf = stacks["compiled"].step(state), stacks["numpy"].step(state)
+        _same_decisions(oc, orf)
+        made = {b: calls[b] - before[b] for b in calls}
+        assert made["compiled"] == made["numpy"]
+        assert 1 <= made["compiled"] <= oc.modes_tried + oc.backtracks + 8
+        saved += made["compiled"] < oc.modes_tried
+        q = q + scenario.dt_s * orf.q_dot
+    assert saved >= 50, f"only {saved} steps skipped a prediction"
+
+
+def test_set_jacobians_of_other_shapes_and_types_match_the_reference() -> None:
+    """Set-based Jacobians given as (1, n) arrays or as lists: the compiled path copies the
+    former and hands the latter to the reference path; both agree with the reference."""
+
+    class Row(Coordinate):
+        def jacobian(self, state: FloatArray) -> FloatArray:
+            return super().jacobian(state).reshape(1, -1)
+
+    class Listed(Coordinate):
+        def jacobian(self, state: FloatArray) -> Any:
+            return list(super().jacobian(state))
+
+    for kind in (Row, Listed):
+
+        def make(backend: str, kind: type[Coordinate] = kind) -> TaskStack[FloatArray]:
+            tasks: list[Any] = [
+                kind("x", 0, 3, -0.3, 0.3),
+                Coordinate("y", 1, 3, -0.25, 0.25),
+                LinearPosition(np.eye(3), np.array([1.0, 1.0, 1.0]), gain=5.0),
+            ]
+            return TaskStack(tasks, 3, dt_s=DT_S, backend=backend)  # type: ignore[arg-type]
+
+        assert _lockstep(make, np.zeros(3), _point, 120) >= 20

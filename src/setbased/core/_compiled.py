@@ -141,8 +141,9 @@ I_EQ_LEVELS, I_EQ_COUNT = 15, 16
     O_Q_DOT,
     O_RATES,
     O_ROWS,
-) = range(17, 33)
-I_HEADER = 33
+    O_SET_ROWS,
+) = range(17, 34)
+I_HEADER = 34
 #: Float workspace header: damping, dt, final scale.
 F_DAMPING, F_DT, F_SCALE = 0, 1, 2
 F_HEADER = 3
@@ -180,6 +181,16 @@ def _admissible(
     if not _cone(sigma + rate * dt, rate, lo_b, hi_b):
         return False
     return not has_prediction or _cone(predicted, rate, lo_b, hi_b)
+
+
+@_jit
+def _cone_band(
+    sigma: float, rate: float, lo: float, hi: float, band: float
+) -> bool:  # pragma: no cover - compiled
+    """The band test of ``_admissible`` alone (``in_tangent_cone_band``)."""
+    lo_b = lo + band if math.isfinite(lo) else lo
+    hi_b = hi - band if math.isfinite(hi) else hi
+    return _cone(sigma, rate, lo_b, hi_b)
 
 
 @_jit
@@ -402,6 +413,9 @@ def search(fw: FloatArray, iw: Any) -> Any:  # pragma: no cover - compiled
     q_out = fw[iw[O_Q_DOT] : iw[O_Q_DOT] + n]
     rates = fw[iw[O_RATES] : iw[O_RATES] + j]
     rows = fw[iw[O_ROWS] : iw[O_ROWS] + m_rows * n].reshape((m_rows, n))
+    set_jac = fw[iw[O_SET_ROWS] : iw[O_SET_ROWS] + j * n].reshape((j, n))
+    for k in range(j):  # the set-based tasks' rows, written in one block by the caller
+        rows[set_rows[k]] = set_jac[k]
 
     # equality references sigma_dot_des + Lambda sigma_tilde (eq. (3)), level by level
     for e in range(eq_levels.shape[0]):
@@ -432,6 +446,7 @@ def search(fw: FloatArray, iw: Any) -> Any:  # pragma: no cover - compiled
     cache_q = np.empty((cap, n))
     cache_scale = np.empty(cap)
     cache_next = np.empty((cap, j))
+    has_next = np.zeros(cap, dtype=np.bool_)  # predictions are made when first needed
     solved = 0
     chosen = -1
     c = 0
@@ -477,16 +492,16 @@ def search(fw: FloatArray, iw: Any) -> Any:  # pragma: no cover - compiled
                         grown_next = np.empty((cap, j))
                         grown_next[:solved] = cache_next
                         cache_next = grown_next
+                        grown_has = np.zeros(cap, dtype=np.bool_)
+                        grown_has[:solved] = has_next
+                        has_next = grown_has
                     slot = solved
                     solved += 1
                     masks[slot] = mask
                     cache_scale[slot] = scale
+                    has_next[slot] = False
                     for i in range(n):
                         cache_q[slot, i] = raw[i] * scale if scale != 1.0 else raw[i]
-                    if predict:
-                        at[:] = cache_q[slot]
-                        yield 1
-                        cache_next[slot] = nxt
                 ok = True
                 for p in range(c):
                     k = cand[p]
@@ -494,18 +509,19 @@ def search(fw: FloatArray, iw: Any) -> Any:  # pragma: no cover - compiled
                         continue
                     rate = _dot(rows, set_rows[k], cache_q[slot])
                     if not _admissible(
-                        values[k],
-                        rate,
-                        lower[k],
-                        upper[k],
-                        bands[k],
-                        dt,
-                        held[k] != 0,
-                        cache_next[slot, k],
-                        predict,
+                        values[k], rate, lower[k], upper[k], bands[k], dt, held[k] != 0, 0.0, False
                     ):
                         ok = False
                         break
+                    if predict and dt > 0.0:  # the exact prediction, made on first need
+                        if not has_next[slot]:
+                            at[:] = cache_q[slot]
+                            yield 1
+                            cache_next[slot] = nxt
+                            has_next[slot] = True
+                        if not _cone_band(cache_next[slot, k], rate, lower[k], upper[k], bands[k]):
+                            ok = False
+                            break
                 if ok:
                     if size < c:
                         smaller = True
@@ -535,17 +551,15 @@ def search(fw: FloatArray, iw: Any) -> Any:  # pragma: no cover - compiled
             if is_cand[k]:
                 continue
             rate = _dot(rows, set_rows[k], cache_q[chosen])
-            if not _admissible(
-                values[k],
-                rate,
-                lower[k],
-                upper[k],
-                bands[k],
-                dt,
-                False,
-                cache_next[chosen, k],
-                predict,
-            ):
+            ok = _admissible(values[k], rate, lower[k], upper[k], bands[k], dt, False, 0.0, False)
+            if ok and predict and dt > 0.0:
+                if not has_next[chosen]:
+                    at[:] = cache_q[chosen]
+                    yield 1
+                    cache_next[chosen] = nxt
+                    has_next[chosen] = True
+                ok = _cone_band(cache_next[chosen, k], rate, lower[k], upper[k], bands[k])
+            if not ok:
                 is_cand[k] = True
                 late = True
         if not late:
@@ -556,6 +570,11 @@ def search(fw: FloatArray, iw: Any) -> Any:  # pragma: no cover - compiled
     q_out[:] = cache_q[chosen]
     backtracks = 0
     if predict:
+        if not has_next[chosen]:
+            at[:] = cache_q[chosen]
+            yield 1
+            cache_next[chosen] = nxt
+            has_next[chosen] = True
         cur_next = cache_next[chosen].copy()
         if cancel and mask != 0:  # _cancel_drift: fixed point on the frozen tasks' references
             offsets = np.zeros(j)
@@ -728,6 +747,7 @@ class CompiledStack:
             ("lower", j),
             ("upper", j),
             ("rows", m_rows * n),
+            ("set_rows", j * n),
         ]
         offsets: dict[str, int] = {}
         at = F_HEADER
@@ -783,6 +803,7 @@ class CompiledStack:
             (O_Q_DOT, "q_dot"),
             (O_RATES, "rates"),
             (O_ROWS, "rows"),
+            (O_SET_ROWS, "set_rows"),
         ):
             iw[slot] = offsets[name]
 
@@ -812,19 +833,18 @@ class CompiledStack:
             floats("rate_des", m_rows),
             floats("values", j),
         )
-        # one entry per level, in order: (task, None, row) for a set-based task (its value
-        # goes to values[k]), (task, (m, n), rows, error, rate, gain) for an equality task
+        # the set-based tasks' Jacobians go to one (j, n) block (search copies them to their
+        # rows); one entry per equality task: (task, (m, n), rows, error, rate, gain)
         plan: list[tuple[Any, ...]] = []
-        k = 0
         for i, task in enumerate(levels):
             a, b = int(starts[i]), int(starts[i + 1])
-            if isinstance(task, SetBasedTask):
-                plan.append((task, None, rows[a], k))
-                k += 1
-            else:
+            if not isinstance(task, SetBasedTask):
                 views = (rows[a:b], error[a:b], rate_des[a:b], gains[a:b, a:b])
                 plan.append((task, (b - a, n), *views))
         self._plan = tuple(plan)
+        self._set_flat = floats("set_rows", j * n)
+        self._set_block = self._set_flat.reshape(j, n)
+        self._jac_shapes = [(n,)] * j
         self.n = n
         self._fw, self._iw = fw, iw
         self._values = values
@@ -869,29 +889,37 @@ class CompiledStack:
         if held is not self._held_in:
             self._held[:] = held
         values = self._values
-        errors = []
         n = self.n
+        sets = self._sets
+        jacs = [t.jacobian(state) for t in sets]
+        sigmas = [t.value(state) for t in sets]
+        try:
+            if [a.shape for a in jacs] == self._jac_shapes:
+                np.concatenate(jacs, out=self._set_flat)
+            else:  # any other shape of n entries, e.g. (1, n)
+                block = self._set_block
+                for k, jac in enumerate(jacs):
+                    if jac.size != n:
+                        return None
+                    block[k] = jac.reshape(n)
+            values[:] = sigmas
+        except (AttributeError, TypeError, ValueError):  # not arrays / not scalars
+            return None
+        errors = []
         for entry in self._plan:
             task = entry[0]
             shape = entry[1]
-            if shape is None:
-                jac = task.jacobian(state)
-                if jac.size != n:
-                    return None
-                entry[2][...] = jac
-                values[entry[3]] = task.value(state)
-            else:
-                err = task.error(state)
-                jac = task.jacobian(state)
-                if jac.shape != shape and not (shape[0] == 1 and jac.shape == (n,)):
-                    return None
-                if err.shape != shape[:1]:
-                    return None
-                entry[2][...] = jac
-                entry[3][...] = err
-                entry[4][...] = task.desired_rate
-                entry[5][...] = task.gain
-                errors.append(err)
+            err = task.error(state)
+            jac = task.jacobian(state)
+            if jac.shape != shape and not (shape[0] == 1 and jac.shape == (n,)):
+                return None
+            if err.shape != shape[:1]:
+                return None
+            entry[2][...] = jac
+            entry[3][...] = err
+            entry[4][...] = task.desired_rate
+            entry[5][...] = task.gain
+            errors.append(err)
         predicting = predictor is not None
         if predicting is not self._predicting:
             self._iw[I_PREDICT] = int(predicting)
@@ -901,7 +929,7 @@ class CompiledStack:
             for _ in gen:  # pragma: no cover - never yields without a predictor
                 pass
         else:
-            at, nxt, sets, dt = self._at, self._next, self._sets, self.dt_s
+            at, nxt, dt = self._at, self._next, self.dt_s
             for _ in gen:
                 ahead = predictor(state, at.copy(), dt)
                 nxt[:] = [t.value(ahead) for t in sets]

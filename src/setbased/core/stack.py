@@ -632,13 +632,29 @@ def solve_mode(
     return solve_priority(levels, n, damping=damping)
 
 
-@dataclass
 class _Mode:
-    frozen: tuple[bool, ...]
-    raw: FloatArray
-    q_dot: FloatArray
-    scale: float
-    nxt: tuple[float, ...] | None
+    """One solved mode. ``nxt`` (the set-based tasks' values at the predicted next state) is
+    computed on first use: a mode the linear tests already reject costs no prediction."""
+
+    __slots__ = ("_next_values", "_nxt", "frozen", "q_dot", "raw", "scale")
+
+    def __init__(
+        self,
+        frozen: tuple[bool, ...],
+        raw: FloatArray,
+        q_dot: FloatArray,
+        scale: float,
+        nxt: tuple[float, ...] | None = None,
+        next_values: Callable[[FloatArray], tuple[float, ...]] | None = None,
+    ) -> None:
+        self.frozen, self.raw, self.q_dot, self.scale = frozen, raw, q_dot, scale
+        self._nxt, self._next_values = nxt, next_values
+
+    @property
+    def nxt(self) -> tuple[float, ...] | None:
+        if self._nxt is None and self._next_values is not None:
+            self._nxt = self._next_values(self.q_dot)
+        return self._nxt
 
 
 def _select(
@@ -671,8 +687,7 @@ def _select(
             raw = solver(frozen, refs)
         scale = saturation_scale(raw, limits)
         q_dot = raw * scale if scale != 1.0 else raw
-        nxt = next_values(q_dot) if next_values is not None else None
-        out = _Mode(frozen, raw, q_dot, scale, nxt)
+        out = _Mode(frozen, raw, q_dot, scale, next_values=next_values)
         if offsets is None:
             solved[frozen] = out
         return out
