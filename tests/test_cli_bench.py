@@ -39,6 +39,7 @@ def test_bench_core_times_both_stacks_and_both_backends(capsys):
         assert figures[prefix + "total_median_us"] > 0.0
         assert figures[prefix + "stack_median_us"] > 0.0
         assert math.isfinite(figures[prefix + "tasks_median_us"])
+        assert figures[prefix.replace("reference_", "") + "stack_warm_median_us"] > 0.0
     assert figures["tasks"] == 2
     assert figures["eight_tasks"] == 8
     assert figures["eight_user_calls_per_step"] > figures["user_calls_per_step"]

@@ -20,9 +20,12 @@ makes the same decisions, checked, at almost no task cost): that is the stack's 
 correction, step guard, the record, and the calls into the tasks; the stubs' own calls, about
 0.1 us each, ``user_calls_per_step`` of them, are counted as the stack's, so the figure is an
 upper bound; ``stack_net_median_us`` subtracts them at ``stub_call_us`` each, timed in a loop
-of stub calls). ``tasks`` = total - own. Medians over the steps. The default (compiled, numba)
-backend is timed and the numpy reference (``backend="numpy"``) on the same configurations in
-the same run (``reference_*`` keys; the 8-task stack's keys start with ``eight_``).
+of stub calls). ``tasks`` = total - own. Medians over the steps. ``stack_warm_median_us``: the
+stub steps again, back to back with no user code between them (warm caches), for comparison:
+in a real loop the user's code runs between two steps, which the interleaved figure includes.
+The default (compiled, numba) backend is timed and the numpy reference (``backend="numpy"``)
+on the same configurations in the same run (``reference_*`` keys; the 8-task stack's keys
+start with ``eight_``).
 """
 
 from __future__ import annotations
@@ -254,6 +257,19 @@ def _time_stack(
                 if k >= WARMUP:
                     total[backend][k - WARMUP] = t1 - t0
                     own[backend][k - WARMUP] = t3 - t2
+        # the same stub steps back to back (warm caches: no user code between them)
+        warm = np.empty(steps)
+        stub = stubs["compiled"]
+        stub.reset()
+        for k in range(len(sequence)):
+            feed.next = iter(recorded["compiled"][k]).__next__
+            t0 = clock()
+            replay = stub.step(states[k])
+            t1 = clock()
+            if replay.mode != modes["compiled"][k]:
+                raise RuntimeError("the warm replay differs from the recorded step")
+            if k >= WARMUP:
+                warm[k - WARMUP] = t1 - t0
     finally:
         if was_enabled:
             gc.enable()
@@ -284,6 +300,7 @@ def _time_stack(
     figures["stack_net_median_us"] = figures["stack_median_us"] - (
         figures["user_calls_per_step"] * stub_call_us
     )
+    figures["stack_warm_median_us"] = float(np.median(warm / 1000.0))
     figures["frozen_steps"] = int(sum(m != 1 for m in modes["compiled"][WARMUP:]))
     figures["tasks"] = len(levels)
     return figures
