@@ -1,4 +1,5 @@
-"""The vessel batch simulator against the scalar loop, step for step over whole runs."""
+"""The vessel batch simulator against the scalar (reference) loop, step for step over whole
+runs (``simulate`` runs the compiled loop by default, so the reference is asked for)."""
 
 import json
 
@@ -74,7 +75,7 @@ def batch_results():
 
 @pytest.mark.parametrize("i", range(len(SCENARIOS)))
 def test_bit_identical_to_the_scalar_loop(batch_results, i):
-    scalar = simulate(SCENARIOS[i])
+    scalar = simulate(SCENARIOS[i], backend="reference")
     _assert_same(batch_results[i], scalar)
     assert (scalar.mode == 1).any()  # the run avoided something
     assert (
@@ -106,7 +107,7 @@ def test_the_built_in_scenarios_are_bit_identical():
     assert {s.path.kind for s in scenarios} == {"straight", "sine"}
     assert any(s.land for s in scenarios)
     for sc, batch in zip(scenarios, simulate_batch(scenarios)):
-        _assert_same(batch, simulate(sc))
+        _assert_same(batch, simulate(sc, backend="reference"))
 
 
 def test_the_family_covers_what_the_batch_claims():

@@ -82,7 +82,8 @@ def test_without_k_a_moving_obstacle_pushes_the_vessel_inside(monkeypatch):
             }
         ]
     )
-    d = simulate(parse_scenario(data)).distance_m[:, 0]
+    # the patch reaches the Python guidance only: the reference loop
+    d = simulate(parse_scenario(data), backend="reference").distance_m[:, 0]
     assert d.min() < 250.0 - 5.0
 
 

@@ -99,7 +99,7 @@ def run(*, steps: int | None = None, agents: int | None = None) -> dict[str, Any
     end_to_end = _median_time(lambda: vb.simulate_batch(scenarios))
     few = scenarios[: min(SCALAR_ENCOUNTERS, n)]
     start, start_cpu = time.perf_counter(), time.process_time()
-    scalar_steps = sum(simulate(sc).steps for sc in few)
+    scalar_steps = sum(simulate(sc, backend="reference").steps for sc in few)
     scalar, scalar_cpu = time.perf_counter() - start, time.process_time() - start_cpu
     avoiding = int((rec.rec[:, 12] == 1.0).sum())  # the mode column (unused rows are NaN)
     return {
