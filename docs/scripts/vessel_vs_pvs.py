@@ -6,7 +6,9 @@ script alternates the two, ``--repeats`` times each, and prints the medians:
 
 * setbased: ``setbased.bench.vessel.run`` (guidance with the tangent cone and the avoidance
   law, heading autopilot and surge controller, one RK4 step of the 3-DOF Gunnerus model,
-  recording), the median over its timed steps;
+  recording): the default path (``simulate(scenario)``, the compiled loop; per step: a whole
+  run's wall time over its steps, median of its runs), the reference Python loop (median of
+  its timed steps) and, within it, the ``VesselGuidanceController.step`` call alone;
 * PVS: ``mainLoop.simulate`` of the Otter USV with its heading autopilot (its own loop and
   recording, as a PVS user runs it), wall time divided by its number of steps, and the same
   loop's body without the recording (autopilot, ``dynamics`` and Euler integration).
@@ -61,19 +63,32 @@ def main() -> int:
     sys.path.insert(0, args.pvs)
     from setbased.bench.vessel import run
 
-    ours, own, body = [], [], []
-    for _ in range(args.repeats):
-        ours.append(float(run()["median_us"]))
-        own.append(_pvs_own_loop(args.pvs_steps))
-        body.append(_pvs_loop_body(args.pvs_steps))
-    out = {
-        "setbased_step_median_us": statistics.median(ours),
-        "pvs_own_loop_us": statistics.median(own),
-        "pvs_loop_body_us": statistics.median(body),
-        "runs": {"setbased": ours, "pvs_own_loop": own, "pvs_loop_body": body},
+    runs: dict[str, list[float]] = {
+        "setbased": [], "setbased_reference": [], "setbased_controller": [],
+        "pvs_own_loop": [], "pvs_loop_body": [],
+    }  # fmt: skip
+    for _ in range(args.repeats):  # alternating: each repeat times all of them
+        figures = run()
+        runs["setbased"].append(float(figures["median_us"]))
+        runs["setbased_reference"].append(float(figures["reference_median_us"]))
+        runs["setbased_controller"].append(float(figures["controller_median_us"]))
+        runs["pvs_own_loop"].append(_pvs_own_loop(args.pvs_steps))
+        runs["pvs_loop_body"].append(_pvs_loop_body(args.pvs_steps))
+    med = {name: statistics.median(values) for name, values in runs.items()}
+    out: dict[str, object] = {
+        "setbased_step_median_us": med["setbased"],
+        "setbased_reference_step_median_us": med["setbased_reference"],
+        "setbased_controller_step_median_us": med["setbased_controller"],
+        "pvs_own_loop_us": med["pvs_own_loop"],
+        "pvs_loop_body_us": med["pvs_loop_body"],
+        "pvs_steps": args.pvs_steps,
+        "repeats": args.repeats,
+        "speedup_vs_own_loop": med["pvs_own_loop"] / med["setbased"],
+        "speedup_vs_loop_body": med["pvs_loop_body"] / med["setbased"],
+        "reference_speedup_vs_own_loop": med["pvs_own_loop"] / med["setbased_reference"],
+        "reference_speedup_vs_loop_body": med["pvs_loop_body"] / med["setbased_reference"],
+        "runs": runs,
     }
-    out["speedup_vs_own_loop"] = out["pvs_own_loop_us"] / out["setbased_step_median_us"]
-    out["speedup_vs_loop_body"] = out["pvs_loop_body_us"] / out["setbased_step_median_us"]
     sys.stdout.write(json.dumps(out, indent=2) + "\n")
     return 0
 

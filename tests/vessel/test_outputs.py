@@ -94,7 +94,11 @@ def test_bench_reports_figures():
     assert res["steps"] == 300
     assert res["median_us"] > 0.0
     assert res["p99_us"] >= res["median_us"]
-    assert res["backend"] == "python-scalar"
+    assert res["backend"] == "fast"
+    assert res["fast_run_steps"] == 301
+    for key in ("reference_median_us", "controller_median_us", "kernel_median_us"):
+        assert res[key] > 0.0
+    assert res["reference_p99_us"] >= res["reference_median_us"]
 
 
 def _two_ship_encounter(classifier="omega"):

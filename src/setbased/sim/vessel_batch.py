@@ -1,9 +1,11 @@
 """The vessel batch simulator: many encounters run by one compiled loop (numba).
 
 :func:`simulate_batch` runs a list of vessel scenarios and returns one
-:class:`~setbased.sim.vessel.VesselResult` per scenario, the same, bit for bit, as
-:func:`setbased.sim.vessel.simulate` gives for each (tested over whole runs on a seeded
-random family: single and multi-target, both models, both rules, with currents). The loop
+:class:`~setbased.sim.vessel.VesselResult` per scenario, the same, bit for bit, as the
+reference loop, ``setbased.sim.vessel.simulate(scenario, backend="reference")``, gives for
+each (tested over whole runs on a seeded random family: single and multi-target, both
+models, both rules, with currents, and on the built-in scenarios). ``simulate`` itself runs
+this module with a batch of one by default (``backend="auto"``). The loop
 body is :mod:`setbased.vessel.batch_kernel`, a function-by-function restatement of
 :class:`~setbased.vessel.VesselGuidanceController` and
 :class:`~setbased.platforms.vessel.VesselPlant`; state and recording live in preallocated
@@ -243,7 +245,7 @@ def simulate_batch(
 ) -> list[VesselResult]:
     """Run every scenario (all :func:`supports`-ed) and return their results in order.
 
-    Each result equals :func:`setbased.sim.vessel.simulate` of the same scenario.
+    Each result equals ``setbased.sim.vessel.simulate(scenario, backend="reference")``.
 
     Raises:
         UnsafeStartError: a vessel starts inside an obstacle's safe radius.
