@@ -154,6 +154,10 @@ def flatten_metrics(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]
 
 def _simulate(fam: Family, scenario: Any, controller: str) -> Any:
     sim = importlib.import_module(_SIM_MODULES[fam.platform])
+    if controller == "setbased" and fam.platform == "vessel":
+        # the scalar loop: run_chunk batches the supported runs itself (``batch=False``:
+        # every run on the scalar loop); simulate's default would be the compiled loop
+        return sim.simulate(scenario, backend="reference")
     if controller == "setbased":
         return sim.simulate(scenario)
     if "controller" not in inspect.signature(sim.simulate).parameters:
