@@ -212,7 +212,7 @@ def test_recorder_blocks_match_a_direct_numpy_recording_mid_run_and_at_the_end()
     """The recorder stages steps in blocks; the arrays equal a row-by-row NumPy recording."""
     from setbased.scenarios.base import read_scenario
     from setbased.scenarios.vessel import VesselScenario
-    from setbased.sim.vessel import _BLOCK, VesselRecorder, _build
+    from setbased.sim.vessel_build import _BLOCK, VesselRecorder, _build
 
     sc = read_scenario("gunnerus-head-on", VesselScenario)
     asm, plant = _build(sc, None)

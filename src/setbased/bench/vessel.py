@@ -41,7 +41,8 @@ from setbased.errors import InvalidParameterError
 from setbased.scenarios.base import read_scenario
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim import vessel_batch as vb
-from setbased.sim.vessel import VesselRecorder, _build, simulate
+from setbased.sim.vessel import simulate
+from setbased.sim.vessel_build import VesselRecorder, _build
 
 __all__ = ["DEFAULT_STEPS", "FAST_REPEATS", "SHORT_STEPS", "TARGET_MEDIAN_US", "run"]
 

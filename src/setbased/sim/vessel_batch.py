@@ -30,7 +30,8 @@ import numpy as np
 from setbased.errors import InvalidParameterError
 from setbased.mobile.paths import PolylinePath, SinePath, StraightPath
 from setbased.platforms.vessel import VesselPlant
-from setbased.sim.vessel import VesselRecorder, VesselResult, build
+from setbased.sim.vessel_build import VesselRecorder, build
+from setbased.sim.vessel_outputs import VesselResult
 from setbased.vessel.controller import VesselGuidanceController
 
 if TYPE_CHECKING:
