@@ -94,7 +94,11 @@ def test_bench_reports_figures():
     assert res["steps"] == 300
     assert res["median_us"] > 0.0
     assert res["p99_us"] >= res["median_us"]
-    assert res["backend"] == "python-scalar"
+    assert res["backend"] == "fast"
+    assert res["fast_run_steps"] == 301
+    for key in ("reference_median_us", "controller_median_us", "kernel_median_us"):
+        assert res[key] > 0.0
+    assert res["reference_p99_us"] >= res["reference_median_us"]
 
 
 def _two_ship_encounter(classifier="omega"):
@@ -208,7 +212,7 @@ def test_recorder_blocks_match_a_direct_numpy_recording_mid_run_and_at_the_end()
     """The recorder stages steps in blocks; the arrays equal a row-by-row NumPy recording."""
     from setbased.scenarios.base import read_scenario
     from setbased.scenarios.vessel import VesselScenario
-    from setbased.sim.vessel import _BLOCK, VesselRecorder, _build
+    from setbased.sim.vessel_build import _BLOCK, VesselRecorder, _build
 
     sc = read_scenario("gunnerus-head-on", VesselScenario)
     asm, plant = _build(sc, None)
