@@ -190,6 +190,17 @@ def _ur5_levels() -> tuple[Any, Any, list[Any]]:
     return scenario, controller.chain, eight_task_levels(controller.stack.levels)
 
 
+def _ur5_settings(scenario: Any, chain: Any, predictor: Any) -> dict[str, Any]:
+    """The ur5-column solver options of ``setbased bench core``."""
+    return {
+        "damping": scenario.solver.damping,
+        "band": scenario.solver.band_m,
+        "dt_s": scenario.dt_s,
+        "velocity_limits": np.full(chain.n, np.pi),
+        "predict": predictor,
+    }
+
+
 UR5_OPTIONS: list[dict[str, Any]] = [
     {},
     {"hold": "paper"},
@@ -212,14 +223,7 @@ def test_eight_task_ur5_stack_matches_the_reference_over_a_whole_run(
 
     scenario, chain, levels = _ur5_levels()
     predictor = ArmPredictor(chain)
-    settings: dict[str, Any] = {
-        "damping": scenario.solver.damping,
-        "band": scenario.solver.band_m,
-        "dt_s": scenario.dt_s,
-        "velocity_limits": np.full(chain.n, np.pi),
-        "predict": predictor,
-        **options,
-    }
+    settings = {**_ur5_settings(scenario, chain, predictor), **options}
 
     def make(backend: str) -> TaskStack[ArmState]:
         return TaskStack(levels, chain.n, backend=backend, **settings)  # type: ignore[arg-type]
@@ -349,16 +353,7 @@ def test_predictions_are_made_only_for_modes_that_need_them() -> None:
         return predict
 
     stacks = {
-        b: TaskStack(
-            levels,
-            chain.n,
-            damping=scenario.solver.damping,
-            band=scenario.solver.band_m,
-            dt_s=scenario.dt_s,
-            velocity_limits=np.full(chain.n, np.pi),
-            predict=counted(b),
-            backend=b,  # type: ignore[arg-type]
-        )
+        b: TaskStack(levels, chain.n, **_ur5_settings(scenario, chain, counted(b)), backend=b)  # type: ignore[arg-type]
         for b in ("compiled", "numpy")
     }
     q = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
