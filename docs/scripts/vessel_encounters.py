@@ -15,6 +15,9 @@ COLREGs extension (or ``--paper`` for the paper's law on the same encounters), a
     python docs/scripts/vessel_encounters.py --speed 10 --model kinematic --runs 1000
     python docs/scripts/vessel_encounters.py --speed 4 --model gunnerus --seeds 35,85 --out /tmp/x
 
+``--batch N`` runs N seeds at a time on the compiled batch simulator (the same results bit
+for bit; much faster for the full sets).
+
 The summary lists ``failing_seeds`` per failure (violation, rule, stand-on port turn); rerun
 them with ``--seeds`` (the seed alone fixes the encounter).
 """
@@ -32,17 +35,38 @@ from typing import Any
 import numpy as np
 
 
-def one_run(args: tuple[int, float, str, bool]) -> dict[str, Any]:
-    from setbased.sim.vessel import compute_metrics, simulate
+def _encounter(seed: int, speed: float, model: str, paper: bool) -> tuple[Any, dict[str, Any]]:
     from setbased.vessel.encounters import random_encounter
 
-    seed, speed, model, paper = args
     sc, row = random_encounter(
         np.random.default_rng(seed), n_targets=1 + seed % 3, speed_mps=speed, model=model
     )
     if paper:
         sc = sc.model_copy(update={"rules": "paper", "approach": "paper", "min_dwell_s": 0.0})
-    m = compute_metrics(simulate(sc))
+    return sc, row
+
+
+def one_run(args: tuple[int, float, str, bool]) -> dict[str, Any]:
+    from setbased.sim.vessel import compute_metrics, simulate
+
+    seed, speed, model, paper = args
+    sc, row = _encounter(seed, speed, model, paper)
+    return _row(seed, row, compute_metrics(simulate(sc)))
+
+
+def batch_runs(args: tuple[list[int], float, str, bool]) -> list[dict[str, Any]]:
+    """Several seeds in one compiled batch (``setbased.sim.vessel_batch``, the same results
+    bit for bit as ``simulate``: ``tests/vessel/test_batch.py``)."""
+    from setbased.sim.vessel import compute_metrics
+    from setbased.sim.vessel_batch import simulate_batch
+
+    seeds, speed, model, paper = args
+    made = [_encounter(s, speed, model, paper) for s in seeds]
+    results = simulate_batch([sc for sc, _ in made])
+    return [_row(s, row, compute_metrics(r)) for s, (_, row), r in zip(seeds, made, results)]
+
+
+def _row(seed: int, row: dict[str, Any], m: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {"seed": seed, **row}
     for key in (
         "safe_set_violations",
@@ -176,6 +200,12 @@ def main() -> None:
     p.add_argument("--paper", action="store_true", help="the paper's law on the same encounters")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument(
+        "--batch",
+        type=int,
+        default=0,
+        help="run this many seeds per compiled batch (setbased.sim.vessel_batch; 0: simulate)",
+    )
+    p.add_argument(
         "--summarise-only",
         action="store_true",
         help="summarise the runs already in <tag>.jsonl (written as the runs finish)",
@@ -189,7 +219,18 @@ def main() -> None:
         seeds = a.seeds if a.seeds is not None else range(a.first_seed, a.first_seed + a.runs)
         jobs = [(s, a.speed, a.model, a.paper) for s in seeds]
         with open(log, "w") as f:
-            if a.workers > 1:
+            if a.batch > 0:
+                seeds = list(seeds)
+                chunks = [
+                    (seeds[i : i + a.batch], a.speed, a.model, a.paper)
+                    for i in range(0, len(seeds), a.batch)
+                ]
+                with multiprocessing.Pool(max(1, a.workers)) as pool:
+                    for rows in pool.imap(batch_runs, chunks):
+                        for row in rows:
+                            f.write(json.dumps(row) + "\n")
+                        f.flush()
+            elif a.workers > 1:
                 with multiprocessing.Pool(a.workers) as pool:
                     for row in pool.imap(one_run, jobs, chunksize=4):
                         f.write(json.dumps(row) + "\n")
