@@ -50,7 +50,9 @@ def _seed(seed: int, speed: float, model: str) -> VesselScenario:
 #: the regression seeds: give-way exit, hysteresis, apparent turn, in-doubt head-on ...
 SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"),
          (85, 4.0, "gunnerus"), (35, 4.0, "gunnerus"), (112, 4.0, "gunnerus"),
-         (135, 4.0, "gunnerus"), (1, 8.0, "gunnerus")]  # fmt: skip
+         (135, 4.0, "gunnerus"), (1, 8.0, "gunnerus"), (46, 10.0, "kinematic"),
+         (244, 4.0, "gunnerus"), (427, 4.0, "gunnerus"),
+         (380, 10.0, "kinematic")]  # fmt: skip
 SCENARIOS = [_variant(i) for i in range(8)] + [_seed(*s) for s in SEEDS]
 
 

@@ -122,13 +122,99 @@ def test_two_overtaken_ships_do_not_take_turns_as_the_active_one():
 
 
 def test_give_way_action_is_apparent():
-    # 4 m/s, two ships: a mild crossing from starboard was resolved with a 13 deg turn
-    # (rule 16: large enough to be apparent, 30 deg)
-    _, m = _run(112, 4.0, "gunnerus")
+    # 4 m/s, seed 112 (two ships) first showed it: a mild crossing from starboard was resolved
+    # with a 13 deg turn (rule 16: large enough to be apparent, 30 deg). With the stand-on
+    # items 13-16 that seed no longer engages the crosser, so the turn is checked on the
+    # guidance itself: a give-way target engaged dead to starboard, then seen where eq. (30)
+    # asks for a small turn only (the latched lambda = -1 about a ship on the port beam)
+    from setbased.mobile import Situation
+    from setbased.vessel.rules import APPARENT_MARGIN_RAD, APPARENT_TURN_RAD
+
+    g = _guidance()
+    starboard = ObstacleState(1400.0, 900.0, 0.0, -2.0, 500.0, 2000.0)  # heading west
+    out = g.step(x_m=0.0, y_m=0.0, psi_rad=0.0, psi_pf_rad=0.0, speed_mps=10.0,
+                 beta_rad=0.0, obstacles=[starboard])  # fmt: skip
+    assert g.encounters[0].situation is Situation.CROSSING_FROM_RIGHT
+    assert out.mode == 1
+    port_beam = ObstacleState(100.0, -1500.0, 0.0, -2.0, 500.0, 2000.0)
+    out = g.step(x_m=0.0, y_m=0.0, psi_rad=0.0, psi_pf_rad=0.0, speed_mps=10.0,
+                 beta_rad=0.0, obstacles=[port_beam])  # fmt: skip
+    # the turn commanded until it is made: 35 deg and the margin (item 12)
+    assert out.psi_des_rad == pytest.approx(APPARENT_TURN_RAD + APPARENT_MARGIN_RAD, abs=1e-12)
+    assert not g.encounters[0].apparent_done
+    psi = APPARENT_TURN_RAD + 0.5 * APPARENT_MARGIN_RAD  # a first-order response gets here
+    g.step(x_m=0.0, y_m=0.0, psi_rad=psi, psi_pf_rad=0.0, speed_mps=10.0, beta_rad=0.0,
+           obstacles=[port_beam])  # fmt: skip
+    assert g.encounters[0].apparent_done
+
+
+def test_give_way_apparent_turn_counts_when_a_first_order_heading_reaches_it():
+    # 10 m/s, two ships: the own ship overtook a slow ship on its port side; a crosser from
+    # starboard engaged and the apparent 35 deg give-way turn was commanded, but the
+    # kinematic heading (first order) only approaches it, the exact test never counted it
+    # as made, and the ship held that heading for 270 s across the crosser's bow (1288 m
+    # ahead, rule 15)
+    _, m = _run(46, 10.0, "kinematic")
     v = _verdicts(m)
     assert v["t1"]["encounter"] == "crossing-from-right"
-    assert v["t1"]["max_course_change_deg"] >= 30.0
     assert v["t1"]["passed"], v["t1"]["reasons"]
+    assert m["safe_set_violations"] == 0
+
+
+def test_stand_on_course_is_not_kept_in_the_middle_of_a_turn():
+    # 4 m/s, two ships crossing from port: the ship left avoidance of the first and turned
+    # back to the path (to port) while the second was 61 m outside its R_m; it engaged in
+    # the middle of that turn, and the yaw carried the ship 6 deg further to port than the
+    # course kept from engagement (rule 17: manoeuvred before action was required, and to
+    # port for a ship on the own port side)
+    _, m = _run(244, 4.0, "gunnerus")
+    v = _verdicts(m)
+    assert v["t0"]["encounter"] == "crossing-from-left"
+    assert not v["t0"]["relieved"]
+    assert v["t0"]["first_turn"] == "starboard"
+    assert v["t0"]["passed"], v["t0"]["reasons"]
+    assert m["safe_set_violations"] == 0
+
+
+def test_stand_on_ship_may_turn_to_starboard_past_a_reversal():
+    # 4 m/s, a head-on ship and a crosser from port: avoiding the head-on ship had turned
+    # the own ship to port, towards the crosser, when action for the crosser began; the law
+    # then asked for a heading just past 180 deg to starboard, which the no-port-turn clamp
+    # read as a port turn and replaced by the heading at action, back towards the crosser,
+    # over and over: 141 m inside R_s
+    _, m = _run(427, 4.0, "gunnerus")
+    assert m["safe_set_violations"] == 0
+    assert m["min_clearance_m"] > 0.0
+    v = _verdicts(m)
+    assert v["t1"]["encounter"] == "crossing-from-left"
+    assert v["t1"]["passed"], v["t1"]["reasons"]
+    assert v["t0"]["passed"], v["t0"]["reasons"]
+
+
+def test_stand_on_ship_past_a_reversal_does_not_spin_round():
+    # 4 m/s, two ships: with the clamp of the test above relaxed only for a ship still
+    # starboard of its heading at action, the ship passed that heading + 180 deg, was clamped
+    # back to it, and turned a full circle to starboard towards the crosser from port: 30 m
+    # inside R_s (this seed passed with the original clamp)
+    _, m = _run(7, 4.0, "gunnerus")
+    assert m["safe_set_violations"] == 0
+    v = _verdicts(m)
+    assert v["t1"]["encounter"] == "crossing-from-left"
+    assert v["t1"]["passed"], v["t1"]["reasons"]
+
+
+def test_the_hysteresis_band_yields_to_a_stand_on_duty():
+    # 10 m/s, three ships: the own ship kept circling a give-way target (turning to port)
+    # while it was just outside its R_m, acting only through the hysteresis band, as a
+    # crosser from port engaged: a port turn at 1692 m, before action was required at
+    # 1529 m, for a ship on the own port side (rule 17)
+    _, m = _run(380, 10.0, "kinematic")
+    v = _verdicts(m)
+    assert v["t0"]["encounter"] == "crossing-from-left"
+    assert not v["t0"]["relieved"]
+    assert v["t0"]["first_turn"] != "port"
+    assert v["t0"]["passed"], v["t0"]["reasons"]
+    assert m["safe_set_violations"] == 0
 
 
 def test_in_doubt_a_fine_crossing_on_the_bow_is_head_on():

@@ -48,8 +48,10 @@ _ACTION_BAND_FRACTION = 0.1
 _FORGET_RANGE_FACTOR = 2.0
 _SWITCH_COST_FRACTION = 0.05
 _APPARENT_TURN_RAD = math.radians(35.0)
+_APPARENT_MARGIN_RAD = math.radians(1.0)
 _DOUBT_HEAD_ON_RAD = math.radians(22.5)
 _DEFAULT_HORIZON_S = 60.0
+_PRE_HOLD_LAGS = 2.0
 
 # Situation codes (declaration order of setbased.mobile.colregs.Situation)
 STATIONARY = 0
@@ -814,6 +816,44 @@ def _update_encounters(
 
 
 @_jit
+def _pre_hold(
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    enc: np.ndarray,
+    turning: int,
+    lag: float,
+) -> bool:
+    """``ColregsGuidance._pre_hold``: a stand-on ship could engage within two lags, or is
+    engaged, not yet acted on and its course not kept."""
+    if turning != 1:
+        return False
+    lead_s = _PRE_HOLD_LAGS * lag
+    for i in range(n):
+        o = obs[i]
+        if enc[i, E_ON] != 0.0:
+            if (
+                _stand_on(int(enc[i, E_SIT]))
+                and enc[i, E_HEADING] != enc[i, E_HEADING]
+                and enc[i, E_HOLD] != enc[i, E_HOLD]
+                and geos[i, 0] <= o[O_RM]
+            ):
+                return True
+            continue
+        if o[O_VX] == 0.0 and o[O_VY] == 0.0:
+            continue
+        if geos[i, 0] - (speed + geos[i, 2]) * lead_s > o[O_RM]:
+            continue
+        if _stand_on(encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])):
+            return True
+    return False
+
+
+@_jit
 def _acting_radius(enc: np.ndarray, i: int, safe_radius: float) -> float:
     """``setbased.vessel.rules._acting_radius``: ``R_act``, widened while in action."""
     if enc[i, E_IN_ACTION] != 0.0:
@@ -896,12 +936,32 @@ def rules_step(
                 psi_hold = enc[i, E_HOLD]
         if first >= 0.0:
             psi_pf = psi_hold  # stand-on: keep course, not LOS (28)
+        held = first >= 0.0
+    else:
+        held = False
+    pre_hold = not held and _pre_hold(x, y, psi, speed, obs, n, geos, enc, turning, lag)
+    if pre_hold and rmem[R_MODE] == PATH_FOLLOWING:
+        psi_pf = psi  # a stand-on ship is about to engage: no turn under way (item 9)
+    for i in range(n):  # no port turn back to the path while a crosser from port is kept
+        ref = enc[i, E_HEADING]
+        if (
+            enc[i, E_ON] != 0.0
+            and enc[i, E_SIT] == CROSSING_FROM_LEFT
+            and ref == ref
+            and angle_diff(psi_pf, ref) < 0.0
+            and angle_diff(psi_pf, psi) < 0.0
+        ):
+            psi_pf = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
     n_acting = 0
     for i in range(n):
         g = geos[i]
         rates[i] = speed * math.cos(g[1] - psi_pf - beta) - g[4]  # eq. (42) under PF
         engaged[i] = g[0] <= obs[i, O_RM]
-        acting[i] = enc[i, E_ON] != 0.0 and g[0] <= _acting_radius(enc, i, obs[i, O_RS])
+        acting[i] = (
+            enc[i, E_ON] != 0.0
+            and g[0] <= _acting_radius(enc, i, obs[i, O_RS])
+            and not (pre_hold and g[0] > enc[i, E_ACTION])
+        )  # the hysteresis band yields to a stand-on duty
         if acting[i]:
             n_acting += 1
     ok = True
@@ -938,7 +998,7 @@ def rules_step(
         for i in range(n):
             enc[i, E_IN_ACTION] = 0.0
         out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
-            psi_pf, PATH_FOLLOWING, -1, -1, NO_CONFLICT, 0.0, 1.0
+            psi if pre_hold else psi_pf, PATH_FOLLOWING, -1, -1, NO_CONFLICT, 0.0, 1.0
         )  # fmt: skip
         return
     if rmem[0] == PATH_FOLLOWING:
@@ -975,15 +1035,17 @@ def rules_step(
         if _stand_on(sit_j):
             ref = enc[j, E_HEADING]
             ref = psi if ref != ref else ref
-            if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
-                psi_j = ref
+            if angle_diff(psi_j, ref) < 0.0 and angle_diff(psi_j, psi) < 0.0:
+                # never turn to port as the stand-on ship (past ref + 180 by starboard: kept)
+                psi_j = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
         elif sit_j == CROSSING_FROM_RIGHT and enc[j, E_APPARENT] == 0.0:
             ref = enc[j, E_HEADING]
             ref = psi if ref != ref else ref
             if angle_diff(psi, ref) >= _APPARENT_TURN_RAD:
                 enc[j, E_APPARENT] = 1.0
-            elif angle_diff(psi_j, ref) < _APPARENT_TURN_RAD:  # rule 16: apparent action
-                psi_j = remainder(ref + _APPARENT_TURN_RAD, _TWO_PI)
+            elif angle_diff(psi_j, ref) < _APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD:
+                # rule 16: apparent action
+                psi_j = remainder(ref + (_APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD), _TWO_PI)
         violations = 0
         unsafe = 0
         depth = 0.0

@@ -45,8 +45,37 @@ rules extension"):
    let a second one close in.
 7. **Give-way action is apparent** (rule 16): at least :data:`APPARENT_TURN_RAD` to starboard
    of the heading when action started, and avoidance is not left before the ship has turned
-   that far.
+   that far (the turn commanded is :data:`APPARENT_MARGIN_RAD` larger, so that a
+   first-order heading response reaches it).
 8. **In doubt, head-on** (rule 14(c)): :func:`encounter_type`.
+9. **No turn under way when a stand-on ship engages**: while a moving ship not yet in an
+   encounter, that would be a stand-on encounter if it engaged now, is within
+   ``R_m + (U + |V_o|) PRE_HOLD_LAGS T`` (it could engage within :data:`PRE_HOLD_LAGS` lags),
+   path following commands the present heading (a turn under way stops, none begins; also
+   when avoidance is left), so that the course kept from engagement (item 3) is the course
+   the ship is on, not the middle of a turn back to the path (which carried on 6 deg to port
+   past the kept heading: a port turn for a ship on the own port side, rule 17).
+10. **Stand-on, past a reversal**: the no-port-turn clamp of item 3 applies only to a turn
+    to port (from the present heading) to a heading port of ``psi_act``; a heading port of
+    ``psi_act`` reached by a starboard turn has passed ``psi_act + 180 deg`` and is kept, and
+    once the ship itself is more than 90 deg port of ``psi_act`` (past that reversal) the
+    clamp keeps the present heading instead of ``psi_act``. Before, the heading the law asked
+    for moved across ``psi_act + 180 deg`` as the ship turned, and the clamp sent it back to
+    ``psi_act`` every time, towards the crossing ship (141 m inside ``R_s`` in one run,
+    31-39 m in two others).
+11. **The hysteresis band yields to a stand-on duty**: while a stand-on ship is about to
+    engage (item 9) or is engaged and not yet acted on with no course kept (it engaged while
+    the own ship was avoiding another), a target acting only through the band of item 5
+    (beyond its ``R_act``) stops acting, and path following keeps the present heading.
+    Before, the ship kept circling a give-way target just outside its ``R_m``, turning to
+    port, as a crosser from port engaged (rule 17, 4 of 1000 runs at 10 m/s once item 7
+    counted the apparent turn).
+12. **No port turn back to the path while a crosser from port is kept**: after action for a
+    crossing ship on the own port side, until its encounter is forgotten (item 1), the
+    path-following heading (and the exit tests of item 5 with it) obeys the clamp of items 3
+    and 10. Before, the ship left avoidance once that ship's range opened for a while and
+    turned to port back to the path, 120 m outside ``R_act``, while the slow crosser was
+    still to pass (rule 17).
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
@@ -96,6 +125,15 @@ SWITCH_COST_FRACTION = 0.05
 #: before leaving avoidance (rule 16: action large enough to be apparent; the evaluator's
 #: ``APPARENT_DEG`` is 30 deg; before, a mild crossing was resolved with a 13 deg turn).
 APPARENT_TURN_RAD = math.radians(35.0)
+#: The apparent turn is commanded this much beyond :data:`APPARENT_TURN_RAD` (a first-order
+#: heading response, like the kinematic model's, approaches a commanded heading only
+#: asymptotically: commanding exactly the 35 deg to be reached, the give-way ship kept that
+#: heading, never counted the turn as made, and crossed ahead of the target, 9 of 540
+#: give-way crossings at 10 m/s).
+APPARENT_MARGIN_RAD = math.radians(1.0)
+#: Path following stops turning when a stand-on ship could engage within this many lags ``T``
+#: of the turning ability (item 9; the Gunnerus yaw rate decays within about one lag).
+PRE_HOLD_LAGS = 2.0
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
@@ -256,6 +294,40 @@ class ColregsGuidance:
             ):
                 del self.encounters[i]  # CPA passed and clear, also once back on the path
 
+    def _pre_hold(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        obstacles: Sequence[ObstacleState],
+        geos: Sequence[ObstacleGeometry],
+    ) -> bool:
+        """Whether a stand-on ship could engage within :data:`PRE_HOLD_LAGS` lags (item 9),
+        or is engaged, not yet acted on and its course not kept (item 11)."""
+        if self.turning is None:
+            return False
+        lead_s = PRE_HOLD_LAGS * self.turning.lag_s
+        for i, (o, g) in enumerate(zip(obstacles, geos)):
+            enc = self.encounters.get(i)
+            if enc is not None:
+                if (
+                    enc.situation in STAND_ON
+                    and enc.heading_at_action_rad != enc.heading_at_action_rad
+                    and enc.hold_heading_rad != enc.hold_heading_rad
+                    and g.distance_m <= o.mode_radius_m
+                ):
+                    return True
+                continue
+            if o.vx_mps == 0.0 and o.vy_mps == 0.0:
+                continue
+            if g.distance_m - (speed + g.speed_mps) * lead_s > o.mode_radius_m:
+                continue
+            sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
+            if sit in STAND_ON:
+                return True
+        return False
+
     def _geometry(self, i: int, x: float, y: float, o: ObstacleState) -> ObstacleGeometry:
         enc = self.encounters.get(i)
         if self.hold and enc is not None and enc.situation is not Situation.STATIONARY:
@@ -312,11 +384,26 @@ class ColregsGuidance:
         x, y, psi, speed, beta = x_m, y_m, psi_rad, speed_mps, beta_rad
         geos = [obstacle_geometry(x, y, o) for o in obstacles]
         self._update_encounters(x, y, psi, speed, obstacles, geos, beta, psi_pf_rad)
+        held = False
         if self.mode is Mode.PATH_FOLLOWING:
             for e in self.encounters.values():
                 if e.hold_heading_rad == e.hold_heading_rad:
                     psi_pf_rad = e.hold_heading_rad  # stand-on: keep course, not LOS (28)
+                    held = True
                     break
+        pre_hold = not held and self._pre_hold(x, y, psi, speed, obstacles, geos)
+        if pre_hold and self.mode is Mode.PATH_FOLLOWING:
+            psi_pf_rad = psi  # a stand-on ship is about to engage: no turn under way (item 9)
+        for i in sorted(self.encounters):  # no port turn back to the path (item 12)
+            e = self.encounters[i]
+            ref = e.heading_at_action_rad
+            if (
+                e.situation is Situation.CROSSING_FROM_LEFT
+                and ref == ref
+                and angle_diff(psi_pf_rad, ref) < 0.0
+                and angle_diff(psi_pf_rad, psi) < 0.0
+            ):
+                psi_pf_rad = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
         rates = tuple(
             speed * math.cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps for g in geos
         )  # eq. (42) under path following
@@ -327,7 +414,8 @@ class ColregsGuidance:
             for i, g in enumerate(geos)
             if i in self.encounters
             and g.distance_m <= _acting_radius(self.encounters[i], obstacles[i].safe_radius_m)
-        ]
+            and not (pre_hold and g.distance_m > self.encounters[i].action_radius_m)
+        ]  # the hysteresis band yields to a stand-on duty (item 11)
         ok = all(
             in_tangent_cone(geos[i].distance_m, rates[i], self.encounters[i].action_radius_m, _INF)
             for i in acting
@@ -358,7 +446,7 @@ class ColregsGuidance:
             for e in self.encounters.values():
                 e.in_action = False
             return GuidanceOutput(
-                psi_pf_rad,
+                psi if pre_hold else psi_pf_rad,
                 Mode.PATH_FOLLOWING,
                 -1,
                 -1,
@@ -397,15 +485,21 @@ class ColregsGuidance:
             if enc.situation in STAND_ON:
                 ref = enc.heading_at_action_rad
                 ref = psi if ref != ref else ref
-                if angle_diff(psi_j, ref) < 0.0:  # never turn to port as the stand-on ship
-                    psi_j = ref
+                if angle_diff(psi_j, ref) < 0.0 and angle_diff(psi_j, psi) < 0.0:
+                    # never turn to port as the stand-on ship (a heading port of ref reached
+                    # by a starboard turn has passed ref + 180 deg: kept, item 10); past
+                    # that reversal the present heading, not ref, is the limit
+                    psi_j = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
             elif enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.apparent_done:
                 ref = enc.heading_at_action_rad
                 ref = psi if ref != ref else ref
                 if angle_diff(psi, ref) >= APPARENT_TURN_RAD:
                     enc.apparent_done = True
-                elif angle_diff(psi_j, ref) < APPARENT_TURN_RAD:  # rule 16: apparent action
-                    psi_j = math.remainder(ref + APPARENT_TURN_RAD, 2.0 * math.pi)
+                elif angle_diff(psi_j, ref) < APPARENT_TURN_RAD + APPARENT_MARGIN_RAD:
+                    # rule 16: apparent action
+                    psi_j = math.remainder(
+                        ref + (APPARENT_TURN_RAD + APPARENT_MARGIN_RAD), 2.0 * math.pi
+                    )
             violations = 0
             unsafe = 0
             depth = 0.0
