@@ -301,3 +301,78 @@ def test_liveness_regressions(seed, n, velocities):
     verdict = robotarium_verdict(result)
     assert verdict.accepted
     assert verdict.actuator_warnings == 0
+
+
+#: The campaign of docs/campaigns/arena-crowds (``arena-crowds.toml``), restated so that the
+#: regression below keeps its crowd if the built-in file changes.
+_ARENA_CAMPAIGN = {
+    "name": "arena-crowds",
+    "family": "unicycle-arena",
+    "seed": 2026,
+    "count": 300,
+    "controllers": ["setbased"],
+    "parameters": {
+        "agents": {"min": 2, "max": 12},
+        "preset": ["paper", "gternal"],
+        "velocities": ["planned", "measured"],
+        "paths": ["straight", "sine"],
+        "crowd": True,
+    },
+}
+
+
+def _campaign_run_24():
+    """Run 24 of the arena campaign: 11 GTernal agents on sine paths, planned velocities.
+    Agent 4 parks 2.8 cm from agent 11's start, the start of agent 11's path, whose course
+    is almost opposite to agent 4's."""
+    from setbased.campaign import parse_campaign
+    from setbased.campaign.execute import scenario_for
+
+    scenario, params = scenario_for(parse_campaign(_ARENA_CAMPAIGN), 24)
+    assert (params["agents"], params["preset"], params["velocities"]) == (11, "gternal", "planned")
+    setup = build(scenario)
+    goals = np.stack(setup.path_arrays.points(setup.path_arrays.theta_end)[:2])
+    assert math.dist(goals[:, 3], setup.poses0[:2, 10]) < 0.03
+    return setup, params
+
+
+def test_released_agent_waits_for_its_goal_to_clear():
+    """Campaign run 24: agent 11, stalled behind agent 4 parked at agent 11's path start,
+    released it; agent 4 yielded along agent 11's path and, returning to its goal as soon as
+    its yield ended, drove agent 11 back into the corner every time (one robot short at the
+    134 s limit). Now the released agent waits where its yield ended while a moving agent is
+    near its goal: everyone arrives within the limit, safely."""
+    setup, params = _campaign_run_24()
+    result = simulate_setup(setup, stop_when_arrived=True)
+    assert result.arrived[-1].all()
+    assert result.t_s[-1] <= params["time_limit_s"]
+    assert result.min_pair_distance_m.min() >= setup.params.safe_radius_m
+    verdict = robotarium_verdict(result)
+    assert verdict.accepted
+    assert verdict.actuator_warnings == 0
+
+
+def test_kernel_equals_reference_through_a_wait():
+    """Campaign run 24 through the release of agent 4 and its wait (steps 1360-1640): kernel
+    and reference agree step for step, and the waiting agent stands still."""
+    setup, _ = _campaign_run_24()
+    p = setup.params
+    fast = FleetKernel(setup.path_arrays, p, setup.theta0)
+    slow = ReferenceController(setup.paths, p, setup.theta0)
+    poses = setup.poses0
+    waited = 0
+    for _ in range(1700):
+        a, b = fast.step(poses), slow.step(poses)
+        np.testing.assert_allclose(a.dxi, b.dxi, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(a.active, b.active)
+        np.testing.assert_array_equal(a.arrived, b.arrived)
+        np.testing.assert_allclose(a.speed_factor, b.speed_factor, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(fast.stall, np.array(slow.stall))
+        np.testing.assert_array_equal(fast.released, np.array(slow.released))
+        np.testing.assert_array_equal(fast.waiting, np.array(slow.waiting))
+        assert not np.any(fast.waiting & (fast.released | a.arrived))
+        np.testing.assert_array_equal(a.dxi[:, fast.waiting], 0.0)
+        waited += int(np.count_nonzero(fast.waiting))
+        cmd = si_to_uni(a.dxi, poses, angular_velocity_limit=setup.angular_velocity_limit)
+        poses = integrate(poses, cmd, setup.preset.robot)
+    assert waited > 100  # agent 4 waited (146 steps) for agent 11 to clear its goal

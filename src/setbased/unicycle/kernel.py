@@ -26,8 +26,9 @@ set-based degree of freedom on every pair distance and arena wall
 (:func:`crowd_speed_factors`), yielding for stalled agents (stalled by their speed or by the
 progress watchdog ``WATCHDOG_STEPS``; agents parked at their goals within R_m of a newly
 stalled agent are released and yield too, stepping away from it while it keeps to its path,
-then return to their goals), circles ``ORBIT_BAND_M`` outside R_s and arrival at the goal
-point; ``crowd=False`` is exactly the paper's method.
+then wait, stopped, while a moving agent is within R_m of their goals, and return to them),
+circles ``ORBIT_BAND_M`` outside R_s and arrival at the goal point; ``crowd=False`` is
+exactly the paper's method.
 
 Obstacle velocities: ``planned=True`` uses the higher-priority agents' velocities planned in
 this same step (the paper's reading: "based on the planned motion of agent 1 and 2, agent 3
@@ -104,6 +105,11 @@ ORBIT_BAND_M = 0.02
 WATCHDOG_STEPS = 300
 #: Crowd extension, progress watchdog: the least progress towards the end point that counts [m].
 PROGRESS_M = 0.02
+#: Crowd extension, release: a released agent whose yield has ended *waits* (stops where it
+#: is, a stationary obstacle for everyone, as if parked) while any moving agent is within
+#: this many mode radii R_m of its end point; then it returns to its goal. Returning at once
+#: drove it back into the agent that had stalled at its goal (arena seed 2026 run 24) [-].
+WAIT_RADIUS_RM = 1.0
 _EMPTY = np.zeros(0, dtype=np.int64)
 
 
@@ -625,29 +631,34 @@ class FleetKernel:
         self.released = np.zeros(n, dtype=bool)
         self.push = np.full(n, np.nan)
         self.pusher = np.zeros(n, dtype=bool)
+        # crowd extension: released agents waiting for their end point to clear
+        self.waiting = np.zeros(n, dtype=bool)
 
     def _watchdog(self, goal_d: F) -> None:
         """Crowd extension: stall the agents without progress for WATCHDOG_STEPS steps."""
-        reset = (goal_d < self.best - PROGRESS_M) | self.arrived | (self.stall >= STALL_STEPS)
+        parked = self.arrived | self.waiting
+        reset = (goal_d < self.best - PROGRESS_M) | parked | (self.stall >= STALL_STEPS)
         self.best = np.where(reset, goal_d, self.best)
         self.idle = np.where(reset, 0, self.idle + 1)
         self.stall = np.where(self.idle >= WATCHDOG_STEPS, STALL_STEPS, self.stall)
 
     def _release(self, x: F, y: F, found: tuple[I, I, F]) -> None:
-        """Crowd extension: parked agents within R_m of an agent that stalls this step are
-        released: no longer arrived, they yield for YIELD_STEPS, heading away from it (the
-        sum of the unit vectors from all such agents) where no escape heading applies, and
-        cannot arrive until the yield ends. The stalled agent (``pusher``) then keeps its
+        """Crowd extension: parked agents (arrived or waiting) within R_m of an agent that
+        stalls this step are released: no longer arrived, they yield for YIELD_STEPS, heading
+        away from it (the sum of the unit vectors from all such agents) where no escape
+        heading applies, and cannot arrive until the yield ends; then they wait while a moving
+        agent is near their end point (``_wait``). The stalled agent (``pusher``) keeps its
         path heading during its own yield instead of the escape heading: its way is
         clearing."""
         n = x.shape[0]
-        start = (self.stall == STALL_STEPS) & ~self.arrived
+        parked = self.arrived | self.waiting
+        start = (self.stall == STALL_STEPS) & ~parked
         i, j, d = found
         near = d <= self.params.mode_radius_m
         ux = (x[i] - x[j]) / np.maximum(d, 1e-12)
         uy = (y[i] - y[j]) / np.maximum(d, 1e-12)
-        to_i = near & start[j] & self.arrived[i]  # i parked, j stalls: i steps away along u
-        to_j = near & start[i] & self.arrived[j]
+        to_i = near & start[j] & parked[i]  # i parked, j stalls: i steps away along u
+        to_j = near & start[i] & parked[j]
         sx = np.zeros(n)
         sy = np.zeros(n)
         np.add.at(sx, i[to_i], ux[to_i])
@@ -664,8 +675,31 @@ class FleetKernel:
         push = np.where(np.hypot(sx, sy) > 1e-6, np.arctan2(sy, sx), np.nan)
         self.push = np.where(rel, push, self.push)
         self.arrived &= ~rel
+        self.waiting &= ~rel
         self.released |= rel
         self.stall = np.where(rel, STALL_STEPS, self.stall)
+
+    def _wait(self, x: F, y: F, gx: F, gy: F) -> None:
+        """Crowd extension: a waiting agent keeps waiting while some moving agent (neither
+        arrived nor waiting) is within WAIT_RADIUS_RM R_m of its end point; it stops waiting
+        once it has arrived or the end point is clear."""
+        self.waiting &= ~self.arrived
+        w = np.flatnonzero(self.waiting)
+        if w.size == 0:
+            return
+        n = x.shape[0]
+        # the end points of the waiting agents join the grid as points n, n + 1, ...
+        i, j, _ = neighbour_pairs(
+            np.concatenate((x, gx[w])),
+            np.concatenate((y, gy[w])),
+            WAIT_RADIUS_RM * self.params.mode_radius_m,
+        )
+        goal_agent = (i >= n) & (j < n)  # pairs (end point, agent); j < i always
+        owner, other = w[i[goal_agent] - n], j[goal_agent]
+        moving = ~(self.arrived | self.waiting)
+        busy = np.zeros(n, dtype=bool)
+        busy[owner[moving[other] & (other != owner)]] = True
+        self.waiting &= busy
 
     def step(self, poses: F) -> StepOutput:
         """One control step (updates the memory in place).
@@ -686,25 +720,28 @@ class FleetKernel:
             self.arrived |= near_end & (goal_d <= ARRIVAL_RADIUS_M) & ~self.released
             homing = past_end & ~self.arrived
             psi_pf = np.where(homing, np.arctan2(gy - y, gx - x), psi_pf)
+            self._wait(x, y, gx, gy)
         else:
             self.arrived |= past_end
-        fixed = self.arrived
+        parked = self.arrived  # stopped agents (and, with the extension, waiting ones)
+        fixed = parked
         stalled = np.zeros_like(fixed)
         found = None
         if p.crowd:
             found = _filter_pairs(x, y, p)
             self._watchdog(goal_d)
             self._release(x, y, found)
+            parked = self.arrived | self.waiting
             stalled = self.stall >= STALL_STEPS
-            fixed = self.arrived | stalled
+            fixed = parked | stalled
             flip = (self.stall == STALL_STEPS) & (self.last_active >= 0)
             self.lam = np.where(flip, -self.lam, self.lam)
             away = escape_headings(x, y, found, p)
             away = np.where(np.isnan(away) & self.released, self.push, away)
-            backs = stalled & ~self.arrived & ~np.isnan(away) & ~self.pusher
+            backs = stalled & ~parked & ~np.isnan(away) & ~self.pusher
             psi_pf = np.where(backs, away, psi_pf)
-        pairs = _engaged(x, y, p, self.arrived, fixed, stalled, _within(found, p.mode_radius_m))
-        moving = np.where(self.arrived, 0.0, p.speed_mps)
+        pairs = _engaged(x, y, p, parked, fixed, stalled, _within(found, p.mode_radius_m))
+        moving = np.where(parked, 0.0, p.speed_mps)
         sweeps = 1
         # crowd extension: the circles of eq. (30) ORBIT_BAND_M outside R_s
         orbit = replace(p, safe_radius_m=p.safe_radius_m + ORBIT_BAND_M) if p.crowd else p
@@ -717,17 +754,19 @@ class FleetKernel:
             vel = np.zeros_like(xy) if self.last_xy is None else (xy - self.last_xy) / p.dt_s
             self.last_xy = xy
             plan = _plan(pairs, psi_pf, heading, vel, self.last_active, self.lam, orbit)
-        active = np.where(self.arrived, PATH_FOLLOWING, plan.active)
+        active = np.where(parked, PATH_FOLLOWING, plan.active)
         self.last_active = active
         self.lam = plan.lam
         speed = moving
         if found is not None:  # extension: the speed as a set-based degree of freedom
-            factor = crowd_speed_factors(poses, plan.psi, self.arrived, *found, p)
+            factor = crowd_speed_factors(poses, plan.psi, parked, *found, p)
             speed = moving * factor
             aligned = np.abs(_wrap(heading - plan.psi)) < STALL_ALIGN_RAD
-            slow = (factor < STALL_FACTOR) & ~self.arrived & aligned & ~stalled
+            slow = (factor < STALL_FACTOR) & ~parked & aligned & ~stalled
             hold = stalled & (self.stall + 1 < STALL_STEPS + YIELD_STEPS)
             self.stall = np.where(slow | hold, self.stall + 1, 0)
+            # a released agent whose yield ends waits for its end point to clear (_wait)
+            self.waiting |= self.released & (self.stall < STALL_STEPS)
             self.released &= self.stall >= STALL_STEPS
             self.pusher &= self.stall >= STALL_STEPS
         dxi = speed * np.stack((np.cos(plan.psi), np.sin(plan.psi)))  # eq. (50)-(51)

@@ -32,6 +32,7 @@ from setbased.unicycle.kernel import (
     STALL_ALIGN_RAD,
     STALL_FACTOR,
     STALL_STEPS,
+    WAIT_RADIUS_RM,
     WATCHDOG_STEPS,
     YIELD_REACH_M,
     YIELD_STEPS,
@@ -73,6 +74,7 @@ class ReferenceController:
         self.released = [False] * n  # crowd extension: parked agents released to yield
         self.push: list[float | None] = [None] * n
         self.pusher = [False] * n
+        self.waiting = [False] * n  # crowd extension: released agents waiting for their goal
 
     def step(self, poses: FloatArray) -> StepOutput:
         """One control step for all agents, in priority order (updates the memory)."""
@@ -92,6 +94,7 @@ class ReferenceController:
         cross = np.zeros(n)
         guidance = []
         goal_d = [0.0] * n
+        goals: list[tuple[float, float]] = []
         for i in range(n):  # path parameters first: who has arrived is known before planning
             x, y = float(poses[0, i]), float(poses[1, i])
             los = los_guidance(
@@ -108,6 +111,7 @@ class ReferenceController:
             psi_pf = los.psi_pf_rad
             if p.crowd:  # extension: arrive at the end point, heading for it past the end
                 gx, gy = self.paths[i].point_xy(self.paths[i].theta_end)
+                goals.append((gx, gy))
                 goal_d[i] = math.hypot(gx - x, gy - y)
                 close = goal_d[i] <= ARRIVAL_RADIUS_M and not self.released[i]
                 near_end = los.theta >= self.paths[i].theta_end - p.lookahead_m
@@ -117,21 +121,25 @@ class ReferenceController:
             else:
                 self.arrived[i] = self.arrived[i] or past_end
             guidance.append(psi_pf)
-        fixed = list(self.arrived)
+        if p.crowd:
+            self._wait(poses, goals)
         yielding = [False] * n
+        parked = list(self.arrived)  # stopped agents (with the extension, waiting ones too)
+        fixed = list(parked)
         if p.crowd:  # extension: stalled agents reverse lambda, yield, and are avoided
             self._watchdog(goal_d)
             self._release(poses)
+            parked = [a or w for a, w in zip(self.arrived, self.waiting)]
             for i in range(n):
                 yielding[i] = self.stall[i] >= STALL_STEPS
-                fixed[i] = fixed[i] or yielding[i]
+                fixed[i] = parked[i] or yielding[i]
                 memory = self.memory[i]
                 if self.stall[i] == STALL_STEPS and memory.active >= 0:
                     self.memory[i] = memory._replace(lam=-memory.lam)
                 away = _escape_heading(poses, i, p)
                 if away is None and self.released[i]:
                     away = self.push[i]
-                backs = yielding[i] and not self.arrived[i] and not self.pusher[i]
+                backs = yielding[i] and not parked[i] and not self.pusher[i]
                 if backs and away is not None:
                     guidance[i] = away  # a yielding agent backs away from its neighbours
         # crowd extension: the circles of eq. (30) ORBIT_BAND_M outside R_s
@@ -139,7 +147,7 @@ class ReferenceController:
         for i in range(n):
             x, y, heading = (float(v) for v in poses[:, i])
             ids = list(range(i)) + [
-                j for j in range(i + 1, n) if (fixed[j] or yielding[i]) and not self.arrived[i]
+                j for j in range(i + 1, n) if (fixed[j] or yielding[i]) and not parked[i]
             ]
             obstacles = [
                 ObstacleState(
@@ -163,7 +171,7 @@ class ReferenceController:
                 params=self.guidance,
             )
             engaged[i] = sum(out.engaged)
-            if self.arrived[i]:
+            if parked[i]:
                 self.memory[i] = GuidanceMemory(Mode.PATH_FOLLOWING, out.lam, -1)
                 psi_des[i], lam[i] = out.psi_des_rad, out.lam
                 continue
@@ -176,18 +184,20 @@ class ReferenceController:
             )
             if p.planned:
                 vel[:, i] = dxi[:, i]
-        factor = np.where(np.array(self.arrived), 0.0, 1.0)
+        factor = np.where(np.array(parked), 0.0, 1.0)
         if p.crowd:
             for i in range(n):
-                limit = _speed_limit(poses, psi_des, self.arrived, i, p)
+                limit = _speed_limit(poses, psi_des, parked, i, p)
                 dxi[:, i] *= limit
                 factor[i] *= limit
                 error = abs(angle_diff(float(poses[2, i]), float(psi_des[i])))
                 aligned = error < STALL_ALIGN_RAD
-                slow = limit < STALL_FACTOR and not self.arrived[i] and aligned
+                slow = limit < STALL_FACTOR and not parked[i] and aligned
                 slow = slow and not yielding[i]
                 hold = yielding[i] and self.stall[i] + 1 < STALL_STEPS + YIELD_STEPS
                 self.stall[i] = self.stall[i] + 1 if slow or hold else 0
+                if self.released[i] and self.stall[i] < STALL_STEPS:
+                    self.waiting[i] = True  # its yield has ended: wait for its goal to clear
                 self.released[i] = self.released[i] and self.stall[i] >= STALL_STEPS
                 self.pusher[i] = self.pusher[i] and self.stall[i] >= STALL_STEPS
         return StepOutput(
@@ -206,22 +216,44 @@ class ReferenceController:
     def _watchdog(self, goal_d: list[float]) -> None:
         """Crowd extension: stall the agents without progress for WATCHDOG_STEPS steps."""
         for i, d in enumerate(goal_d):
-            if d < self.best[i] - PROGRESS_M or self.arrived[i] or self.stall[i] >= STALL_STEPS:
+            parked = self.arrived[i] or self.waiting[i]
+            if d < self.best[i] - PROGRESS_M or parked or self.stall[i] >= STALL_STEPS:
                 self.best[i], self.idle[i] = d, 0
             else:
                 self.idle[i] += 1
             if self.idle[i] >= WATCHDOG_STEPS:
                 self.stall[i] = STALL_STEPS
 
-    def _release(self, poses: FloatArray) -> None:
-        """Crowd extension: parked agents within R_m of an agent that stalls this step yield
-        too, heading away from it (pair by pair, the scalar form of the kernel's)."""
+    def _wait(self, poses: FloatArray, goals: list[tuple[float, float]]) -> None:
+        """Crowd extension: a waiting agent keeps waiting while a moving agent (neither
+        arrived nor waiting) is within WAIT_RADIUS_RM R_m of its end point (agent by agent,
+        the scalar form of the kernel's)."""
         n = poses.shape[1]
-        start = [self.stall[i] == STALL_STEPS and not self.arrived[i] for i in range(n)]
+        self.waiting = [w and not a for w, a in zip(self.waiting, self.arrived)]
+        moving = [not (a or w) for a, w in zip(self.arrived, self.waiting)]
+        reach = WAIT_RADIUS_RM * self.params.mode_radius_m
+        busy = [False] * n
+        for i in range(n):
+            if not self.waiting[i]:
+                continue
+            gx, gy = goals[i]
+            for k in range(n):
+                d = math.hypot(gx - float(poses[0, k]), gy - float(poses[1, k]))
+                if k != i and moving[k] and d <= reach:
+                    busy[i] = True
+        self.waiting = [w and b for w, b in zip(self.waiting, busy)]
+
+    def _release(self, poses: FloatArray) -> None:
+        """Crowd extension: parked agents (arrived or waiting) within R_m of an agent that
+        stalls this step yield too, heading away from it (pair by pair, the scalar form of
+        the kernel's)."""
+        n = poses.shape[1]
+        parked = [a or w for a, w in zip(self.arrived, self.waiting)]
+        start = [self.stall[i] == STALL_STEPS and not parked[i] for i in range(n)]
         sums: dict[int, list[float]] = {}
         for i in range(n):
             for j in range(n):
-                if i == j or not (self.arrived[i] and start[j]):
+                if i == j or not (parked[i] and start[j]):
                     continue
                 dx, dy = float(poses[0, i] - poses[0, j]), float(poses[1, i] - poses[1, j])
                 sigma = math.hypot(dx, dy)
@@ -233,6 +265,7 @@ class ReferenceController:
         for i, (sx, sy) in sums.items():
             self.push[i] = math.atan2(sy, sx) if math.hypot(sx, sy) > 1e-6 else None
             self.arrived[i] = False
+            self.waiting[i] = False
             self.released[i] = True
             self.stall[i] = STALL_STEPS
 
