@@ -362,6 +362,7 @@ def test_kernel_equals_reference_through_a_wait():
     poses = setup.poses0
     waited = 0
     for _ in range(1700):
+        before = fast.waiting.copy()
         a, b = fast.step(poses), slow.step(poses)
         np.testing.assert_allclose(a.dxi, b.dxi, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(a.active, b.active)
@@ -371,7 +372,8 @@ def test_kernel_equals_reference_through_a_wait():
         np.testing.assert_array_equal(fast.released, np.array(slow.released))
         np.testing.assert_array_equal(fast.waiting, np.array(slow.waiting))
         assert not np.any(fast.waiting & (fast.released | a.arrived))
-        np.testing.assert_array_equal(a.dxi[:, fast.waiting], 0.0)
+        # waiting before and after the step: it waited throughout the step
+        np.testing.assert_array_equal(a.dxi[:, before & fast.waiting], 0.0)
         waited += int(np.count_nonzero(fast.waiting))
         cmd = si_to_uni(a.dxi, poses, angular_velocity_limit=setup.angular_velocity_limit)
         poses = integrate(poses, cmd, setup.preset.robot)
