@@ -23,6 +23,18 @@ def test_report_for_vessel_encounters(tmp_path, write_spec):
         assert (out / name).stat().st_size > 5000
     assert "COLREGs compliance by encounter type" in text
     assert "| setbased | 4 | 0 |" in text
+    # the per-run metrics side by side, with the medians of the table itself
+    import pandas as pd
+
+    frame = pd.read_parquet(out / "runs.parquet")
+    assert "| controller | CPA [m] (median / worst) | extra path length [m]" in text
+    row = next(
+        line
+        for line in text.splitlines()
+        if line.startswith("| setbased | ") and "/" in line and "[" not in line
+    )
+    cpa = frame.loc[frame["controller"] == "setbased", "cpa_m"]
+    assert row.split(" | ")[1] == f"{cpa.median():.3g} / {cpa.min():.3g}"
 
 
 def test_cli_campaign_end_to_end_and_resume(tmp_path, write_spec, capsys):
@@ -35,3 +47,5 @@ def test_cli_campaign_end_to_end_and_resume(tmp_path, write_spec, capsys):
     assert "0 runs (2 already in the table" in capsys.readouterr().out
     text = (out / "report.md").read_text()
     assert "Robotarium verdict" in text
+    assert "path length per agent [m] (median)" in text  # 2 s: nobody arrives yet
+    assert "closest pair [m] (median / worst)" in text

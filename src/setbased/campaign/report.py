@@ -10,6 +10,11 @@ Figures (PNG, next to the report):
 * ``compliance.png`` (when the table has ``colregs_compliant``): the compliant fraction per
   encounter type and controller, with Wilson intervals;
 * ``time_per_run.png``: wall time per run per controller (box plot).
+
+Tables: the violation summary; per-run metrics side by side (CPA, extra path length,
+arrival, path length, closest pair, final error, wall time per simulated step:
+whichever the family records); the Robotarium verdict and arrival (unicycles); COLREGs
+compliance by encounter type (vessels).
 """
 
 from __future__ import annotations
@@ -83,6 +88,55 @@ def _fmt(x: Any, digits: int = 3) -> str:
     if isinstance(x, float):
         return f"{x:.{digits}g}"
     return str(x)
+
+
+#: The per-run metrics of the report's side-by-side table (column, heading, statistics), each
+#: shown when the table has it: medians, and the worst value where one side is worse.
+_METRICS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("cpa_m", "CPA [m]", ("median", "min")),
+    ("extra_path_length_m", "extra path length [m]", ("median", "max")),
+    ("arrival_time_s.max", "last arrival [s]", ("median", "max")),
+    ("path_length_per_agent_m.mean", "path length per agent [m]", ("median",)),
+    ("min_pair_distance_m", "closest pair [m]", ("median", "min")),
+    ("final_position_error_m", "final position error [m]", ("median", "max")),
+)
+
+
+def _metric_lines(ok: pd.DataFrame, controllers: list[str]) -> list[str]:
+    """The side-by-side table of per-run metrics (medians over the runs; ``/`` the worst),
+    with the simulated time per step (wall time per run / steps: the whole step of the
+    campaign's loop, plant and recording included, not a benchmark)."""
+    present = [m for m in _METRICS if m[0] in ok]
+    per_step = "steps" in ok
+    if not present and not per_step:
+        return []
+    head = [
+        label + (" (median / worst)" if len(stats) > 1 else " (median)")
+        for _, label, stats in present
+    ]
+    if per_step:
+        head.append("wall time per step [ms] (median)")
+    lines = [
+        "## Per-run metrics, side by side",
+        "",
+        "| controller | " + " | ".join(head) + " |",
+        "| --- |" + " --- |" * len(head),
+    ]
+    for c in controllers:
+        sub = ok[ok["controller"] == c]
+        cells = []
+        for column, _, stats in present:
+            values = pd.to_numeric(sub[column], errors="coerce").dropna()
+            if not len(values):
+                cells.append("-")
+                continue
+            cells.append(" / ".join(_fmt(float(getattr(values, stat)())) for stat in stats))
+        if per_step:
+            steps = pd.to_numeric(sub["steps"], errors="coerce")
+            rate = (sub["wall_time_s"] / steps.where(steps > 0)).dropna()
+            cells.append(_fmt(1e3 * float(rate.median())) if len(rate) else "-")
+        lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    return [*lines, ""]
 
 
 def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
@@ -163,6 +217,7 @@ def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
         fig.suptitle("Clearance distributions")
         files.append(save_figure(fig, Path(out_dir) / "clearance.png"))
         lines += ["## Clearance", "", "![clearance](clearance.png)", ""]
+    lines += _metric_lines(ok, controllers)
     # unicycle extras
     if "robotarium.accepted" in ok:
         within = "arrived_within_limit" in ok
