@@ -278,6 +278,18 @@ def test_arrival_within_the_radius_just_short_of_the_path_end(crowd):
     assert bool(reference.step(pose).arrived[0]) is crowd
 
 
+def _arrive_safely(setup, params) -> None:
+    """Every agent arrives within the stated limit, no pair inside R_s, and the Robotarium
+    judgement accepts the run without actuator warnings."""
+    result = simulate_setup(setup, stop_when_arrived=True)
+    assert result.arrived[-1].all()
+    assert result.t_s[-1] <= params["time_limit_s"]
+    assert result.min_pair_distance_m.min() >= setup.params.safe_radius_m
+    verdict = robotarium_verdict(result)
+    assert verdict.accepted
+    assert verdict.actuator_warnings == 0
+
+
 @pytest.mark.parametrize(
     ("seed", "n", "velocities"),
     [
@@ -294,13 +306,7 @@ def test_liveness_regressions(seed, n, velocities):
     watchdog and the release of parked agents (seeds 31, 285; docs/unicycle.md, rules 2, 4
     and 5)."""
     setup, params = _arena(seed, n, "gternal", velocities)
-    result = simulate_setup(setup, stop_when_arrived=True)
-    assert result.arrived[-1].all()
-    assert result.t_s[-1] <= params["time_limit_s"]
-    assert result.min_pair_distance_m.min() >= setup.params.safe_radius_m
-    verdict = robotarium_verdict(result)
-    assert verdict.accepted
-    assert verdict.actuator_warnings == 0
+    _arrive_safely(setup, params)
 
 
 #: The campaign of docs/campaigns/arena-crowds (``arena-crowds.toml``), restated so that the
@@ -343,13 +349,7 @@ def test_released_agent_waits_for_its_goal_to_clear():
     134 s limit). Now the released agent waits where its yield ended while a moving agent is
     near its goal: everyone arrives within the limit, safely."""
     setup, params = _campaign_run_24()
-    result = simulate_setup(setup, stop_when_arrived=True)
-    assert result.arrived[-1].all()
-    assert result.t_s[-1] <= params["time_limit_s"]
-    assert result.min_pair_distance_m.min() >= setup.params.safe_radius_m
-    verdict = robotarium_verdict(result)
-    assert verdict.accepted
-    assert verdict.actuator_warnings == 0
+    _arrive_safely(setup, params)
 
 
 def test_kernel_equals_reference_through_a_wait():
