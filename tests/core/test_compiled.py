@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from setbased._validation import FloatArray
 from setbased.core import TaskStack
@@ -394,3 +396,47 @@ def test_set_jacobians_of_other_shapes_and_types_match_the_reference() -> None:
             return TaskStack(tasks, 3, dt_s=DT_S, backend=backend)  # type: ignore[arg-type]
 
         assert _lockstep(make, np.zeros(3), _point, 120) >= 20
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    bounds=st.lists(
+        st.tuples(st.integers(0, 2), st.floats(0.05, 0.5), st.floats(0.05, 0.5)),
+        min_size=1,
+        max_size=6,
+    ),
+    sphere=st.booleans(),
+    goal_scale=st.floats(1.2, 3.0),
+    options=st.fixed_dictionaries(
+        {},
+        optional={
+            "hold": st.sampled_from(["paper", "track"]),
+            "mode_order": st.sampled_from(["paper", "min-norm"]),
+            "predict": st.just("linear"),
+            "velocity_limits": st.floats(0.2, 2.0),
+            "damping": st.sampled_from([0.0, 1e-3, 0.2]),
+        },
+    ),
+    dt_s=st.sampled_from([0.01, 0.05, 0.2]),
+)
+def test_random_stacks_match_the_reference(bounds, sphere, goal_scale, options, dt_s):
+    """Random stacks of joint intervals (and a sphere) under random options: both backends take
+    the same decisions at every step. The goal lies beyond the first interval's upper bound,
+    so every example reaches a frozen mode (checked)."""
+    index, _, upper = bounds[0]
+    goal = np.zeros(3)
+    goal[index] = goal_scale * upper
+
+    def make(backend: str) -> TaskStack[FloatArray]:
+        tasks: list[Any] = [
+            Coordinate(f"c{i}", j, 3, -lo, hi) for i, (j, lo, hi) in enumerate(bounds)
+        ]
+        if sphere:
+            tasks.append(SphereDistance("s", np.eye(3), np.array([0.0, -0.6, 0.0]), 0.1))
+        tasks.append(LinearPosition(np.eye(3), goal, gain=5.0))
+        return TaskStack(tasks, 3, dt_s=dt_s, backend=backend, **options)  # type: ignore[arg-type]
+
+    def advance(q: FloatArray, q_dot: FloatArray) -> FloatArray:
+        return q + dt_s * q_dot
+
+    assert _lockstep(make, np.zeros(3), advance, 120, shared=True) >= 1
