@@ -7,6 +7,7 @@ import pytest
 
 from setbased.campaign import load_campaign, run_campaign, write_report
 from setbased.campaign.families import FAMILIES, PLATFORM_CONTROLLERS
+from setbased.campaign.table import TIMING
 
 #: One small campaign per family (its parameters; the controllers are all of the platform's).
 SPECS = {
@@ -49,8 +50,8 @@ def test_family_with_every_controller_serial_and_on_a_tcp_cluster(family, tmp_pa
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         dask = run_campaign(spec, tmp_path / "dask", scheduler=cluster.scheduler_address)
     assert serial.ran == dask.ran == len(controllers)
-    a = pd.read_parquet(serial.table_path).drop(columns=["wall_time_s"])
-    b = pd.read_parquet(dask.table_path).drop(columns=["wall_time_s"])
+    a = pd.read_parquet(serial.table_path).drop(columns=list(TIMING), errors="ignore")
+    b = pd.read_parquet(dask.table_path).drop(columns=list(TIMING), errors="ignore")
     pd.testing.assert_frame_equal(a, b)
     assert set(a["controller"]) == set(controllers)
     assert (a["status"] == "ok").all(), a.loc[a["status"] != "ok", "error"].tolist()

@@ -49,3 +49,14 @@ def test_cli_campaign_end_to_end_and_resume(tmp_path, write_spec, capsys):
     assert "Robotarium verdict" in text
     assert "path length per agent [m] (median)" in text  # 2 s: nobody arrives yet
     assert "closest pair [m] (median / worst)" in text
+    # the controller's own time per step, from the table's per-run medians
+    import pandas as pd
+
+    frame = pd.read_parquet(out / "runs.parquet")
+    head = next(line for line in text.splitlines() if "controller time per step" in line)
+    row = next(
+        line for line in text.splitlines() if line.startswith("| setbased | ") and " / " in line
+    )
+    column = head.split(" | ").index("controller time per step [ms] (median / worst)")
+    times = 1e3 * frame["controller_time_per_step_s"]
+    assert row.split(" | ")[column] == f"{times.median():.3g} / {times.max():.3g}"

@@ -5,13 +5,16 @@ import pytest
 
 from setbased.campaign import load_campaign, read_table, run_campaign
 from setbased.campaign.execute import Task, check_runnable, run_task, scenario_for
+from setbased.campaign.table import TIMING
 from tests.campaign.conftest import ARENA, ENCOUNTERS
-
-TIMING = ["wall_time_s"]
 
 
 def _table(path):
-    return pd.read_parquet(path).drop(columns=TIMING)
+    return pd.read_parquet(path).drop(columns=list(TIMING), errors="ignore")
+
+
+def _untimed(row):
+    return {k: v for k, v in row.items() if k not in TIMING}
 
 
 def test_rows_keys_parameters_and_metrics(tmp_path, write_spec):
@@ -45,14 +48,20 @@ def test_rows_keys_parameters_and_metrics(tmp_path, write_spec):
     assert df["param.agents"].between(2, 4).all()
     assert (df["agents"] == df["param.agents"]).all()
     assert (df["wall_time_s"] > 0).all()
+    # the unicycle loop times each controller step: the median is in the table, next to the
+    # whole run's wall time, and is a share of it
+    assert df.columns[7] == "controller_time_per_step_s"
+    per_step = df["controller_time_per_step_s"]
+    assert (per_step > 0).all()
+    assert (per_step * df["steps"] < df["wall_time_s"]).all()
 
 
 def test_same_row_from_the_same_seed_and_index(write_spec):
     spec = load_campaign(write_spec(ARENA, 3))
     a = run_task(Task(spec, 2, "setbased"))
     b = run_task(Task(spec, 2, "setbased"))
-    a.pop("wall_time_s"), b.pop("wall_time_s")
-    assert a == b
+    assert "controller_time_per_step_s" in a
+    assert _untimed(a) == _untimed(b)
     s0, _p0 = scenario_for(spec, 0)
     s1, _p1 = scenario_for(spec, 1)
     assert s0.agents != s1.agents  # different runs draw different scenarios

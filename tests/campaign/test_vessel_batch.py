@@ -6,6 +6,7 @@ import pandas as pd
 
 from setbased.campaign import load_campaign, run_campaign
 from setbased.campaign.execute import Task, run_chunk, run_task
+from setbased.campaign.table import TIMING
 from setbased.sim import vessel_batch
 from tests.campaign.conftest import ENCOUNTERS
 
@@ -21,7 +22,7 @@ model = ["kinematic", "gunnerus"]
 
 
 def _table(path):
-    df = pd.read_parquet(path).drop(columns=["wall_time_s"])
+    df = pd.read_parquet(path).drop(columns=list(TIMING), errors="ignore")
     return df.sort_values(["index", "controller"]).reset_index(drop=True)
 
 
@@ -57,5 +58,6 @@ def test_unsupported_runs_fall_back_with_the_reason_logged(write_spec, caplog):
     assert "scalar loop, not batched: controller 'none'" in caplog.text
     for task, row in zip(tasks, rows):
         ref = run_task(task)
-        row.pop("wall_time_s"), ref.pop("wall_time_s")
+        for timing in TIMING:
+            row.pop(timing, None), ref.pop(timing, None)
         assert repr(row) == repr(ref)

@@ -4,7 +4,8 @@ Run ``i`` draws everything (its parameters, then its scenario) from
 ``numpy.random.default_rng(SeedSequence([seed, i]))``, so a row depends only on the campaign
 file, the run index and the controller, never on which worker or executor computed it:
 the serial loop, the local process pool and a Dask cluster write the same table (only the
-``wall_time_s`` column differs). Rows are sorted by (index, controller) before every write.
+measured times, :data:`setbased.campaign.table.TIMING`, differ). Rows are sorted by
+(index, controller) before every write.
 """
 
 from __future__ import annotations
@@ -234,6 +235,9 @@ def _finish(
     if spec.metrics:
         flat = {k: v for k, v in flat.items() if any(_matches(k, m) for m in spec.metrics)}
     row.update(status="ok", error="", wall_time_s=wall)
+    samples = getattr(result, "controller_time_s", None)
+    if samples is not None and len(samples):
+        row["controller_time_per_step_s"] = float(np.median(samples))
     row.update(flat)
     return row
 

@@ -105,15 +105,21 @@ _METRICS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
 def _metric_lines(ok: pd.DataFrame, controllers: list[str]) -> list[str]:
     """The side-by-side table of per-run metrics (medians over the runs; ``/`` the worst),
     with the simulated time per step (wall time per run / steps: the whole step of the
-    campaign's loop, plant and recording included, not a benchmark)."""
+    campaign's loop, plant and recording included, not a benchmark) and, where the platform
+    times it, the controller's own time per step (the median over the runs of each run's
+    median ``controller.step`` time; campaign workers share the machine, so a benchmark
+    measures it better)."""
     present = [m for m in _METRICS if m[0] in ok]
     per_step = "steps" in ok
-    if not present and not per_step:
+    own = "controller_time_per_step_s" in ok
+    if not present and not per_step and not own:
         return []
     head = [
         label + (" (median / worst)" if len(stats) > 1 else " (median)")
         for _, label, stats in present
     ]
+    if own:
+        head.append("controller time per step [ms] (median / worst)")
     if per_step:
         head.append("wall time per step [ms] (median)")
     lines = [
@@ -131,6 +137,13 @@ def _metric_lines(ok: pd.DataFrame, controllers: list[str]) -> list[str]:
                 cells.append("-")
                 continue
             cells.append(" / ".join(_fmt(float(getattr(values, stat)())) for stat in stats))
+        if own:
+            times = pd.to_numeric(sub["controller_time_per_step_s"], errors="coerce").dropna()
+            cells.append(
+                f"{_fmt(1e3 * float(times.median()))} / {_fmt(1e3 * float(times.max()))}"
+                if len(times)
+                else "-"
+            )
         if per_step:
             steps = pd.to_numeric(sub["steps"], errors="coerce")
             rate = (sub["wall_time_s"] / steps.where(steps > 0)).dropna()

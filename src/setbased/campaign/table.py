@@ -19,10 +19,14 @@ import pyarrow.parquet as pq
 
 from setbased.campaign.spec import CampaignError, CampaignSpec
 
-__all__ = ["KEY", "campaign_of", "read_table", "write_table"]
+__all__ = ["KEY", "TIMING", "campaign_of", "read_table", "write_table"]
 
 #: Columns identifying a row.
 KEY = ("family", "seed", "index", "controller")
+#: The columns that are measured wall times, the only ones that differ between two runs of a
+#: campaign: the whole run (generation, simulation, metrics) and, where the platform records
+#: it, the median time of one ``controller.step`` over the run's steps.
+TIMING = ("wall_time_s", "controller_time_per_step_s")
 _META_ID = b"setbased.campaign.identity"
 _META_SPEC = b"setbased.campaign.spec"
 
@@ -74,7 +78,7 @@ def write_table(
     new = pd.DataFrame.from_records(rows)
     frame = new if existing.empty else pd.concat([existing, new], ignore_index=True)
     frame = _sorted(frame, spec)
-    front = [*KEY, "status", "error", "wall_time_s"]
+    front = [*KEY, "status", "error", *TIMING]
     params = sorted(c for c in frame.columns if c.startswith("param."))
     rest = sorted(c for c in frame.columns if c not in front and c not in params)
     frame = frame[[c for c in front if c in frame.columns] + params + rest]
