@@ -107,9 +107,9 @@ def test_a_directory_named_like_the_table_is_refused_before_running(tmp_path, wr
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["runs.parquet"]
 
 
-@pytest.mark.parametrize("encounter", ["overtaken", ["head-on", "overtaken"]])
-def test_an_encounter_no_run_can_build_is_refused_when_the_file_is_read(encounter):
-    with pytest.raises(CampaignError, match="cannot be generated") as info:
+@pytest.mark.parametrize("encounter", ["overtook", ["head-on", "overtook"]])
+def test_an_unknown_encounter_is_refused_when_the_file_is_read(encounter):
+    with pytest.raises(CampaignError, match="'overtook' is not one of") as info:
         parse_campaign({**BASE, "parameters": {"encounter": encounter}})
     assert info.value.field == "parameters.encounter"
 

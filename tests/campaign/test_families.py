@@ -12,6 +12,7 @@ from setbased.campaign.encounters import ENCOUNTERS, classify, standard_encounte
 from setbased.campaign.families import FAMILIES
 from setbased.unicycle.crowds import MIN_START_SEPARATION_M, PATH_INSET_M, random_arena_crowd
 from setbased.unicycle.setup import build
+from setbased.vessel.derived import evasion_action_radius_m
 
 
 def _enc_params(kind, rng):
@@ -19,6 +20,7 @@ def _enc_params(kind, rng):
         "encounter": kind,
         "speed_mps": float(rng.uniform(3, 5)),
         "target_speed_ratio": float(rng.uniform(0.3, 0.9)),
+        "overtaken_speed_ratio": float(rng.uniform(1.2, 1.6)),
         "dcpa_m": float(rng.uniform(-100, 100)),
         "tcpa_s": float(rng.uniform(300, 600)),
         "course_jitter_deg": 5.0,
@@ -48,6 +50,17 @@ def test_encounters_have_their_class_and_their_dcpa_tcpa():
         dcpa = np.hypot(*(rel_p + rel_v * tcpa))
         assert math.isclose(tcpa, p["tcpa_s"], rel_tol=1e-9)
         assert math.isclose(dcpa, abs(p["dcpa_m"]), rel_tol=1e-9, abs_tol=1e-6)
+        if kind == "overtaken":  # the one faster target, with R_m raised to evade it
+            assert t.speed_mps == p["overtaken_speed_ratio"] * sc.speed_mps > sc.speed_mps
+            need = evasion_action_radius_m(
+                safe_radius_m=t.safe_radius_m,
+                speed_mps=sc.speed_mps,
+                target_speed_mps=t.speed_mps,
+                turning=sc.turning(),
+            )
+            assert t.mode_radius_m >= max(need, p["mode_radius_m"])
+        else:
+            assert t.speed_mps < 0.95 * sc.speed_mps
         counts[kind] += 1
     assert min(counts.values()) >= 10
 

@@ -29,7 +29,10 @@ def test_trafficgen_places_the_encounter_it_was_asked_for(kind):
     assert derived["start_situation"] == kind
     target = scenario.targets[0]
     assert target.position_m == [derived["target_start_north_m"], derived["target_start_east_m"]]
-    assert target.speed_mps < 0.95 * scenario.speed_mps  # the vessel schema's limit
+    if kind == "overtaken":  # trafficgen's stand-on overtaking: 1.5-2 x the own speed
+        assert 1.45 * scenario.speed_mps < target.speed_mps < 2.05 * scenario.speed_mps
+    else:
+        assert target.speed_mps < 0.95 * scenario.speed_mps  # the vessel schema's limit
     # trafficgen puts the target on a collision course, meeting after its vector time
     assert derived["dcpa_generated_m"] < 5.0
     assert math.isclose(derived["tcpa_generated_s"], p["tcpa_s"], rel_tol=0.25)

@@ -14,15 +14,17 @@ type's sector:
 | crossing-give-way | 270 +- 40 (target from starboard, heading west) | ratio x own |
 | crossing-stand-on | 90 +- 40 (target from port, heading east) | ratio x own |
 | overtaking | 0 +- 10 (the own ship catches up) | 0.3-0.6 x own |
+| overtaken | 0 +- 10 (a faster ship from astern) | ``overtaken_speed_ratio`` x own |
 
 (*) capped at 94 % of the own worst-case ground speed ``speed_mps - current_speed_mps``.
 
-``overtaken`` (a faster target from astern) is not generated: a vessel scenario rejects targets
-faster than 95 % of the own ship's worst-case ground speed, since the avoidance law (37) cannot
-keep R_s from an obstacle that closes faster (``setbased.scenarios.vessel``). Each generated
-encounter is classified at its start with the Woerner/Minne sectors of
-``setbased.mobile.colregs`` and the class is stored (``start_situation``); the draw is repeated
-(up to 50 times) until the class matches the type asked for.
+``overtaken`` is the one type with a target faster than the own ship: a vessel scenario accepts
+such a target only overtaking from astern and evaded by the COLREGs rules
+(``setbased.vessel.rules`` item 13; ``docs/vessel.md``, "Faster ships"), so its ``R_m`` is
+raised to at least the evasion action radius. Each generated encounter is classified at its
+start with the Woerner/Minne sectors of ``setbased.mobile.colregs`` and the class is stored
+(``start_situation``); the draw is repeated (up to 50 times) until the class matches the type
+asked for.
 """
 
 from __future__ import annotations
@@ -40,20 +42,14 @@ from setbased.scenarios.vessel import (
     TargetConfig,
     VesselScenario,
 )
-from setbased.vessel.derived import min_mode_margin_m
+from setbased.vessel.derived import evasion_action_radius_m, min_mode_margin_m
 
 __all__ = ["ENCOUNTERS", "classify", "standard_encounter"]
 
-#: Encounter types this generator can build.
-ENCOUNTERS = ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking")
-#: Why ``overtaken`` is not generated.
-OVERTAKEN_REFUSED = (
-    "overtaken needs a target faster than the own ship, which a vessel scenario rejects "
-    "(targets below 95 % of the own ground speed)"
-)
-
-#: Every standard type (``overtaken`` is listed for error messages).
-ALL_ENCOUNTERS = (*ENCOUNTERS, "overtaken")
+#: Encounter types this generator can build (the standard COLREGs types).
+ENCOUNTERS = ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking", "overtaken")
+#: Every standard type.
+ALL_ENCOUNTERS = ENCOUNTERS
 
 
 def _wrap_deg(a: float) -> float:
@@ -102,6 +98,7 @@ def standard_encounter(
     Args:
         rng: The run's generator.
         p: Drawn parameters: ``encounter``, ``speed_mps``, ``target_speed_ratio``,
+            ``overtaken_speed_ratio``,
             ``dcpa_m``, ``tcpa_s``, ``course_jitter_deg``, ``current_speed_mps``,
             ``current_direction_deg``, ``vessel_model``, ``safe_radius_m``,
             ``mode_radius_m``, ``dt_s``.
@@ -116,15 +113,11 @@ def standard_encounter(
         start situation; with ``placed``, its keys too).
 
     Raises:
-        InvalidParameterError: ``overtaken`` asked for, or no draw matched the type.
+        InvalidParameterError: an unknown type, or no draw matched the type.
     """
     kind = str(p["encounter"])
     if kind not in ENCOUNTERS:
-        raise InvalidParameterError(
-            "parameters.encounter",
-            kind,
-            OVERTAKEN_REFUSED,
-        )
+        raise InvalidParameterError("parameters.encounter", kind, f"not one of {ENCOUNTERS}")
     u = float(p["speed_mps"])
     # the scenario schema's limit: targets below 95 % of the own worst-case ground speed
     top = 0.94 * (u - float(p["current_speed_mps"]))
@@ -147,10 +140,14 @@ def standard_encounter(
             elif kind == "crossing-stand-on":
                 course = 90.0 + float(rng.uniform(-40.0, 40.0))
                 speed = float(p["target_speed_ratio"]) * u
-            else:
+            elif kind == "overtaking":
                 course = float(rng.uniform(-10.0, 10.0))
                 speed = float(rng.uniform(0.3, 0.6)) * u
-            speed = min(speed, top)
+            else:  # overtaken: the one faster target (module docstring)
+                course = float(rng.uniform(-10.0, 10.0))
+                speed = float(p["overtaken_speed_ratio"]) * u
+            if kind != "overtaken":
+                speed = min(speed, top)
             c = math.radians(course)
             vt = np.array([speed * math.cos(c), speed * math.sin(c)])
             vo = np.array([u, 0.0])
@@ -198,6 +195,14 @@ def standard_encounter(
         lookahead_oa_m=free.lookahead_oa,
     )
     rm = max(rm, rs + math.ceil(need) + 1.0)
+    if kind == "overtaken":  # the evasion action radius of a faster ship (module docstring)
+        evade = evasion_action_radius_m(
+            safe_radius_m=rs,
+            speed_mps=u - float(p["current_speed_mps"]),
+            target_speed_mps=speed,
+            turning=free.turning(),
+        )
+        rm = max(rm, math.ceil(evade) + 1.0)
     scenario = VesselScenario(
         **common,
         targets=[

@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 
-from setbased.campaign.encounters import OVERTAKEN_REFUSED
 from setbased.campaign.params import Param, check_values
 
 __all__ = ["FAMILIES", "Family", "colregs_compliance"]
@@ -270,7 +269,6 @@ _ENCOUNTERS = Family(
             ["head-on", "crossing-give-way", "crossing-stand-on", "overtaking"],
             ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking", "overtaken"),
             doc="encounter type",
-            refused=(("overtaken", OVERTAKEN_REFUSED),),
         ),
         Param("speed_mps", "float", (3.0, 5.0), low=0.5, high=6.5, doc="own speed [m/s]"),
         Param(
@@ -280,6 +278,14 @@ _ENCOUNTERS = Family(
             low=0.0,
             high=0.94,
             doc="target speed / own speed (head-on, crossing)",
+        ),
+        Param(
+            "overtaken_speed_ratio",
+            "float",
+            (1.2, 1.6),
+            low=1.0,
+            high=3.0,
+            doc="target speed / own speed (overtaken: the faster ship from astern)",
         ),
         Param("dcpa_m", "float", (-50.0, 50.0), low=-5000.0, high=5000.0, doc="signed DCPA [m]"),
         Param("tcpa_s", "float", (300.0, 600.0), low=10.0, high=20_000.0, doc="time to CPA [s]"),

@@ -42,8 +42,6 @@ class Param:
         low: Smallest allowed value of a numeric parameter (inclusive), or None.
         high: Largest allowed value of a numeric parameter (inclusive), or None.
         doc: One line for ``docs/campaign.md``.
-        refused: ``(choice, reason)`` pairs: choices a campaign file may name but no run can
-            build (refused when the file is read, not once per run).
     """
 
     name: str
@@ -53,14 +51,10 @@ class Param:
     low: float | None = None
     high: float | None = None
     doc: str = ""
-    refused: tuple[tuple[str, str], ...] = ()
 
     def _check_scalar(self, value: Any) -> None:
         where = f"parameters.{self.name}"
         if self.kind == "choice":
-            reason = dict(self.refused).get(value) if isinstance(value, str) else None
-            if reason is not None:
-                raise ValueError(f"{where}: {value!r} cannot be generated: {reason}")
             if value not in self.choices:
                 raise ValueError(
                     f"{where}: {value!r} is not one of {', '.join(map(repr, self.choices))}"

@@ -6,8 +6,8 @@ generator (:mod:`setbased.campaign.encounters`, the default). trafficgen works i
 coordinates and maritime units: the own ship starts at 58 N, 10 E heading north at
 ``speed_mps`` (given in knots), one encounter of the type asked for is requested with the
 vector time ``tcpa_s`` (in minutes) and, for head-on and crossing, the relative speed
-``target_speed_ratio`` (for overtaking trafficgen draws it from its own settings, 0.25-0.75
-of the own speed); its default encounter settings are used (land check off). The target's
+``target_speed_ratio`` (for overtaking and overtaken trafficgen draws it from its own
+settings, 0.25-0.75 and 1.5-2 of the own speed); its default encounter settings are used (land check off). The target's
 start is converted back to north/east metres about the own start with trafficgen's own flat-earth
 conversion (``llh2flat``). trafficgen places the target on a collision course (its
 ``maxMeetingDistance`` is 0), so ``dcpa_m`` is not used; the straight-line DCPA and TCPA of the
@@ -31,18 +31,19 @@ from typing import Any
 
 import numpy as np
 
-from setbased.campaign.encounters import ENCOUNTERS, OVERTAKEN_REFUSED, classify
+from setbased.campaign.encounters import ENCOUNTERS, classify
 from setbased.errors import InvalidParameterError, SetbasedError
 
 __all__ = ["TRAFFICGEN_TYPES", "trafficgen_encounter"]
 
 #: Our encounter names -> trafficgen's ``EncounterType`` values (the own ship overtaking is
-#: trafficgen's give-way overtaking).
+#: trafficgen's give-way overtaking, overtaken its stand-on overtaking).
 TRAFFICGEN_TYPES = {
     "head-on": "head-on",
     "crossing-give-way": "crossing-give-way",
     "crossing-stand-on": "crossing-stand-on",
     "overtaking": "overtaking-give-way",
+    "overtaken": "overtaking-stand-on",
 }
 _KNOT_MPS = 1852.0 / 3600.0
 _ORIGIN = (58.0, 10.0)  # own start, lat / lon [deg] (open sea; trafficgen's land check is off)
@@ -82,12 +83,12 @@ def trafficgen_encounter(rng: np.random.Generator, p: dict[str, Any]) -> dict[st
 
     Raises:
         SetbasedError: trafficgen is not installed.
-        InvalidParameterError: ``overtaken`` asked for, or trafficgen found no encounter of
-            the type (with a target slow enough for a vessel scenario) in 20 tries.
+        InvalidParameterError: an unknown type, or trafficgen found no encounter of the type
+            (with a target slow enough for a vessel scenario, but for overtaken) in 20 tries.
     """
     kind = str(p["encounter"])
     if kind not in ENCOUNTERS:
-        raise InvalidParameterError("parameters.encounter", kind, OVERTAKEN_REFUSED)
+        raise InvalidParameterError("parameters.encounter", kind, f"not one of {ENCOUNTERS}")
     tg, generator, types, simulator = _import()
     settings = Path(tg.__file__).parent / "settings" / "encounter_settings.json"
     dims = types.Dimensions(length=30.0, width=10.0, height=10.0, draught=3.0)
@@ -97,7 +98,7 @@ def trafficgen_encounter(rng: np.random.Generator, p: dict[str, Any]) -> dict[st
     )
     u = float(p["speed_mps"])
     top = 0.94 * (u - float(p["current_speed_mps"]))
-    ratio = None if kind == "overtaking" else float(p["target_speed_ratio"])
+    ratio = None if kind.startswith("overtak") else float(p["target_speed_ratio"])
     state = random.getstate()
     try:
         for _ in range(_TRIES):
@@ -135,7 +136,7 @@ def trafficgen_encounter(rng: np.random.Generator, p: dict[str, Any]) -> dict[st
             speed = float(target.sog)
             start = (float(north), float(east))
             sit = classify((0.0, 0.0), 0.0, u, start, course, speed)
-            if speed < top and sit == kind:
+            if (speed < top or kind == "overtaken") and sit == kind:
                 break
         else:
             raise InvalidParameterError(

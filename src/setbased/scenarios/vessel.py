@@ -6,8 +6,9 @@ speed; any number of islands (stationary circles) and target ships (initial posi
 speed), each with a safe radius ``R_s`` and a mode-change radius ``R_m > R_s``; an optional
 constant current. Checks that need several fields (``R_m > R_s``, the start outside every safe
 radius, at most :data:`MAX_STEPS` steps, a current slower than 80 % of ``speed_mps``, targets
-slower than 95 % of the own worst-case ground speed ``speed_mps - current.speed_mps``) are made
-here so that ``setbased validate`` finds them.
+slower than 95 % of the own worst-case ground speed ``speed_mps - current.speed_mps`` unless
+they overtake from astern with ``R_m`` large enough to evade them) are made here so that
+``setbased validate`` finds them.
 """
 
 from __future__ import annotations
@@ -17,10 +18,18 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
 
+from setbased.mobile.avoidance import ObstacleState
+from setbased.mobile.colregs import Situation, classify_bearing
 from setbased.mobile.paths import Path, PolylinePath, SinePath, StraightPath
 from setbased.platforms.vessel import AutopilotGains, KinematicVesselParams, steady_top_speed_mps
 from setbased.scenarios.base import StrictModel
-from setbased.vessel.derived import TurningAbility, derive, min_mode_margin_m
+from setbased.vessel.derived import (
+    FAST_TARGET_RATIO,
+    TurningAbility,
+    derive,
+    evasion_action_radius_m,
+    min_mode_margin_m,
+)
 from setbased.vessel.land import LandSpec, polygons_from_geojson
 
 __all__ = [
@@ -43,7 +52,7 @@ MAX_STEPS = 2_000_000
 #: A current must be slower than this fraction of ``speed_mps``.
 MAX_CURRENT_RATIO = 0.8
 #: Targets must be slower than this fraction of the worst-case own ground speed.
-MAX_TARGET_RATIO = 0.95
+MAX_TARGET_RATIO = FAST_TARGET_RATIO
 #: Smallest ``side_slip_filter_s`` [s]: with shorter filters the Gunnerus sway/yaw loop
 #: oscillates and the built-in encounters enter R_s (measured: 10 s gives 1-2 m, 5 s 5-19 m).
 MIN_SIDE_SLIP_FILTER_S = 15.0
@@ -258,6 +267,86 @@ class KinematicConfig(StrictModel):
         )
 
 
+def _turning(vessel_model: str, kinematic: KinematicConfig) -> TurningAbility:
+    """The own ship's turning ability (:meth:`VesselScenario.turning`)."""
+    if vessel_model == "gunnerus":
+        g = AutopilotGains()
+        return TurningAbility(
+            g.max_yaw_rate_radps, 1.0 / g.heading_gain_radps + 1.0 / g.yaw_rate_gain_radps
+        )
+    return TurningAbility(
+        math.radians(kinematic.max_yaw_rate_deg_s), kinematic.heading_time_constant_s
+    )
+
+
+def _check_fast_target(
+    i: int,
+    target: TargetConfig,
+    data: dict[str, Any],
+    start: tuple[float, float],
+    path: Path,
+) -> None:
+    """A target at or above 95 % of the own worst-case ground speed is accepted only as a ship
+    overtaking from astern (the overtaken encounter), under ``rules = "colregs"`` (which evades
+    it) and with ``R_m`` at least the evasion action radius (extension, ``docs/vessel.md``,
+    "Faster ships"): law (37) cannot keep R_s from an obstacle that closes faster, and from a
+    smaller range no heading can. ``data``: the fields validated before ``targets``."""
+    speed, current = data.get("speed_mps"), data.get("current")
+    if speed is None or current is None:  # reported as their own errors
+        return
+    slowest = speed - current.speed_mps  # worst case: heading straight into the current
+    if target.speed_mps < MAX_TARGET_RATIO * slowest:
+        return
+    name = f"targets[{i}] ({target.name or 'unnamed'}) at {target.speed_mps:g} m/s"
+    ground = (
+        f"95 % of the own worst-case ground speed {slowest:g} m/s (speed_mps "
+        f"{speed:g} - current.speed_mps {current.speed_mps:g})"
+    )
+    if data.get("rules") != "colregs":
+        raise ValueError(
+            f"{name} is not below {ground}: the paper's law (37) cannot keep the safe "
+            "radius from a faster ship (rules = 'colregs' evades one overtaking from astern)"
+        )
+    c = math.radians(target.course_deg)
+    heading = data.get("start_heading_deg")
+    if heading is not None:
+        psi = math.radians(heading)
+    else:
+        theta = path.project(*start) if data.get("start_m") is not None else path.theta_start
+        psi = path.gamma_p(theta)
+    obstacle = ObstacleState(
+        float(target.position_m[0]),
+        float(target.position_m[1]),
+        target.speed_mps * math.cos(c),
+        target.speed_mps * math.sin(c),
+        target.safe_radius_m,
+        target.mode_radius_m,
+    )
+    situation = classify_bearing(
+        x_m=start[0], y_m=start[1], psi_rad=psi, speed_mps=speed, obstacle=obstacle
+    )
+    if situation is not Situation.OVERTAKEN:
+        raise ValueError(
+            f"{name} is not below {ground} and does not start overtaking the own ship "
+            f"from astern ({situation.value} at the start): only an overtaking faster ship "
+            "is evaded"
+        )
+    need = evasion_action_radius_m(
+        safe_radius_m=target.safe_radius_m,
+        speed_mps=slowest,
+        target_speed_mps=target.speed_mps,
+        turning=_turning(
+            data.get("vessel_model", "gunnerus"), data.get("kinematic", KinematicConfig())
+        ),
+    )
+    if target.mode_radius_m < need:
+        raise ValueError(
+            f"targets[{i}].mode_radius_m = {target.mode_radius_m:g} m is below the {need:.0f} m "
+            f"from which this ship can still evade a ship at {target.speed_mps:g} m/s "
+            "(docs/vessel.md, faster ships)"
+        )
+
+
 class VesselScenario(StrictModel):
     """A surface-vessel scenario (Sections 6-7 of the paper)."""
 
@@ -308,13 +397,7 @@ class VesselScenario(StrictModel):
     def turning(self) -> TurningAbility:
         """The own ship's turning ability: the heading autopilot's yaw-rate limit and lag
         (Gunnerus: ``1 / heading_gain + 1 / yaw_rate_gain``), or the kinematic model's."""
-        if self.vessel_model == "gunnerus":
-            g = AutopilotGains()
-            return TurningAbility(
-                g.max_yaw_rate_radps, 1.0 / g.heading_gain_radps + 1.0 / g.yaw_rate_gain_radps
-            )
-        k = self.kinematic
-        return TurningAbility(math.radians(k.max_yaw_rate_deg_s), k.heading_time_constant_s)
+        return _turning(self.vessel_model, self.kinematic)
 
     @property
     def lookahead_oa(self) -> float:
@@ -329,6 +412,14 @@ class VesselScenario(StrictModel):
         if self.lookahead_pf_m is not None:
             return self.lookahead_pf_m
         return derive(self.speed_mps, self.turning()).lookahead_pf_m
+
+    @property
+    def evade_above_mps(self) -> float | None:
+        """Target ships at or above this speed are evaded (95 % of the own worst-case ground
+        speed; extension, ``docs/vessel.md``, "Faster ships"); None with the paper's rules."""
+        if self.rules != "colregs":
+            return None
+        return FAST_TARGET_RATIO * (self.speed_mps - self.current.speed_mps)
 
     @model_validator(mode="after")
     def _can_keep_safe_radius(self) -> VesselScenario:
@@ -428,17 +519,6 @@ class VesselScenario(StrictModel):
                     f"the vessel starts inside the safe radius of {info.field_name}[{i}] "
                     f"({item.name or 'unnamed'}, R_s = {item.safe_radius_m} m)"
                 )
-        speed, current = info.data.get("speed_mps"), info.data.get("current")
-        if speed is None or current is None:  # reported as their own errors
-            return items
-        ground = speed - current.speed_mps  # worst case: heading straight into the current
-        for i, item in enumerate(items):
-            if isinstance(item, TargetConfig) and item.speed_mps >= MAX_TARGET_RATIO * ground:
-                raise ValueError(
-                    f"targets[{i}] ({item.name or 'unnamed'}) moves at {item.speed_mps} m/s, "
-                    f"not below 95 % of the own worst-case ground speed {ground:g} m/s "
-                    f"(speed_mps {speed} - current.speed_mps {current.speed_mps}): the "
-                    "avoidance law (37) cannot keep the safe radius from an obstacle that "
-                    "closes faster"
-                )
+            if isinstance(item, TargetConfig):
+                _check_fast_target(i, item, info.data, (x0, y0), path)
         return items

@@ -91,6 +91,7 @@ def make_controller(sc: VesselScenario, path: Path | None = None) -> VesselGuida
         approach=sc.approach,
         min_dwell_s=sc.min_dwell_s,
         turning=sc.turning(),
+        evade_above_mps=sc.evade_above_mps,
     )
     islands = [
         IslandSpec(

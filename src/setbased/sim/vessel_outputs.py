@@ -24,7 +24,7 @@ from setbased.mobile.colregs import Situation
 from setbased.mobile.paths import Path
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
-from setbased.vessel.derived import min_mode_margin_m
+from setbased.vessel.derived import evasion_action_radius_m, min_mode_margin_m
 from setbased.vessel.evaluation import TargetJudgement, judge_target
 
 __all__ = ["SERIES", "VesselResult", "compute_metrics", "judge_colregs", "save_series"]
@@ -212,6 +212,15 @@ def judge_colregs(result: VesselResult) -> list[TargetJudgement]:
             lookahead_oa_m=sc.lookahead_oa,
         )
         r_s, r_m = float(res.safe_radius_m[j]), float(res.mode_radius_m[j])
+        act = r_s + margin
+        fast = sc.evade_above_mps
+        if fast is not None and u_o >= fast:  # a faster ship is evaded (rules item 13)
+            act = evasion_action_radius_m(
+                safe_radius_m=r_s,
+                speed_mps=sc.speed_mps - sc.current.speed_mps,
+                target_speed_mps=u_o,
+                turning=turning,
+            )
         out.append(
             judge_target(
                 name=res.names[j],
@@ -223,7 +232,7 @@ def judge_colregs(result: VesselResult) -> list[TargetJudgement]:
                 target_velocity_ne_mps=res.velocity_ne_mps[j],
                 safe_radius_m=r_s,
                 mode_radius_m=r_m,
-                action_radius_m=min(r_m, r_s + margin),
+                action_radius_m=min(r_m, act),
                 others_engaged=np.delete(engaged, j, axis=1).any(axis=1),
             )
         )

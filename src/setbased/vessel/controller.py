@@ -126,6 +126,9 @@ class VesselGuidanceParams:
             (extension, with ``rules = "colregs"``: track the current distance above ``R_s``).
         min_dwell_s: Shortest stay in avoidance with ``rules = "colregs"`` [s].
         turning: The ship's turning ability (stand-on action radius; None: act at ``R_m``).
+        evade_above_mps: With ``rules = "colregs"``, target ships at or above this speed are
+            evaded (extension, faster ships: :mod:`setbased.vessel.rules` item 17; the
+            scenario sets 95 % of the own worst-case ground speed); None: never.
     """
 
     surge_des_mps: float
@@ -142,6 +145,7 @@ class VesselGuidanceParams:
     approach: str = "paper"
     min_dwell_s: float = 0.0
     turning: TurningAbility | None = None
+    evade_above_mps: float | None = None
 
     def __post_init__(self) -> None:
         positive_float("surge_des_mps", self.surge_des_mps)
@@ -295,6 +299,7 @@ class VesselGuidanceController:
                 min_dwell_s=params.min_dwell_s,
                 dt_s=params.dt_s,
                 turning=params.turning,
+                evade_above_mps=params.evade_above_mps,
             )
             if params.rules == "colregs"
             else None

@@ -17,7 +17,15 @@ derived here from what the ship can do (``docs/vessel.md``, "Derived parameters"
   dead ahead closing at ``W = U + U_o``. The ship needs ``T + (pi / 2) / r_max`` to turn the
   90 deg onto the tangent, during which the range falls by ``W (T + pi / (2 r_max))``; then
   the law needs about ``Delta_oa`` of range to settle on its circle:
-  ``R_m - R_s >= W (T + pi / (2 r_max)) + Delta_oa``.
+  ``R_m - R_s >= W (T + pi / (2 r_max)) + Delta_oa``;
+* action radius for a *faster* target (extension: the overtaken encounter, ``docs/vessel.md``,
+  "Faster ships"): a ship at speed ``U`` cannot hold its range from a ship at ``U_o > U`` that
+  steers at it; from a range ``D`` the largest closest approach it can still reach, turning
+  at once onto the best constant heading (its velocity perpendicular to the relative
+  velocity), is ``D U / U_o``. Allowing the turn ``T + pi / (2 r_max)`` at the closing speed
+  ``U + U_o``, the ship must act from ``R_act = (R_s + m_e) U_o / U + (U + U_o)
+  (T + pi / (2 r_max))`` at the latest (``m_e``: :data:`EVASION_MARGIN_FRACTION` of ``R_s``),
+  and ``R_m`` must be at least that.
 """
 
 from __future__ import annotations
@@ -28,9 +36,13 @@ from typing import NamedTuple
 from setbased._validation import nonnegative_float, positive_float
 
 __all__ = [
+    "EVASION_MARGIN_FRACTION",
+    "FAST_TARGET_RATIO",
     "DerivedParams",
     "TurningAbility",
     "derive",
+    "evasion_action_radius_m",
+    "is_fast_target",
     "min_mode_margin_m",
 ]
 
@@ -38,6 +50,11 @@ __all__ = [
 LOOKAHEAD_OA_FACTOR = 2.0
 #: ``Delta_pf / Delta_oa`` (the paper's 150 m / 100 m).
 LOOKAHEAD_PF_RATIO = 1.5
+#: A target at least this fraction of the own speed is *fast*: law (37) has no real root
+#: once its radial speed reaches ``U``, so such a target is evaded (``docs/vessel.md``).
+FAST_TARGET_RATIO = 0.95
+#: The evasion aims at a closest approach of ``(1 + this) R_s``.
+EVASION_MARGIN_FRACTION = 0.1
 
 
 class TurningAbility(NamedTuple):
@@ -93,3 +110,31 @@ def min_mode_margin_m(
     closing = speed_mps + target_speed_mps
     t_turn = turning.lag_s + 0.5 * math.pi / turning.max_yaw_rate_radps
     return closing * t_turn + lookahead_oa_m
+
+
+def is_fast_target(*, speed_mps: float, target_speed_mps: float) -> bool:
+    """Whether a target at ``target_speed_mps`` is too fast for law (37) (module docstring)."""
+    return target_speed_mps >= FAST_TARGET_RATIO * speed_mps
+
+
+def evasion_action_radius_m(
+    *,
+    safe_radius_m: float,
+    speed_mps: float,
+    target_speed_mps: float,
+    turning: TurningAbility,
+) -> float:
+    """The range [m] from which a ship at ``speed_mps`` can still keep ``(1 + m_e) R_s`` from a
+    faster ship at ``target_speed_mps`` that steers at it (module docstring; extension).
+
+    Args:
+        safe_radius_m: ``R_s`` [m].
+        speed_mps: Own speed over ground ``U`` > 0 [m/s] (the worst case: the slowest).
+        target_speed_mps: ``U_o`` [m/s].
+        turning: Own turning ability.
+    """
+    u = positive_float("speed_mps", speed_mps)
+    u_o = max(float(target_speed_mps), u)  # a slower ship: no worse than an equal one
+    t_turn = turning.lag_s + 0.5 * math.pi / turning.max_yaw_rate_radps
+    keep = (1.0 + EVASION_MARGIN_FRACTION) * safe_radius_m
+    return keep * u_o / u + (u + u_o) * t_turn

@@ -76,6 +76,20 @@ rules extension"):
     and 10. Before, the ship left avoidance once that ship's range opened for a while and
     turned to port back to the path, 120 m outside ``R_act``, while the slow crosser was
     still to pass (rule 17).
+13. **Faster ships are evaded** (``evade_above_mps``; the overtaken encounter): law (37) has
+    no real root once a target's radial speed reaches ``U``, and saturated it steers
+    straight away from a ship that closes anyway. A target at or above ``evade_above_mps``
+    (the scenario's 95 % of the own worst-case ground speed) acts only once it is within
+    its action radius :func:`~setbased.vessel.derived.evasion_action_radius_m` and its
+    straight-line closest approach at the present heading is below ``(1 + m_e) R_s``
+    (rule 17: the give-way ship's action alone no longer suffices); it then stays acting
+    while it closes. Its candidate heading is not eq. (30) but the *evasion heading*: of
+    headings on a :data:`EVASION_STEP_RAD` grid, the one nearest the present heading whose
+    straight-line closest approach is at least ``(1 + m_e) R_s`` (ties: starboard), or, if
+    none, the one with the largest closest approach; for a head-on or crossing
+    classification only headings starboard of the heading at action. The scenario refuses a
+    faster ship that does not start overtaking from astern, or whose ``R_m`` is below that
+    action radius.
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
@@ -101,7 +115,13 @@ from setbased.mobile.colregs import (
     less_sharp_lambda,
 )
 from setbased.mobile.records import GuidanceMemory, GuidanceOutput, GuidanceParams, Mode, oa_heading
-from setbased.vessel.derived import TurningAbility, min_mode_margin_m
+from setbased.vessel.derived import (
+    EVASION_MARGIN_FRACTION,
+    FAST_TARGET_RATIO,
+    TurningAbility,
+    evasion_action_radius_m,
+    min_mode_margin_m,
+)
 
 __all__ = ["RULE_BOUND", "STAND_ON", "ColregsGuidance", "Encounter", "encounter_type"]
 
@@ -134,6 +154,8 @@ APPARENT_MARGIN_RAD = math.radians(1.0)
 #: Path following stops turning when a stand-on ship could engage within this many lags ``T``
 #: of the turning ability (item 9; the Gunnerus yaw rate decays within about one lag).
 PRE_HOLD_LAGS = 2.0
+#: Grid of the evasion heading of a faster ship (item 13) [rad].
+EVASION_STEP_RAD = math.radians(1.0)
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
@@ -189,6 +211,7 @@ class Encounter:
             (rule 17, keep course; NaN: none, or given up once avoidance ran).
         apparent_done: Give-way: the own heading has turned :data:`APPARENT_TURN_RAD` to
             starboard of ``heading_at_action_rad`` (rule 16, apparent action).
+        fast: The target is evaded (item 13), not avoided by eq. (30).
     """
 
     situation: Situation
@@ -199,6 +222,7 @@ class Encounter:
     in_action: bool = False
     hold_heading_rad: float = math.nan
     apparent_done: bool = False
+    fast: bool = False
 
 
 class ColregsGuidance:
@@ -211,6 +235,7 @@ class ColregsGuidance:
         dt_s: Control period [s].
         turning: The own ship's turning ability, for the stand-on action radius
             ``R_act = min(R_m, R_s + min_mode_margin_m(...))`` (None: ``R_act = R_m``).
+        evade_above_mps: Targets at or above this speed are evaded (item 13; None: never).
     """
 
     def __init__(
@@ -221,8 +246,10 @@ class ColregsGuidance:
         min_dwell_s: float,
         dt_s: float,
         turning: TurningAbility | None,
+        evade_above_mps: float | None = None,
     ) -> None:
         self.params = params
+        self.evade_above_mps = evade_above_mps
         self.hold = approach == "hold-distance"
         self.min_dwell_s = min_dwell_s
         self.dt_s = dt_s
@@ -269,7 +296,18 @@ class ColregsGuidance:
                         ccw = oa_heading(g, -1, speed, beta, self.params)[0]
                         lam = less_sharp_lambda(psi, cw, ccw)
                     act = o.mode_radius_m
-                    if sit in STAND_ON and self.turning is not None:
+                    fast = self._is_fast(o)
+                    if fast and self.turning is not None:
+                        act = min(
+                            act,
+                            evasion_action_radius_m(
+                                safe_radius_m=o.safe_radius_m,
+                                speed_mps=self._slowest_mps(),
+                                target_speed_mps=g.speed_mps,
+                                turning=self.turning,
+                            ),
+                        )
+                    elif sit in STAND_ON and self.turning is not None:
                         margin = min_mode_margin_m(
                             speed_mps=speed,
                             target_speed_mps=g.speed_mps,
@@ -278,7 +316,7 @@ class ColregsGuidance:
                         )
                         act = min(act, o.safe_radius_m + margin)
                     enc = self.encounters[i] = Encounter(
-                        sit, lam, max(o.safe_radius_m, g.distance_m), act
+                        sit, lam, max(o.safe_radius_m, g.distance_m), act, fast=fast
                     )
                     if sit in STAND_ON and self.mode is Mode.PATH_FOLLOWING:
                         enc.hold_heading_rad = psi  # rule 17: keep course until action
@@ -327,6 +365,46 @@ class ColregsGuidance:
             if sit in STAND_ON:
                 return True
         return False
+
+    def _slowest_mps(self) -> float:
+        """The own worst-case ground speed that ``evade_above_mps`` is 95 % of (the speed the
+        scenario checked ``R_m`` with, and the evaluator judges rule 17 with)."""
+        assert self.evade_above_mps is not None
+        return self.evade_above_mps / FAST_TARGET_RATIO
+
+    def _is_fast(self, o: ObstacleState) -> bool:
+        """Whether ``o`` is a ship evaded as faster (item 13)."""
+        limit = self.evade_above_mps
+        return limit is not None and math.hypot(o.vx_mps, o.vy_mps) >= limit
+
+    def _evasion_heading(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        beta: float,
+        o: ObstacleState,
+        ref: float | None,
+    ) -> tuple[float, bool]:
+        """The evasion heading of item 13 and whether it reaches ``(1 + m_e) R_s``.
+
+        ``ref``: only headings starboard of it (None: any side)."""
+        keep = (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
+        n = round(2.0 * math.pi / EVASION_STEP_RAD)
+        best_turn, best_miss, best_psi, found = _INF, -_INF, psi, False
+        for k in range(n):
+            # turns 0, +1, -1, +2, -2, ... grid steps: the first admissible is the nearest
+            step = (k + 1) // 2 * (1 if k % 2 else -1)
+            cand = math.remainder(psi + step * EVASION_STEP_RAD, 2.0 * math.pi)
+            if ref is not None and angle_diff(cand, ref) < 0.0:
+                continue
+            miss = _miss_distance(x, y, cand, speed, beta, o)
+            if miss >= keep:
+                return cand, True
+            if miss > best_miss or (miss == best_miss and abs(step) < best_turn):
+                best_turn, best_miss, best_psi = abs(step), miss, cand
+        return best_psi, found
 
     def _geometry(self, i: int, x: float, y: float, o: ObstacleState) -> ObstacleGeometry:
         enc = self.encounters.get(i)
@@ -415,7 +493,14 @@ class ColregsGuidance:
             if i in self.encounters
             and g.distance_m <= _acting_radius(self.encounters[i], obstacles[i].safe_radius_m)
             and not (pre_hold and g.distance_m > self.encounters[i].action_radius_m)
-        ]  # the hysteresis band yields to a stand-on duty (item 11)
+            and not (
+                self.encounters[i].fast
+                and not self.encounters[i].in_action
+                and _miss_distance(x, y, psi, speed, beta, obstacles[i])
+                >= (1.0 + EVASION_MARGIN_FRACTION) * obstacles[i].safe_radius_m
+            )
+        ]  # the hysteresis band yields to a stand-on duty (item 11); a faster ship that
+        # passes clear at the present heading needs no action yet (item 13)
         ok = all(
             in_tangent_cone(geos[i].distance_m, rates[i], self.encounters[i].action_radius_m, _INF)
             for i in acting
@@ -482,7 +567,13 @@ class ColregsGuidance:
             else:
                 lam_j = enc.lam
             psi_j, k_j, feas = oa_heading(geo_j, lam_j, speed, beta, self.params)
-            if enc.situation in STAND_ON:
+            if enc.fast:  # item 13: the evasion heading, not eq. (30)
+                ref = enc.heading_at_action_rad
+                side = (psi if ref != ref else ref) if enc.situation in RULE_BOUND else None
+                psi_j, feas = self._evasion_heading(x, y, psi, speed, beta, obstacles[j], side)
+                k_j = 0.0
+                lam_j = 1 if _circling(x, y, psi_j, speed, beta, obstacles[j]) >= 0.0 else -1
+            elif enc.situation in STAND_ON:
                 ref = enc.heading_at_action_rad
                 ref = psi if ref != ref else ref
                 if angle_diff(psi_j, ref) < 0.0 and angle_diff(psi_j, psi) < 0.0:
@@ -587,6 +678,19 @@ def _circling(x: float, y: float, psi: float, speed: float, beta: float, o: Obst
     """Sign of ``phi_dot`` about ``o`` under heading ``psi`` (+: clockwise in NED)."""
     wx, wy = _rel_velocity(psi, speed, beta, o)
     return (x - o.x_m) * wy - (y - o.y_m) * wx
+
+
+def _miss_distance(
+    x: float, y: float, psi: float, speed: float, beta: float, o: ObstacleState
+) -> float:
+    """Straight-line closest approach [m] to ``o`` at heading ``psi`` (the present range when
+    already opening)."""
+    wx, wy = _rel_velocity(psi, speed, beta, o)
+    rx, ry = x - o.x_m, y - o.y_m
+    w2 = wx * wx + wy * wy
+    if rx * wx + ry * wy >= 0.0 or w2 == 0.0:
+        return math.hypot(rx, ry)
+    return abs(rx * wy - ry * wx) / math.sqrt(w2)
 
 
 def _opening(x: float, y: float, psi: float, speed: float, beta: float, o: ObstacleState) -> float:
