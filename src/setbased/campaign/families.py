@@ -266,7 +266,7 @@ _ENCOUNTERS = Family(
         Param(
             "encounter",
             "choice",
-            ["head-on", "crossing-give-way", "crossing-stand-on", "overtaking"],
+            ["head-on", "crossing-give-way", "crossing-stand-on", "overtaking", "overtaken"],
             ("head-on", "crossing-give-way", "crossing-stand-on", "overtaking", "overtaken"),
             doc="encounter type",
         ),
