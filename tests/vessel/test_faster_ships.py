@@ -209,3 +209,20 @@ def test_a_faster_ship_that_is_not_overtaking_is_refused():
         ScenarioError, match=r"does not start overtaking .*\(head-on at the start\)"
     ):
         parse_scenario(data)
+
+
+def test_a_faster_ship_beside_other_obstacles_is_refused():
+    # its evasion looks at no other obstacle (measured: 5 of 20 random encounters with one or
+    # two slower ships beside it entered R_s)
+    data = overtaken().model_dump()
+    slow = {**data["targets"][0], "name": "slow", "position_m": [4000.0, 0.0], "speed_mps": 1.0}
+    with pytest.raises(ScenarioError, match="only obstacle: its evasion does not look at the 1"):
+        parse_scenario({**data, "targets": [data["targets"][0], slow]})
+    island = {"center_m": [9000.0, 2000.0], "safe_radius_m": 100.0, "mode_radius_m": 900.0}
+    with pytest.raises(ScenarioError, match="only obstacle") as info:
+        parse_scenario({**data, "islands": [island]})
+    assert info.value.field == "targets"
+    land = {"polygon_m": [[9000.0, 3000.0], [9500.0, 3000.0], [9500.0, 3500.0]]}
+    with pytest.raises(ScenarioError, match="evaded only as the only obstacle") as info:
+        parse_scenario({**data, "land": [{**land, "safe_radius_m": 100.0, "mode_radius_m": 900.0}]})
+    assert info.value.field == "land"

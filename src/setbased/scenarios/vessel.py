@@ -279,24 +279,35 @@ def _turning(vessel_model: str, kinematic: KinematicConfig) -> TurningAbility:
     )
 
 
+def _fast_limit(data: dict[str, Any]) -> float | None:
+    """95 % of the own worst-case ground speed (None: speed or current invalid, reported as
+    their own errors)."""
+    speed, current = data.get("speed_mps"), data.get("current")
+    if speed is None or current is None:
+        return None
+    return float(MAX_TARGET_RATIO * (speed - current.speed_mps))
+
+
 def _check_fast_target(
     i: int,
     target: TargetConfig,
     data: dict[str, Any],
     start: tuple[float, float],
     path: Path,
+    others: int,
 ) -> None:
     """A target at or above 95 % of the own worst-case ground speed is accepted only as a ship
     overtaking from astern (the overtaken encounter), under ``rules = "colregs"`` (which evades
-    it) and with ``R_m`` at least the evasion action radius (extension, ``docs/vessel.md``,
-    "Faster ships"): law (37) cannot keep R_s from an obstacle that closes faster, and from a
-    smaller range no heading can. ``data``: the fields validated before ``targets``."""
-    speed, current = data.get("speed_mps"), data.get("current")
-    if speed is None or current is None:  # reported as their own errors
+    it), as the only obstacle (its evasion looks at no other), and with ``R_m`` at least the
+    evasion action radius (extension, ``docs/vessel.md``, "Faster ships"): law (37) cannot
+    keep R_s from an obstacle that closes faster, and from a smaller range no heading can.
+    ``data``: the fields validated before ``targets``; ``others``: the other islands and
+    targets."""
+    limit = _fast_limit(data)
+    if limit is None or target.speed_mps < limit:
         return
+    speed, current = data["speed_mps"], data["current"]
     slowest = speed - current.speed_mps  # worst case: heading straight into the current
-    if target.speed_mps < MAX_TARGET_RATIO * slowest:
-        return
     name = f"targets[{i}] ({target.name or 'unnamed'}) at {target.speed_mps:g} m/s"
     ground = (
         f"95 % of the own worst-case ground speed {slowest:g} m/s (speed_mps "
@@ -330,6 +341,12 @@ def _check_fast_target(
             f"{name} is not below {ground} and does not start overtaking the own ship "
             f"from astern ({situation.value} at the start): only an overtaking faster ship "
             "is evaded"
+        )
+    if others:
+        raise ValueError(
+            f"{name} is not below {ground} and is evaded only as the only obstacle: its "
+            f"evasion does not look at the {others} other island(s) or target(s) (with one or "
+            "two slower ships beside it, 5 of 20 random encounters entered R_s)"
         )
     need = evasion_action_radius_m(
         safe_radius_m=target.safe_radius_m,
@@ -520,5 +537,20 @@ class VesselScenario(StrictModel):
                     f"({item.name or 'unnamed'}, R_s = {item.safe_radius_m} m)"
                 )
             if isinstance(item, TargetConfig):
-                _check_fast_target(i, item, info.data, (x0, y0), path)
+                others = len(info.data.get("islands") or []) + len(items) - 1
+                _check_fast_target(i, item, info.data, (x0, y0), path, others)
         return items
+
+    @field_validator("land")
+    @classmethod
+    def _no_land_with_a_faster_ship(cls, land: list[LandConfig], info: ValidationInfo) -> Any:
+        limit = _fast_limit(info.data)
+        targets = info.data.get("targets") or []
+        if land and limit is not None:
+            for i, t in enumerate(targets):
+                if t.speed_mps >= limit:
+                    raise ValueError(
+                        f"targets[{i}] ({t.name or 'unnamed'}) is a faster ship, evaded only "
+                        "as the only obstacle: its evasion does not look at land"
+                    )
+        return land
