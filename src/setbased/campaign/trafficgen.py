@@ -7,11 +7,12 @@ coordinates and maritime units: the own ship starts at 58 N, 10 E heading north 
 ``speed_mps`` (given in knots), one encounter of the type asked for is requested with the
 vector time ``tcpa_s`` (in minutes) and, for head-on and crossing, the relative speed
 ``target_speed_ratio`` (for overtaking and overtaken trafficgen draws it from its own
-settings, 0.25-0.75 and 1.5-2 of the own speed); its default encounter settings are used (land check off). The target's
-start is converted back to north/east metres about the own start with trafficgen's own flat-earth
-conversion (``llh2flat``). trafficgen places the target on a collision course (its
-``maxMeetingDistance`` is 0), so ``dcpa_m`` is not used; the straight-line DCPA and TCPA of the
-generated geometry are stored instead (``dcpa_generated_m``, ``tcpa_generated_s``).
+settings, 0.25-0.75 and 1.5-2 of the own speed); its default encounter settings are used
+(land check off). The target's start is converted back to north/east metres about the own
+start with trafficgen's own flat-earth conversion (``llh2flat``). trafficgen places the target
+on a collision course (its ``maxMeetingDistance`` is 0), so ``dcpa_m`` is not used; the
+straight-line DCPA and TCPA of the generated geometry are stored instead
+(``dcpa_generated_m``, ``tcpa_generated_s``).
 
 trafficgen draws with Python's global :mod:`random`; the call seeds it from the run's generator
 and restores the previous state afterwards, so a run stays a function of the campaign seed and
