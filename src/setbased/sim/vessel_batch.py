@@ -161,6 +161,7 @@ class BatchInputs:
             fp[b, g + bk.G_DQ : g + bk.G_DQ + 3] = gk.dq
             fp[b, g + bk.G_MI : g + bk.G_MI + 9] = gk.mi
             fp[b, bk.F_TWO] = 2.0
+            fp[b, bk.F_ACT_SPEED] = p.action_speed_mps or 0.0
             j = 0
             for isl in ctl.islands:
                 obs[b, j, :6] = (*isl.center_ne_m, 0.0, 0.0, isl.safe_radius_m, isl.mode_radius_m)

@@ -92,6 +92,7 @@ def make_controller(sc: VesselScenario, path: Path | None = None) -> VesselGuida
         min_dwell_s=sc.min_dwell_s,
         turning=sc.turning(),
         evade_above_mps=sc.evade_above_mps,
+        action_speed_mps=sc.speed_mps + sc.current.speed_mps,
     )
     islands = [
         IslandSpec(

@@ -205,8 +205,8 @@ def judge_colregs(result: VesselResult) -> list[TargetJudgement]:
         if kind != "target":
             continue
         u_o = float(np.hypot(*res.velocity_ne_mps[j]))
-        margin = min_mode_margin_m(
-            speed_mps=sc.speed_mps,
+        margin = min_mode_margin_m(  # the guidance's stand-on action radius (its fastest
+            speed_mps=sc.speed_mps + sc.current.speed_mps,  # ground speed)
             target_speed_mps=u_o,
             turning=turning,
             lookahead_oa_m=sc.lookahead_oa,

@@ -115,7 +115,8 @@ G_DL = 13  # 3
 G_DQ = 16  # 3
 G_MI = 19  # 9
 F_TWO = F_GUN + 28  # 2.0, not a compile-time constant (see nearest_point)
-N_F = F_GUN + 29
+F_ACT_SPEED = F_GUN + 29  # the stand-on action radius's own speed (0: the present speed)
+N_F = F_GUN + 30
 
 # obstacle columns
 O_X = 0
@@ -768,6 +769,7 @@ def _update_encounters(
     lag: float,
     max_yaw: float,
     la: float,
+    act_speed: float,
 ) -> None:
     """``ColregsGuidance._update_encounters``."""
     for i in range(n):
@@ -784,7 +786,8 @@ def _update_encounters(
                     lam = less_sharp_lambda(psi, cw, ccw)
                 act = o[O_RM]
                 if _stand_on(sit) and turning == 1:
-                    margin = min_mode_margin_m(speed, g[2], lag, max_yaw, la)
+                    own = act_speed if act_speed > 0.0 else speed
+                    margin = min_mode_margin_m(own, g[2], lag, max_yaw, la)
                     cand = o[O_RS] + margin
                     act = cand if cand < act else act  # min(act, ...)
                 enc[i, E_ON] = 1.0
@@ -921,7 +924,22 @@ def rules_step(
         o = obs[i]
         obstacle_geometry(x, y, o, o[O_RS], geos[i])
     _update_encounters(
-        x, y, psi, speed, obs, n, geos, beta, psi_pf, enc, rmem, turning, lag, max_yaw, la
+        x,
+        y,
+        psi,
+        speed,
+        obs,
+        n,
+        geos,
+        beta,
+        psi_pf,
+        enc,
+        rmem,
+        turning,
+        lag,
+        max_yaw,
+        la,
+        fp[F_ACT_SPEED],
     )
     if rmem[R_MODE] == PATH_FOLLOWING:
         first = -1.0

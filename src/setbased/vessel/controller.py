@@ -129,6 +129,9 @@ class VesselGuidanceParams:
         evade_above_mps: With ``rules = "colregs"``, target ships at or above this speed are
             evaded (extension, faster ships: :mod:`setbased.vessel.rules` item 17; the
             scenario sets 95 % of the own worst-case ground speed); None: never.
+        action_speed_mps: With ``rules = "colregs"``, the own speed of the stand-on action
+            radius (the scenario sets ``speed_mps + current.speed_mps``, as the COLREGs
+            evaluator); None: the speed at first engagement.
     """
 
     surge_des_mps: float
@@ -146,6 +149,7 @@ class VesselGuidanceParams:
     min_dwell_s: float = 0.0
     turning: TurningAbility | None = None
     evade_above_mps: float | None = None
+    action_speed_mps: float | None = None
 
     def __post_init__(self) -> None:
         positive_float("surge_des_mps", self.surge_des_mps)
@@ -300,6 +304,7 @@ class VesselGuidanceController:
                 dt_s=params.dt_s,
                 turning=params.turning,
                 evade_above_mps=params.evade_above_mps,
+                action_speed_mps=params.action_speed_mps,
             )
             if params.rules == "colregs"
             else None

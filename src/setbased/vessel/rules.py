@@ -24,7 +24,8 @@ rules extension"):
    own ship keeps course and speed (the heading at first engagement, not LOS (28), unless
    avoidance of another ship intervenes) until the target is within its action
    radius ``R_act = min(R_m, R_s + m)`` (``m``: the smallest safe mode margin,
-   :func:`~setbased.vessel.derived.min_mode_margin_m`), and then never turns to port of the
+   :func:`~setbased.vessel.derived.min_mode_margin_m`, at ``action_speed_mps``), and then
+   never turns to port of the
    heading it had when action started.
 4. **No manoeuvre begins by closing.** With ``approach = "hold-distance"`` eq. (30) uses, for
    a moving target, the tracked radius ``R_t = max(R_s, min over the encounter of sigma)``
@@ -236,6 +237,9 @@ class ColregsGuidance:
         turning: The own ship's turning ability, for the stand-on action radius
             ``R_act = min(R_m, R_s + min_mode_margin_m(...))`` (None: ``R_act = R_m``).
         evade_above_mps: Targets at or above this speed are evaded (item 13; None: never).
+        action_speed_mps: The own speed of the stand-on action radius (the scenario sets its
+            fastest ground speed, ``speed_mps + current.speed_mps``, the speed the evaluator
+            judges rule 17 with); None: the speed at first engagement.
     """
 
     def __init__(
@@ -247,9 +251,11 @@ class ColregsGuidance:
         dt_s: float,
         turning: TurningAbility | None,
         evade_above_mps: float | None = None,
+        action_speed_mps: float | None = None,
     ) -> None:
         self.params = params
         self.evade_above_mps = evade_above_mps
+        self.action_speed_mps = action_speed_mps
         self.hold = approach == "hold-distance"
         self.min_dwell_s = min_dwell_s
         self.dt_s = dt_s
@@ -308,8 +314,9 @@ class ColregsGuidance:
                             ),
                         )
                     elif sit in STAND_ON and self.turning is not None:
+                        own = self.action_speed_mps
                         margin = min_mode_margin_m(
-                            speed_mps=speed,
+                            speed_mps=speed if own is None else own,
                             target_speed_mps=g.speed_mps,
                             turning=self.turning,
                             lookahead_oa_m=self.params.lookahead_oa_m,
