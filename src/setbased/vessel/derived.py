@@ -42,7 +42,6 @@ __all__ = [
     "TurningAbility",
     "derive",
     "evasion_action_radius_m",
-    "is_fast_target",
     "min_mode_margin_m",
 ]
 
@@ -110,11 +109,6 @@ def min_mode_margin_m(
     closing = speed_mps + target_speed_mps
     t_turn = turning.lag_s + 0.5 * math.pi / turning.max_yaw_rate_radps
     return closing * t_turn + lookahead_oa_m
-
-
-def is_fast_target(*, speed_mps: float, target_speed_mps: float) -> bool:
-    """Whether a target at ``target_speed_mps`` is too fast for law (37) (module docstring)."""
-    return target_speed_mps >= FAST_TARGET_RATIO * speed_mps
 
 
 def evasion_action_radius_m(

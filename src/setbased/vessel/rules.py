@@ -89,8 +89,8 @@ rules extension"):
     straight-line closest approach is at least ``(1 + m_e) R_s`` (ties: starboard), or, if
     none, the one with the largest closest approach; for a head-on or crossing
     classification only headings starboard of the heading at action. The scenario refuses a
-    faster ship that does not start overtaking from astern, or whose ``R_m`` is below that
-    action radius.
+    faster ship that does not start overtaking from astern, that has other obstacles beside
+    it (the evasion looks at no other), or whose ``R_m`` is below that action radius.
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
@@ -399,7 +399,7 @@ class ColregsGuidance:
         ``ref``: only headings starboard of it (None: any side)."""
         keep = (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
         n = round(2.0 * math.pi / EVASION_STEP_RAD)
-        best_turn, best_miss, best_psi, found = _INF, -_INF, psi, False
+        best_turn, best_miss, best_psi = _INF, -_INF, psi
         for k in range(n):
             # turns 0, +1, -1, +2, -2, ... grid steps: the first admissible is the nearest
             step = (k + 1) // 2 * (1 if k % 2 else -1)
@@ -411,7 +411,7 @@ class ColregsGuidance:
                 return cand, True
             if miss > best_miss or (miss == best_miss and abs(step) < best_turn):
                 best_turn, best_miss, best_psi = abs(step), miss, cand
-        return best_psi, found
+        return best_psi, False
 
     def _geometry(self, i: int, x: float, y: float, o: ObstacleState) -> ObstacleGeometry:
         enc = self.encounters.get(i)
