@@ -94,7 +94,7 @@ def test_the_bound_behind_the_action_radius(ratio, bearing_deg):
     vo = ratio * u
     target = ObstacleState(ox, oy, -vo * ox / d, -vo * oy / d, R_S, 2000.0)
     misses = [
-        _miss_distance(0.0, 0.0, k * EVASION_STEP_RAD, u, 0.0, target)
+        _miss_distance(0.0, 0.0, k * EVASION_STEP_RAD, (u, 0.0), (0.0, 0.0), target)
         for k in range(round(2 * math.pi / EVASION_STEP_RAD))
     ]
     assert max(misses) <= d * u / vo * (1 + 1e-9)
@@ -127,19 +127,21 @@ def test_the_evasion_heading_is_the_nearest_that_keeps_the_margin(
         R_S,
         4000.0,
     )
-    heading, found = g._evasion_heading(0.0, 0.0, psi, u, 0.0, target, side)
+    heading, found = g._evasion_heading(0.0, 0.0, psi, (u, 0.0), (0.0, 0.0), target, side)
     keep = (1 + EVASION_MARGIN_FRACTION) * R_S
     grid = [psi + s * k * EVASION_STEP_RAD for k in range(181) for s in ((1, -1) if k else (1,))]
     allowed = [h for h in grid if side is None or math.remainder(h - side, 2 * math.pi) >= 0]
-    ok = [h for h in allowed if _miss_distance(0.0, 0.0, h, u, 0.0, target) >= keep]
+    ok = [h for h in allowed if _miss_distance(0.0, 0.0, h, (u, 0.0), (0.0, 0.0), target) >= keep]
     assert found == bool(ok)
     if ok:
         nearest = min(abs(math.remainder(h - psi, 2 * math.pi)) for h in ok)
         assert abs(math.remainder(heading - psi, 2 * math.pi)) == pytest.approx(nearest)
-        assert _miss_distance(0.0, 0.0, heading, u, 0.0, target) >= keep
+        assert _miss_distance(0.0, 0.0, heading, (u, 0.0), (0.0, 0.0), target) >= keep
     else:
-        best = max(_miss_distance(0.0, 0.0, h, u, 0.0, target) for h in allowed)
-        assert _miss_distance(0.0, 0.0, heading, u, 0.0, target) == pytest.approx(best)
+        best = max(_miss_distance(0.0, 0.0, h, (u, 0.0), (0.0, 0.0), target) for h in allowed)
+        assert _miss_distance(0.0, 0.0, heading, (u, 0.0), (0.0, 0.0), target) == pytest.approx(
+            best
+        )
     if side is not None:
         assert math.remainder(heading - side, 2 * math.pi) >= -1e-12  # never port of ref
 
@@ -226,3 +228,17 @@ def test_a_faster_ship_beside_other_obstacles_is_refused():
     with pytest.raises(ScenarioError, match="evaded only as the only obstacle") as info:
         parse_scenario({**data, "land": [{**land, "safe_radius_m": 100.0, "mode_radius_m": 900.0}]})
     assert info.value.field == "land"
+
+
+@pytest.mark.parametrize("dcpa", [0.0, 300.0])
+def test_a_faster_ship_is_evaded_against_a_strong_head_current(dcpa):
+    # 3.9 m/s against a 5 m/s ship (78 %, the schema allows 80 %): the own ground speed is
+    # 1.1 m/s ahead but 6.3 m/s abeam; the evasion must predict with the ground velocity of
+    # each heading (before: one speed for all headings, 496 m inside R_s)
+    current = {"speed_mps": 3.9, "direction_deg": 180.0}
+    sc = overtaken(dcpa=dcpa, mode_radius=3600.0, current=current)
+    assert sc.targets[0].speed_mps >= sc.evade_above_mps  # evaded, not avoided by (30)
+    m = compute_metrics(simulate(sc))
+    assert m["safe_set_violations"] == 0
+    assert 0.0 < m["min_clearance_m"] < 100.0  # it came close: the evasion was exercised
+    assert m["colregs"][0]["passed"]

@@ -388,7 +388,8 @@ class VesselGuidanceController:
         trial = self._use_slip and (cur_n != 0.0 or cur_e != 0.0)
         rules = self._rules
         saved = rules.snapshot() if rules is not None and trial else None
-        out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory)
+        current = (cur_n, cur_e)
+        out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory, current)
         if trial:
             if rules is not None and saved is not None:
                 rules.restore(saved)
@@ -400,7 +401,7 @@ class VesselGuidanceController:
             psi_pf = los_heading(
                 gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
             )
-            out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory)
+            out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory, current)
         active = out.active
         vx = vy = vr = _NAN
         if merged is not None:
@@ -445,12 +446,14 @@ class VesselGuidanceController:
         surge_mps: float,
         considered: Sequence[ObstacleState],
         memory: GuidanceMemory,
+        current_ne: tuple[float, float],
     ) -> GuidanceOutput:
         """Algorithm 4 (or the COLREGs rules extension) at this LOS heading and velocity."""
         slip = self._use_slip
         rules = self._rules
         if rules is not None:
             u = surge_mps if slip else self.params.surge_des_mps
+            water = (self._u_filt, self._v_filt) if slip else (u, 0.0)
             return rules.step(
                 x_m=x,
                 y_m=y,
@@ -459,6 +462,8 @@ class VesselGuidanceController:
                 speed_mps=math.hypot(u, sway_mps),
                 beta_rad=math.atan2(sway_mps, u),
                 obstacles=considered,
+                water_mps=water,
+                current_ne_mps=current_ne,
             )
         return algorithm4(
             x_m=x,

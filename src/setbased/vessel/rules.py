@@ -389,14 +389,16 @@ class ColregsGuidance:
         x: float,
         y: float,
         psi: float,
-        speed: float,
-        beta: float,
+        water: tuple[float, float],
+        current: tuple[float, float],
         o: ObstacleState,
         ref: float | None,
     ) -> tuple[float, bool]:
         """The evasion heading of item 13 and whether it reaches ``(1 + m_e) R_s``.
 
-        ``ref``: only headings starboard of it (None: any side)."""
+        ``water``, ``current``: as in :func:`_miss_distance` (under a current the ground
+        velocity, not only its direction, depends on the heading); ``ref``: only headings
+        starboard of it (None: any side)."""
         keep = (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
         n = round(2.0 * math.pi / EVASION_STEP_RAD)
         best_turn, best_miss, best_psi = _INF, -_INF, psi
@@ -406,7 +408,7 @@ class ColregsGuidance:
             cand = math.remainder(psi + step * EVASION_STEP_RAD, 2.0 * math.pi)
             if ref is not None and angle_diff(cand, ref) < 0.0:
                 continue
-            miss = _miss_distance(x, y, cand, speed, beta, o)
+            miss = _miss_distance(x, y, cand, water, current, o)
             if miss >= keep:
                 return cand, True
             if miss > best_miss or (miss == best_miss and abs(step) < best_turn):
@@ -464,9 +466,18 @@ class ColregsGuidance:
         speed_mps: float,
         beta_rad: float,
         obstacles: Sequence[ObstacleState],
+        water_mps: tuple[float, float] | None = None,
+        current_ne_mps: tuple[float, float] = (0.0, 0.0),
     ) -> GuidanceOutput:
-        """One decision: path following or avoidance of one obstacle with its latched lambda."""
+        """One decision: path following or avoidance of one obstacle with its latched lambda.
+
+        ``water_mps`` (water-relative surge and sway; None: ``speed_mps`` at ``beta_rad``) and
+        ``current_ne_mps`` give the own velocity over ground at any heading, for the evasion of
+        a faster ship (item 13)."""
         x, y, psi, speed, beta = x_m, y_m, psi_rad, speed_mps, beta_rad
+        water = water_mps
+        if water is None:
+            water = (speed * math.cos(beta), speed * math.sin(beta))
         geos = [obstacle_geometry(x, y, o) for o in obstacles]
         self._update_encounters(x, y, psi, speed, obstacles, geos, beta, psi_pf_rad)
         held = False
@@ -503,7 +514,7 @@ class ColregsGuidance:
             and not (
                 self.encounters[i].fast
                 and not self.encounters[i].in_action
-                and _miss_distance(x, y, psi, speed, beta, obstacles[i])
+                and _miss_distance(x, y, psi, water, current_ne_mps, obstacles[i])
                 >= (1.0 + EVASION_MARGIN_FRACTION) * obstacles[i].safe_radius_m
             )
         ]  # the hysteresis band yields to a stand-on duty (item 11); a faster ship that
@@ -577,7 +588,9 @@ class ColregsGuidance:
             if enc.fast:  # item 13: the evasion heading, not eq. (30)
                 ref = enc.heading_at_action_rad
                 side = (psi if ref != ref else ref) if enc.situation in RULE_BOUND else None
-                psi_j, feas = self._evasion_heading(x, y, psi, speed, beta, obstacles[j], side)
+                psi_j, feas = self._evasion_heading(
+                    x, y, psi, water, current_ne_mps, obstacles[j], side
+                )
                 k_j = 0.0
                 lam_j = 1 if _circling(x, y, psi_j, speed, beta, obstacles[j]) >= 0.0 else -1
             elif enc.situation in STAND_ON:
@@ -688,11 +701,19 @@ def _circling(x: float, y: float, psi: float, speed: float, beta: float, o: Obst
 
 
 def _miss_distance(
-    x: float, y: float, psi: float, speed: float, beta: float, o: ObstacleState
+    x: float,
+    y: float,
+    psi: float,
+    water: tuple[float, float],
+    current: tuple[float, float],
+    o: ObstacleState,
 ) -> float:
     """Straight-line closest approach [m] to ``o`` at heading ``psi`` (the present range when
-    already opening)."""
-    wx, wy = _rel_velocity(psi, speed, beta, o)
+    already opening), the own velocity over ground being the water-relative body velocity
+    ``water`` (surge, sway) turned to ``psi`` plus the current ``current`` (north, east)."""
+    c, s = math.cos(psi), math.sin(psi)
+    wx = water[0] * c - water[1] * s + current[0] - o.vx_mps
+    wy = water[0] * s + water[1] * c + current[1] - o.vy_mps
     rx, ry = x - o.x_m, y - o.y_m
     w2 = wx * wx + wy * wy
     if rx * wx + ry * wy >= 0.0 or w2 == 0.0:
