@@ -1,6 +1,7 @@
 """Tiny campaigns shared by the campaign tests."""
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -37,3 +38,17 @@ def write_spec(tmp_path: Path):
         return path
 
     return write
+
+
+def loopback_cluster(n_workers: int, **kwargs: Any) -> Any:
+    """A real Dask ``LocalCluster`` whose scheduler (and workers) talk TCP on 127.0.0.1 (a
+    context manager); ``kwargs`` go to ``LocalCluster``."""
+    distributed = pytest.importorskip("distributed")
+    return distributed.LocalCluster(
+        n_workers=n_workers,
+        processes=False,
+        protocol="tcp://",
+        dashboard_address=None,
+        scheduler_kwargs={"host": "127.0.0.1"},
+        **kwargs,
+    )

@@ -9,7 +9,7 @@ from setbased.campaign import load_campaign, run_campaign
 from setbased.campaign.execute import check_scheduler
 from setbased.campaign.spec import MAX_COUNT, CampaignError, parse_campaign
 from setbased.cli.main import main
-from tests.campaign.conftest import ENCOUNTERS
+from tests.campaign.conftest import ENCOUNTERS, loopback_cluster
 
 BASE = {"name": "t", "family": "vessel-encounters", "seed": 1, "count": 1}
 
@@ -69,14 +69,7 @@ def test_a_loopback_port_that_is_not_a_scheduler_does_not_hang():
 
 
 def test_a_real_tcp_scheduler_passes_the_check():
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(
-        n_workers=0,
-        processes=False,
-        protocol="tcp://",
-        dashboard_address=None,
-        scheduler_kwargs={"host": "127.0.0.1"},
-    ) as cluster:
+    with loopback_cluster(0) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         check_scheduler(cluster.scheduler_address, 5.0)
 

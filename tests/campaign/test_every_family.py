@@ -8,6 +8,7 @@ import pytest
 from setbased.campaign import load_campaign, run_campaign, write_report
 from setbased.campaign.families import FAMILIES, PLATFORM_CONTROLLERS
 from setbased.campaign.table import TIMING
+from tests.campaign.conftest import loopback_cluster
 
 #: One small campaign per family (its parameters; the controllers are all of the platform's).
 SPECS = {
@@ -27,7 +28,6 @@ def test_every_family_is_covered():
 
 @pytest.mark.parametrize("family", sorted(SPECS))
 def test_family_with_every_controller_serial_and_on_a_tcp_cluster(family, tmp_path):
-    distributed = pytest.importorskip("distributed")
     controllers = PLATFORM_CONTROLLERS[FAMILIES[family].platform]
     names = ", ".join(f'"{c}"' for c in controllers)
     text = f'name = "every-{family}"\nfamily = "{family}"\nseed = 3\ncount = 1\n'
@@ -39,14 +39,7 @@ def test_family_with_every_controller_serial_and_on_a_tcp_cluster(family, tmp_pa
     spec = load_campaign(path)
     assert tuple(spec.controllers) == controllers
     serial = run_campaign(spec, tmp_path / "serial", workers=1)
-    with distributed.LocalCluster(
-        n_workers=1,
-        threads_per_worker=1,
-        processes=False,
-        protocol="tcp://",
-        dashboard_address=None,
-        scheduler_kwargs={"host": "127.0.0.1"},
-    ) as cluster:
+    with loopback_cluster(1, threads_per_worker=1) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         dask = run_campaign(spec, tmp_path / "dask", scheduler=cluster.scheduler_address)
     assert serial.ran == dask.ran == len(controllers)

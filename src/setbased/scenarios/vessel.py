@@ -285,7 +285,12 @@ def _fast_limit(data: dict[str, Any]) -> float | None:
     speed, current = data.get("speed_mps"), data.get("current")
     if speed is None or current is None:
         return None
-    return float(MAX_TARGET_RATIO * (speed - current.speed_mps))
+    return _evasion_limit_mps(speed, current.speed_mps)
+
+
+def _evasion_limit_mps(speed_mps: float, current_speed_mps: float) -> float:
+    """95 % of the own worst-case ground speed ``speed_mps - current_speed_mps`` [m/s]."""
+    return float(MAX_TARGET_RATIO * (speed_mps - current_speed_mps))
 
 
 def _check_fast_target(
@@ -436,7 +441,12 @@ class VesselScenario(StrictModel):
         speed; extension, ``docs/vessel.md``, "Faster ships"); None with the paper's rules."""
         if self.rules != "colregs":
             return None
-        return FAST_TARGET_RATIO * (self.speed_mps - self.current.speed_mps)
+        return _evasion_limit_mps(self.speed_mps, self.current.speed_mps)
+
+    def evades(self, target_speed_mps: float) -> bool:
+        """Whether a target ship at ``target_speed_mps`` is evaded as a faster ship."""
+        limit = self.evade_above_mps
+        return limit is not None and target_speed_mps >= limit
 
     @model_validator(mode="after")
     def _can_keep_safe_radius(self) -> VesselScenario:

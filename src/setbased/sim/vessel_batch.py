@@ -46,8 +46,7 @@ def supports(scenario: VesselScenario) -> str | None:
         return f"controller {scenario.controller!r} (the batch runs the set-based guidance)"
     if scenario.overlap_handling == "merge" and len(scenario.islands) + len(scenario.targets) > 1:
         return "overlap_handling 'merge' with several obstacles"
-    fast = scenario.evade_above_mps
-    if fast is not None and any(t.speed_mps >= fast for t in scenario.targets):
+    if any(scenario.evades(t.speed_mps) for t in scenario.targets):
         return "a target ship fast enough to be evaded (the reference loop's faster-ship rule)"
     return None
 

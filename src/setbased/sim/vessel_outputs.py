@@ -213,8 +213,7 @@ def judge_colregs(result: VesselResult) -> list[TargetJudgement]:
         )
         r_s, r_m = float(res.safe_radius_m[j]), float(res.mode_radius_m[j])
         act = r_s + margin
-        fast = sc.evade_above_mps
-        if fast is not None and u_o >= fast:  # a faster ship is evaded (rules item 13)
+        if sc.evades(u_o):  # a faster ship is evaded (rules item 13)
             act = evasion_action_radius_m(
                 safe_radius_m=r_s,
                 speed_mps=sc.speed_mps - sc.current.speed_mps,
