@@ -40,6 +40,8 @@ def test_bench_core_times_both_stacks_and_both_backends(capsys):
         assert figures[prefix + "stack_median_us"] > 0.0
         assert math.isfinite(figures[prefix + "tasks_median_us"])
         assert figures[prefix.replace("reference_", "") + "stack_warm_median_us"] > 0.0
+    for prefix in ("", "eight_"):
+        assert 0.0 < figures[prefix + "kernel_median_us"] <= figures[prefix + "kernel_p99_us"]
     assert figures["tasks"] == 2
     assert figures["eight_tasks"] == 8
     assert figures["eight_user_calls_per_step"] > figures["user_calls_per_step"]

@@ -23,6 +23,12 @@ upper bound; ``stack_net_median_us`` subtracts them at ``stub_call_us`` each, ti
 of stub calls). ``tasks`` = total - own. Medians over the steps. ``stack_warm_median_us``: the
 stub steps again, back to back with no user code between them (warm caches), for comparison:
 in a real loop the user's code runs between two steps, which the interleaved figure includes.
+``kernel_median_us``: the compiled mode selection and solves alone (the numba
+:func:`~setbased.core._compiled.search` on the workspaces as the stub step handed them over,
+recorded in an untimed pass, and fed the recorded predicted values at its yields), timed in
+the same interleaved loop right after the stub step: what the step costs without the Python
+that moves the tasks' outputs into the workspace and builds the record;
+``kernel_warm_median_us`` the same calls back to back.
 The default (compiled, numba) backend is timed and the numpy reference (``backend="numpy"``)
 on the same configurations in the same run (``reference_*`` keys; the 8-task stack's keys
 start with ``eight_``).
@@ -42,6 +48,7 @@ from setbased._validation import FloatArray
 from setbased.arm.fast import ArmPredictor
 from setbased.arm.kinematics import ArmState, LinkPoint
 from setbased.arm.obstacles import ColumnTask, JointLimitTask
+from setbased.core._compiled import I_RESULT, I_SETS, O_NEXT, search
 from setbased.core.stack import TaskStack
 from setbased.core.tasks import EqualityTask, SetBasedTask
 from setbased.errors import InvalidParameterError
@@ -235,6 +242,11 @@ def _time_stack(
 
     real = {b: _make(levels, scenario, chain.n, predictor, b) for b in backends}
     stubs = {b: _make(replayed, scenario, chain.n, replay_predictor, b) for b in backends}
+    kernel_inputs = _kernel_inputs(stubs["compiled"], states, recorded["compiled"], feed)
+    kernel_fw = np.empty_like(kernel_inputs[0][0])
+    kernel_iw = np.empty_like(kernel_inputs[0][1])
+    kernel_next = _next_region(kernel_fw, kernel_inputs[0][1])
+    kernel = np.empty(steps)
     total = {b: np.empty(steps) for b in backends}
     own = {b: np.empty(steps) for b in backends}
     clock = CLOCK
@@ -257,6 +269,19 @@ def _time_stack(
                 if k >= WARMUP:
                     total[backend][k - WARMUP] = t1 - t0
                     own[backend][k - WARMUP] = t3 - t2
+            # the compiled mode selection and solves alone, on this step's recorded inputs
+            fw0, iw0, feeds = kernel_inputs[k]
+            kernel_fw[:] = fw0
+            kernel_iw[:] = iw0
+            fed = iter(feeds).__next__
+            t4 = clock()
+            for _ in search(kernel_fw, kernel_iw):
+                kernel_next[:] = fed()
+            t5 = clock()
+            if 1 + int(kernel_iw[kernel_iw[I_RESULT]]) != modes["compiled"][k]:
+                raise RuntimeError("the replayed kernel differs from the recorded step")
+            if k >= WARMUP:
+                kernel[k - WARMUP] = t5 - t4
         # the same stub steps back to back (warm caches: no user code between them)
         warm = np.empty(steps)
         stub = stubs["compiled"]
@@ -270,6 +295,18 @@ def _time_stack(
                 raise RuntimeError("the warm replay differs from the recorded step")
             if k >= WARMUP:
                 warm[k - WARMUP] = t1 - t0
+        # and the kernel alone back to back
+        kernel_warm = np.empty(steps)
+        for k, (fw0, iw0, feeds) in enumerate(kernel_inputs):
+            kernel_fw[:] = fw0
+            kernel_iw[:] = iw0
+            fed = iter(feeds).__next__
+            t0 = clock()
+            for _ in search(kernel_fw, kernel_iw):
+                kernel_next[:] = fed()
+            t1 = clock()
+            if k >= WARMUP:
+                kernel_warm[k - WARMUP] = t1 - t0
     finally:
         if was_enabled:
             gc.enable()
@@ -301,9 +338,56 @@ def _time_stack(
         figures["user_calls_per_step"] * stub_call_us
     )
     figures["stack_warm_median_us"] = float(np.median(warm / 1000.0))
+    figures["kernel_median_us"] = float(np.median(kernel / 1000.0))
+    figures["kernel_p99_us"] = float(np.percentile(kernel / 1000.0, 99))
+    figures["kernel_warm_median_us"] = float(np.median(kernel_warm / 1000.0))
     figures["frozen_steps"] = int(sum(m != 1 for m in modes["compiled"][WARMUP:]))
     figures["tasks"] = len(levels)
     return figures
+
+
+def _next_region(fw: FloatArray, iw: Any) -> FloatArray:
+    """The view of the float workspace that receives the predicted task values."""
+    at = int(iw[O_NEXT])
+    out: FloatArray = fw[at : at + int(iw[I_SETS])]
+    return out
+
+
+def _kernel_inputs(
+    stack: TaskStack[ArmState],
+    states: Sequence[ArmState],
+    recorded: Sequence[Sequence[Any]],
+    feed: _Feed,
+) -> list[tuple[FloatArray, Any, list[FloatArray]]]:
+    """One untimed pass of the compiled stub stack that records, per step, the two
+    workspaces as :func:`~setbased.core._compiled.search` receives them (the tasks'
+    outputs written in) and the predicted values it is fed at each of its yields."""
+    stack.reset()
+    feed.next = iter(recorded[0]).__next__
+    stack.step(states[0])  # builds the compiled workspace
+    compiled = stack._compiled
+    if not compiled:
+        raise RuntimeError("the core benchmark's stack has no compiled path")
+    inputs: list[tuple[FloatArray, Any, list[FloatArray]]] = []
+
+    def recording(fw: FloatArray, iw: Any) -> Any:
+        fed: list[FloatArray] = []
+        inputs.append((fw.copy(), iw.copy(), fed))
+        nxt = _next_region(fw, iw)
+        for request in search(fw, iw):
+            yield request
+            fed.append(nxt.copy())
+
+    compiled._search = recording
+    try:
+        stack.reset()
+        for state, outputs in zip(states, recorded):
+            feed.next = iter(outputs).__next__
+            stack.step(state)
+    finally:
+        del compiled._search
+    stack.reset()
+    return inputs
 
 
 def _closed_loop(levels: Levels, scenario: ArmScenario, steps: int) -> FloatArray:

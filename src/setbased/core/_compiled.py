@@ -714,6 +714,10 @@ class CompiledStack:
         stack: The stack (``TaskStack``); at most 62 set-based tasks (modes are int64 masks).
     """
 
+    #: The compiled search (an instance may replace it, e.g. ``setbased bench core`` to
+    #: record its inputs).
+    _search: Callable[[FloatArray, Any], Any] = staticmethod(search)
+
     def __init__(self, stack: Any) -> None:
         from setbased.core.tasks import SetBasedTask, bounds_version
 
@@ -924,7 +928,7 @@ class CompiledStack:
         if predicting is not self._predicting:
             self._iw[I_PREDICT] = int(predicting)
             self._predicting = predicting
-        gen = search(self._fw, self._iw)
+        gen = self._search(self._fw, self._iw)
         if predictor is None:
             for _ in gen:  # pragma: no cover - never yields without a predictor
                 pass
