@@ -193,7 +193,7 @@ def check_run_dir(run_dir: Path) -> RobotariumVerdict:
         raise InvalidParameterError(
             "run_dir",
             str(path),
-            f"series.npz is missing or corrupt, not a saved run ({type(exc).__name__})",
+            f"{path} is missing or corrupt, not a saved run ({type(exc).__name__})",
         ) from None
     if robot_name not in ROBOTS:
         raise InvalidParameterError(f"{path}: robot", robot_name, "unknown robot")
