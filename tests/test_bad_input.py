@@ -379,3 +379,13 @@ def test_an_empty_out_is_refused_and_writes_nothing_in_the_current_folder(
     monkeypatch.chdir(tmp_path)  # an empty --out used to mean this folder
     _rejected(argv, "--out", "empty")
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("duration", [1e-300, 0.02])
+def test_a_unicycle_run_shorter_than_one_period_is_refused(duration: float) -> None:
+    """Reported by an adversarial review: ``duration_s = 1e-300`` validated, ran one step and
+    ``metrics.json`` reported the 0.033 s period as the duration."""
+    data = load_scenario("robotarium-straight-4").model_dump()
+    with pytest.raises(ScenarioError, match="shorter than one control period") as info:
+        parse_scenario({**data, "duration_s": duration}, source="short.toml")
+    assert info.value.field == "duration_s"

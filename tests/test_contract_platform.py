@@ -158,3 +158,29 @@ def test_public_names_import_one_by_one(module_name):
     module = importlib.import_module(module_name)
     for name in module.__all__:
         assert getattr(module, name) is not None, f"{module_name}.{name}"
+
+
+def test_each_controller_refuses_another_platforms_observation():
+    """Reported by an adversarial review: an ``ArmObservation`` or None passed to the fleet
+    controller gave an AttributeError."""
+    import numpy as np
+
+    from setbased.contract import ArmObservation, FleetObservation, VesselObservation
+    from setbased.errors import InvalidParameterError
+    from setbased.platform import arm_platform, unicycle_platform, vessel_platform
+    from setbased.scenarios import load_scenario
+
+    arm = ArmObservation(t_s=0.0, q_rad=np.zeros(6))
+    fleet = FleetObservation(t_s=0.0, poses=np.zeros((4, 3)))
+    cases = [
+        (arm_platform().build, "ur5-column", [None, fleet]),
+        (unicycle_platform().build, "robotarium-straight-4", [None, arm]),
+        (vessel_platform().build, "gunnerus-head-on", [None, arm, fleet]),
+    ]
+    assert VesselObservation not in {type(o) for _, _, wrong in cases for o in wrong}
+    for build, name, wrong in cases:
+        assert build is not None
+        controller = build(load_scenario(name)).controller
+        for observation in wrong:
+            with pytest.raises(InvalidParameterError, match="observation"):
+                controller.step(observation)

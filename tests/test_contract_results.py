@@ -102,3 +102,37 @@ def test_a_result_derives_from_the_base():
 
     with pytest.raises(TypeError, match="abstract"):
         Incomplete()  # type: ignore[abstract]
+
+
+@pytest.mark.parametrize(
+    ("name", "platform"),
+    [
+        ("ur5-column", "arm"),
+        ("ur5-column-mj", "arm"),
+        ("gunnerus-head-on", "vessel"),
+        ("robotarium-straight-4", "unicycle"),
+    ],
+)
+def test_every_platforms_result_derives_from_the_base(name, platform):
+    """Reported by an adversarial review: the module docstring promised the base, and no
+    result derived from it; the vessel's and the model-file arm's had no ``metrics()``."""
+    from setbased.platform import platform_of
+    from setbased.scenarios import load_scenario
+
+    scenario = load_scenario(name)
+    short = scenario.model_copy(update={"duration_s": 20 * _period(scenario)})
+    entry = platform_of(short)
+    result = entry.simulate(short)
+    assert isinstance(result, SimulationResult)
+    assert type(result).platform == platform == entry.name
+    metrics = result.metrics()
+    assert metrics == entry.compute_metrics(result)
+    assert metrics["platform"] == platform
+    frame = result.to_dataframe()
+    assert isinstance(frame, pd.DataFrame)
+    assert len(frame) > 0
+
+
+def _period(scenario) -> float:
+    dt = getattr(scenario, "dt_s", None)
+    return float(dt) if dt is not None else 1.0 / 30.0

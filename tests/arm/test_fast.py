@@ -207,3 +207,38 @@ def test_fast_controller_step_matches_the_reference_controller_over_a_run() -> N
         frozen_steps += bool(out.frozen.any())
         q = q + scenario.dt_s * ref.q_dot
     assert frozen_steps >= 50
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_a_fast_controller_copied_mid_run_continues_bit_for_bit(how):
+    """Reported by an adversarial review: ``copy.deepcopy`` of the default (fast) controller
+    raised ``TypeError: cannot pickle 'module' object``."""
+    import copy
+    import pickle
+
+    from setbased.contract import ArmObservation
+    from setbased.scenarios.arm import ArmScenario
+    from setbased.scenarios.base import read_scenario
+    from setbased.sim.arm_build import build_controller
+
+    scenario = read_scenario("ur5-column", ArmScenario)
+    controller = build_controller(scenario)
+    assert controller.backend == "fast"
+    q = np.array([-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708])
+    dt = scenario.dt_s
+
+    def run(c, q, steps):
+        out = []
+        for k in range(steps):
+            command, _ = c.step(ArmObservation(t_s=k * dt, q_rad=q))
+            q = q + dt * command.q_dot_radps
+            out.append(q)
+        return q, np.array(out)
+
+    q, _ = run(controller, q, 200)
+    twin = (
+        copy.deepcopy(controller) if how == "deepcopy" else pickle.loads(pickle.dumps(controller))
+    )
+    _, a = run(controller, q, 300)
+    _, b = run(twin, q, 300)
+    assert np.array_equal(a, b)

@@ -248,3 +248,20 @@ def test_the_registry_build_drives_the_env(cls, scenario, platform):
 
 def test_envs_package_imports_register_once():
     assert setbased.envs.ENV_IDS["setbased/Arm-v0"] is ArmEnv
+
+
+def test_a_scenario_in_utm_coordinates_passes_check_env():
+    """Reported by an adversarial review: ``gunnerus-head-on`` moved to UTM-like coordinates
+    (7000 km north, 500 km east) validated, and its first observation was outside the
+    observation space (a fixed bound of 1e6 m)."""
+    data = _vessel(duration_s=5.0).model_dump()
+    shift = np.array([7.0e6, 5.0e5])
+    data["path"]["start_m"] = (np.array(data["path"]["start_m"]) + shift).tolist()
+    data["path"]["end_m"] = (np.array(data["path"]["end_m"]) + shift).tolist()
+    for target in data["targets"]:
+        target["position_m"] = (np.array(target["position_m"]) + shift).tolist()
+    env = VesselEnv(VesselScenario.model_validate(data))
+    observation, _ = env.reset(seed=0)
+    assert observation[0] > 7.0e6
+    assert env.observation_space.contains(observation)
+    check_env(env, skip_render_check=True)

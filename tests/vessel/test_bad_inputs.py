@@ -10,6 +10,14 @@ from setbased.sim.vessel import simulate
 from .helpers import scenario
 
 ISLAND = {"center_m": [0.0, 1000.0], "safe_radius_m": 100.0, "mode_radius_m": 200.0}
+SHIP = {
+    "name": "ship",
+    "position_m": [0.0, 2000.0],
+    "course_deg": 180.0,
+    "speed_mps": 0.5,
+    "safe_radius_m": 100.0,
+    "mode_radius_m": 300.0,
+}
 
 
 @pytest.mark.parametrize(
@@ -101,6 +109,16 @@ ISLAND = {"center_m": [0.0, 1000.0], "safe_radius_m": 100.0, "mode_radius_m": 20
             r"amplitude_y_m \* omega_y_radpm",
         ),
         ({"bogus_key": 1}, "bogus_key", "unknown key"),
+        # reported by an adversarial review: 0.1 m validated and Gunnerus spun in place
+        ({"lookahead_pf_m": 5.0}, "lookahead_pf_m", "below the turning radius"),
+        # two ships called "ship": the result's columns of the first were overwritten
+        ({"targets": [SHIP, {**SHIP, "position_m": [500.0, 2000.0]}]}, "targets", "distinct"),
+        ({"islands": [{**ISLAND, "name": "ship"}], "targets": [SHIP]}, "targets", "distinct"),
+        (
+            {"targets": [{**SHIP, "name": ""}, {**SHIP, "name": "obstacle-0"}]},
+            "targets",
+            "'obstacle-0' more than once",  # the default name of an unnamed one
+        ),
     ],
 )
 def test_bad_scenarios_are_rejected_with_field(changes, field, text):

@@ -149,8 +149,9 @@ def test_supports_names_what_it_cannot_run():
     merge = read_scenario("usv-overlapping-merge", VesselScenario)
     assert "merge" in supports(merge)
     assert "controller" in supports(VesselScenario.model_validate({**base, "controller": "vo"}))
-    two = {**base, "targets": base["targets"] * 2, "overlap_handling": "merge", "rules": "paper",
-           "approach": "paper"}  # fmt: skip
+    twin = {**base["targets"][0], "name": "twin"}  # names must be distinct
+    two = {**base, "targets": [*base["targets"], twin], "overlap_handling": "merge",
+           "rules": "paper", "approach": "paper"}  # fmt: skip
     assert "merge" in supports(VesselScenario.model_validate(two))
     with pytest.raises(InvalidParameterError, match="not supported"):
         simulate_batch([SCENARIOS[0], merge])

@@ -154,3 +154,61 @@ def test_example_runs_the_controller_without_the_simulator():
     assert out["closest_m"] >= -1.0  # kept R_s (1 m tolerance)
     assert out["switches"] >= 2
     assert abs(out["y_e_m"]) < 1.0
+
+
+def _one_target_controller() -> VesselGuidanceController:
+    return VesselGuidanceController(
+        StraightPath([0.0, 0.0], [0.0, 4000.0]),
+        params=VesselGuidanceParams(surge_des_mps=3.0),
+        targets=[TargetSpec(250.0, 450.0, "a")],
+    )
+
+
+def _observation(**change: object) -> VesselObservation:
+    fields: dict[str, object] = {
+        "t_s": 0.0,
+        "eta": np.array([0.0, 0.0, math.pi / 2]),
+        "nu": np.array([3.0, 0.0, 0.0]),
+        "target_positions_ne_m": np.array([[0.0, 400.0]]),
+        "target_velocities_ne_mps": np.array([[0.0, -1.0]]),
+        "current_ne_mps": np.zeros(2),
+    }
+    fields.update(change)
+    return VesselObservation(**fields)  # type: ignore[arg-type]
+
+
+def test_a_ship_inside_its_safe_radius_is_avoided():
+    """The reference of the refusals below: the same observation, well formed, avoids."""
+    _, record = _one_target_controller().step(_observation())
+    assert record.mode == 1
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("target_velocities_ne_mps", np.zeros((0, 2))),  # a missing velocity row
+        ("target_velocities_ne_mps", np.zeros(2)),
+        ("target_positions_ne_m", np.array([[math.nan, 400.0]])),  # an AIS dropout
+        ("target_positions_ne_m", np.array([[0.0, math.inf]])),
+        ("target_positions_ne_m", np.array([[0.0, 400.0, 0.0]])),
+        ("target_velocities_ne_mps", np.array([[0.0, math.nan]])),
+        ("eta", np.array([math.nan, 0.0, 0.0])),
+        ("eta", np.array([0.0, 0.0, 0.0, 0.0])),
+        ("eta", "north"),
+        ("nu", np.array([3.0, math.nan, 0.0])),
+        ("current_ne_mps", np.array([math.inf, 0.0])),
+    ],
+)
+def test_a_malformed_observation_is_refused_naming_its_field(field, value):
+    """Reported by an adversarial review: a short velocity array or a NaN position made the
+    ship drop out of the decision (path following 150 m inside R_s), NaN in the own pose gave
+    a NaN heading or an error about eq. (37)."""
+    with pytest.raises(InvalidParameterError, match=rf"observation\.{field}"):
+        _one_target_controller().step(_observation(**{field: value}))
+
+
+def test_lists_are_taken_as_arrays():
+    _, record = _one_target_controller().step(
+        _observation(eta=[0.0, 0.0, math.pi / 2], target_positions_ne_m=[[0.0, 400.0]])
+    )
+    assert record.mode == 1

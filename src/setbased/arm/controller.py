@@ -210,6 +210,10 @@ class ArmController:
     def step(self, observation: ArmObservation, /) -> tuple[ArmCommand, ArmStep]:
         """One control period (the platform contract): the joint-velocity command and the
         record of the decision, for the observed joint angles."""
+        if not isinstance(observation, ArmObservation):
+            raise InvalidParameterError(
+                "observation", type(observation).__name__, "must be an ArmObservation"
+            )
         out = self.compute(observation.q_rad)
         return _command(out[0]), out
 

@@ -120,7 +120,7 @@ class FastArmStep:
         reason = supports(stack, chain)
         if reason is not None:
             raise InvalidParameterError("stack", [t.name for t in stack.levels], reason)
-        self._k = _kernel()
+        self._k = _kernel()  # a module: dropped by __getstate__, imported again on unpickling
         n = chain.n
         self.n = n
         self._eq_task = cast(PositionFovTask, stack.levels[-1])  # checked by supports()
@@ -181,6 +181,17 @@ class FastArmStep:
         self._out_size = n + 4 + 2 * k
         self.frozen: NDArray[np.bool_] = np.zeros(k, dtype=np.bool_)
         self._last: tuple[int, bool, int, float, int] = (1, False, 0, 1.0, 0)
+
+    def __getstate__(self) -> dict[str, object]:
+        # copy.deepcopy / pickle (a controller copied mid-run): the kernel module is not
+        # picklable; everything else is plain arrays and numbers
+        state = dict(self.__dict__)
+        del state["_k"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._k = _kernel()
 
     @property
     def q_dot(self) -> FloatArray:

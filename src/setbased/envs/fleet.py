@@ -13,6 +13,7 @@ from setbased._validation import FloatArray
 from setbased.contract import Assembly, FleetCommand, FleetObservation
 from setbased.envs.base import ContractEnv, EnvSession, missing_build, open_session, revalidate
 from setbased.platform import unicycle_platform
+from setbased.scenarios.limits import LENGTH_LIMIT_M
 from setbased.scenarios.unicycle import UnicycleScenario
 from setbased.unicycle.kernel import neighbour_pairs
 from setbased.unicycle.setup import build as build_setup
@@ -26,8 +27,9 @@ StateT = TypeVar("StateT")
 RecT = TypeVar("RecT")
 
 
-#: Observation bound on positions [m].
-POSITION_BOUND_M = 1e4
+#: The schema's largest unicycle coordinate [m] (the observation bound adds the farthest a
+#: robot drives in the run).
+POSITION_BOUND_M = LENGTH_LIMIT_M["unicycle"].max_abs
 
 
 class FleetEnv(ContractEnv[UnicycleScenario, FleetObservation, FleetCommand]):
@@ -103,7 +105,11 @@ class FleetEnv(ContractEnv[UnicycleScenario, FleetObservation, FleetCommand]):
 
     def _observation_bounds(self, observation: FleetObservation) -> tuple[FloatArray, FloatArray]:
         n = observation.poses.shape[0]
-        high = np.tile([POSITION_BOUND_M, POSITION_BOUND_M, math.pi], (n, 1))
+        robot = build_setup(self.scenario).preset.robot
+        # the schema's largest coordinate plus the farthest a robot drives in the run (the
+        # plant clips its wheels, so its speed is at most the robot's)
+        reach = POSITION_BOUND_M + robot.max_linear_speed_mps * self.scenario.duration_s
+        high = np.tile([reach, reach, math.pi], (n, 1))
         return -high, high
 
     def _command_limits(self, observation: FleetObservation) -> FloatArray:

@@ -20,6 +20,7 @@ from setbased.envs.base import (
     revalidate,
 )
 from setbased.platform import vessel_platform
+from setbased.scenarios.limits import LENGTH_LIMIT_M, limit_for
 from setbased.scenarios.vessel import VesselScenario
 
 if TYPE_CHECKING:
@@ -31,10 +32,20 @@ StateT = TypeVar("StateT")
 RecT = TypeVar("RecT")
 
 
-#: Observation bounds: positions [m], speeds [m/s], yaw rate [rad/s].
-POSITION_BOUND_M = 1e6
-SPEED_BOUND_MPS = 50.0
+#: Observation bound of every speed [m/s]: a scenario's speeds and current are at most the
+#: ``_mps`` limit of the schema (100 m/s), a command at most twice the scenario's speed, and
+#: a velocity over ground adds the current: three times that limit holds them all.
+SPEED_BOUND_MPS = 3.0 * limit_for("speed_mps", "vessel").max_abs
+#: Yaw rate bound [rad/s].
 YAW_RATE_BOUND_RADPS = math.pi
+
+
+def position_bound_m(duration_s: float) -> float:
+    """Observation bound of every position [m]: the schema's largest coordinate (20 000 km)
+    plus the farthest a ship at :data:`SPEED_BOUND_MPS` gets in ``duration_s``. (Before, a
+    fixed 1e6 m: a scenario in UTM coordinates validated, and its first observation was
+    outside the observation space.)"""
+    return LENGTH_LIMIT_M["vessel"].max_abs + SPEED_BOUND_MPS * duration_s
 
 
 class VesselEnv(ContractEnv[VesselScenario, VesselObservation, VesselCommand]):
@@ -127,11 +138,12 @@ class VesselEnv(ContractEnv[VesselScenario, VesselObservation, VesselCommand]):
 
     def _observation_bounds(self, observation: VesselObservation) -> tuple[FloatArray, FloatArray]:
         k = observation.target_positions_ne_m.shape[0]
+        reach = position_bound_m(self.scenario.duration_s)
         high = np.concatenate(
             [
-                [POSITION_BOUND_M, POSITION_BOUND_M, math.pi],
+                [reach, reach, math.pi],
                 [SPEED_BOUND_MPS, SPEED_BOUND_MPS, YAW_RATE_BOUND_RADPS],
-                np.full(2 * k, POSITION_BOUND_M),
+                np.full(2 * k, reach),
                 np.full(2 * k, SPEED_BOUND_MPS),
                 [SPEED_BOUND_MPS, SPEED_BOUND_MPS],
             ]

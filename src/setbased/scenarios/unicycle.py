@@ -15,8 +15,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
+from setbased.platforms.unicycle import GRITSBOT, GTERNAL
 from setbased.scenarios.base import StrictModel
 
 __all__ = [
@@ -146,6 +147,18 @@ class UnicycleScenario(StrictModel):
         if isinstance(data, dict) and isinstance(data.get("controller"), str):
             return {**data, "controller": {"name": data["controller"]}}
         return data
+
+    @field_validator("duration_s")
+    @classmethod
+    def _at_least_one_period(cls, duration: float, info: ValidationInfo) -> float:
+        # 1e-300 s validated, ran one step and metrics reported the period as the duration
+        robot = GRITSBOT if info.data.get("preset") == "paper" else GTERNAL
+        if duration < robot.dt_s:
+            raise ValueError(
+                f"{duration:g} s is shorter than one control period of the {robot.name} "
+                f"({robot.dt_s:g} s)"
+            )
+        return duration
 
     @property
     def controller_name(self) -> str:

@@ -504,6 +504,44 @@ class VesselScenario(StrictModel):
                 )
         return self
 
+    @field_validator("lookahead_pf_m")
+    @classmethod
+    def _pf_above_turning_radius(cls, value: float | None, info: ValidationInfo) -> float | None:
+        speed = info.data.get("speed_mps")
+        model = info.data.get("vessel_model")
+        kinematic = info.data.get("kinematic")
+        if value is None or speed is None or model is None or kinematic is None:
+            return value  # derived (never below rho), or an earlier field already failed
+        turning = _turning(model, kinematic)
+        rho = speed / turning.max_yaw_rate_radps
+        if value < rho:
+            raise ValueError(
+                f"{value:g} m is below the turning radius U / r_max = {rho:.0f} m: LOS (28) "
+                f"would ask for turns sharper than the ship can make (leave it out for the "
+                f"derived {derive(speed, turning).lookahead_pf_m:.0f} m)"
+            )
+        return value
+
+    @field_validator("targets", "land")
+    @classmethod
+    def _distinct_names(cls, items: list[Any], info: ValidationInfo) -> list[Any]:
+        # the result's columns and metrics are named after the obstacles (as in VesselResult)
+        circles = [*(info.data.get("islands") or []), *(info.data.get("targets") or [])]
+        if info.field_name == "targets":
+            circles += items
+            land: list[Any] = []
+        else:
+            land = items
+        names = [c.name or f"obstacle-{j}" for j, c in enumerate(circles)]
+        names += [a.name or f"land-{i}" for i, a in enumerate(land)]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(
+                f"islands, targets and land must have distinct names (they name the result's "
+                f"columns), got {', '.join(map(repr, twice))} more than once"
+            )
+        return items
+
     @field_validator("duration_s")
     @classmethod
     def _step_count(cls, duration: float, info: ValidationInfo) -> float:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +34,7 @@ from setbased.scenarios.arm import ArmScenario
 from setbased.sim.arm_build import build_controller
 from setbased.sim.loop import run_loop
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
+from setbased.sim.results import SimulationResult
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -57,7 +58,7 @@ VIOLATION_M = -1e-3
 
 
 @dataclass(frozen=True, eq=False)
-class ArmResult:
+class ArmResult(SimulationResult):
     """Recorded series of one arm run (T = steps + 1 samples, k set tasks, n joints).
 
     Attributes:
@@ -88,6 +89,8 @@ class ArmResult:
             shape (T, k_obstacles, 3).
         frames_m: Origins of frames 0..n (for drawing the arm) [m], shape (T, n+1, 3).
     """
+
+    platform: ClassVar[str] = "arm"
 
     scenario: ArmScenario
     backend: str

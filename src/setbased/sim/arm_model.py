@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +28,7 @@ from setbased.sim.arm_model_plant import MjKinematicPlant, MjPhysicsPlant, MjPla
 from setbased.sim.arm_model_scene import Scene, build_scene
 from setbased.sim.loop import run_loop
 from setbased.sim.metrics import count_mode_switches
+from setbased.sim.results import SimulationResult
 
 __all__ = [
     "VIOLATION_M",
@@ -128,7 +129,7 @@ def check(scenario: ArmModelScenario) -> None:
 
 
 @dataclass(frozen=True, eq=False)
-class MjArmResult:
+class MjArmResult(SimulationResult):
     """Recorded series of one model-file arm run (T steps, n joints, P pairs).
 
     Attributes:
@@ -160,6 +161,8 @@ class MjArmResult:
         mocap_positions_m: Positions of the moving obstacles [m], shape (T, nmocap, 3).
     """
 
+    platform: ClassVar[str] = "arm"
+
     scenario: ArmModelScenario
     controller: str
     pair_names: tuple[str, ...]
@@ -188,6 +191,10 @@ class MjArmResult:
         """Whole-body minimum clearance over all pairs at each sample [m], shape (T,)."""
         out: FloatArray = np.min(self.clearance_m, axis=1)
         return out
+
+    def metrics(self) -> dict[str, Any]:
+        """The run's metrics (:func:`compute_metrics`, ``metrics.json``)."""
+        return compute_metrics(self)
 
     def to_dataframe(self) -> Any:
         """One row per sample: time, errors, minimum clearance, mode, and q / q_des columns."""

@@ -1,19 +1,23 @@
-"""The common base of every platform's typed result, and the one way to make its table.
+"""The common base of every platform's typed result, and a naming rule for tables.
 
-The rule (every platform's result follows it):
+Every platform's result (:class:`~setbased.sim.arm.ArmResult`,
+:class:`~setbased.sim.arm_model.MjArmResult`, :class:`~setbased.sim.vessel.VesselResult`,
+:class:`~setbased.sim.unicycle.UnicycleResult`; ``tests/test_contract_results.py``) is a
+frozen dataclass deriving from :class:`SimulationResult`, with named fields (arrays whose first
+axis is the sample index, never a matrix whose columns mean something by convention), a class
+attribute ``platform`` (the registry's name: ``"arm"``, ``"vessel"`` or ``"unicycle"``), and
+two methods:
 
-* A result is a frozen dataclass deriving from :class:`SimulationResult`, with named fields
-  (arrays whose first axis is the sample index, never a matrix whose columns mean something
-  by convention), a class attribute ``platform`` (the registry's name: ``"arm"``,
-  ``"vessel"`` or ``"unicycle"``), and two methods:
 * ``metrics()`` returns the JSON-ready metrics of ``metrics.json`` (common keys first:
   ``scenario``, ``platform``, ``steps``, ``duration_s``, ``min_clearance_m``,
   ``safe_set_violations``, ``mode_switches``, ``time_in_avoidance_s``);
-* ``to_dataframe()`` returns one row per sample, built with :func:`series_frame` so that the
-  column names follow one convention on every platform: a field of shape (T,) is the column
-  ``name``; a field of shape (T, n) gives the columns ``name.0`` .. ``name.{n-1}`` (or
-  ``name.<label>`` when labels are given, e.g. joint or task names); a field of shape
-  (T, a, b) gives ``name.i.j``. The index is ``time_s``.
+* ``to_dataframe()`` returns one row per sample (the fleet: per sample and agent) with a
+  time column, ``time_s`` for the arms and ``t_s`` for the vessel and the fleet; each
+  result's ``to_dataframe`` lists its columns.
+
+:func:`series_frame` builds a table by the naming rule ``name``, ``name.0`` .. ``name.{n-1}``
+(or ``name.<label>``), ``name.i.j`` for fields of shape (T,), (T, n), (T, a, b), indexed by
+``time_s``; the built-in results predate it and keep their documented column names.
 
 pandas is the table library; it is imported when a table is made, not when a result module
 is imported (start-up time of the CLI).
@@ -54,7 +58,7 @@ class SimulationResult(ABC):
 
     @abstractmethod
     def to_dataframe(self) -> pd.DataFrame:
-        """One row per sample, indexed by ``time_s`` (built with :func:`series_frame`)."""
+        """One row per sample (the result's own columns; see the module docstring)."""
 
 
 def series_columns(

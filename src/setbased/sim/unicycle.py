@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +28,7 @@ from setbased.platforms.unicycle import UnicyclePlant
 from setbased.scenarios.unicycle import UnicycleScenario
 from setbased.sim.loop import run_loop
 from setbased.sim.metrics import count_mode_switches
+from setbased.sim.results import SimulationResult
 from setbased.unicycle.controller import FleetController, FleetRecord
 from setbased.unicycle.judge import RobotariumVerdict, judge_run
 from setbased.unicycle.kernel import (
@@ -68,7 +69,7 @@ FleetAssembly = Assembly[FloatArray, FleetObservation, FleetCommand, object]
 
 
 @dataclass(frozen=True)
-class UnicycleResult:
+class UnicycleResult(SimulationResult):
     """A recorded multi-agent run (T steps, N agents).
 
     Attributes:
@@ -93,6 +94,8 @@ class UnicycleResult:
             runs stay bit-identical in everything else).
         controller: Name of the controller that ran (``"setbased"``, ``"barrier"``, ...).
     """
+
+    platform: ClassVar[str] = "unicycle"
 
     setup: Setup
     t_s: FloatArray

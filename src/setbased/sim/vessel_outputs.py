@@ -16,7 +16,7 @@ import importlib
 import math
 from dataclasses import dataclass
 from pathlib import Path as FsPath
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -24,6 +24,7 @@ from setbased.mobile.colregs import Situation
 from setbased.mobile.paths import Path
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.metrics import count_below, count_mode_switches, time_in_mode
+from setbased.sim.results import SimulationResult
 from setbased.vessel.derived import evasion_action_radius_m, min_mode_margin_m
 from setbased.vessel.evaluation import TargetJudgement, judge_target
 
@@ -59,7 +60,7 @@ SERIES = (
 
 
 @dataclass(frozen=True)
-class VesselResult:
+class VesselResult(SimulationResult):
     """A finished vessel run; every series has ``T`` (recorded steps) entries.
 
     Attributes:
@@ -87,6 +88,8 @@ class VesselResult:
         safe_radius_m, mode_radius_m: ``R_s`` and ``R_m`` per obstacle, shape (n,) [m].
         velocity_ne_mps: Obstacle velocity over ground, shape (n, 2) [m/s].
     """
+
+    platform: ClassVar[str] = "vessel"
 
     scenario: VesselScenario
     path: Path
@@ -131,6 +134,10 @@ class VesselResult:
     def series(self) -> dict[str, np.ndarray]:
         """The per-step series of :data:`SERIES` by name, each shape (T,)."""
         return {name: getattr(self, name) for name in SERIES}
+
+    def metrics(self) -> dict[str, Any]:
+        """The run's metrics (:func:`compute_metrics`, ``metrics.json``)."""
+        return compute_metrics(self)
 
     def to_dataframe(self) -> Any:
         """A ``pandas.DataFrame`` with one row per step: the :data:`SERIES` columns, then per

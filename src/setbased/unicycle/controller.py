@@ -142,6 +142,10 @@ class FleetController:
         Raises:
             InvalidParameterError: the poses do not have shape (N, 3) or are not finite.
         """
+        if not isinstance(observation, FleetObservation):
+            raise InvalidParameterError(
+                "observation", type(observation).__name__, "must be a FleetObservation"
+            )
         poses = np.asarray(observation.poses, dtype=np.float64)
         n = self.n_agents
         if poses.shape != (n, 3):

@@ -29,6 +29,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 from setbased._validation import finite_float, positive_float
 from setbased.contract import VesselCommand, VesselObservation
 from setbased.errors import InvalidParameterError
@@ -329,15 +331,16 @@ class VesselGuidanceController:
         return self._theta
 
     def obstacles(self, observation: VesselObservation) -> list[ObstacleState]:
-        """The obstacle list of this observation (islands first, then targets)."""
-        pos = observation.target_positions_ne_m.tolist()
-        vel = observation.target_velocities_ne_mps.tolist()
-        if len(pos) != self._n_targets:
-            raise InvalidParameterError(
-                "observation.target_positions_ne_m",
-                len(pos),
-                f"rows must match the {self._n_targets} configured targets",
-            )
+        """The obstacle list of this observation (islands first, then targets).
+
+        Raises:
+            InvalidParameterError: the target positions or velocities are not finite or not
+                of shape (K, 2) for the K configured targets (a ship must not drop out of the
+                decision because its velocity row is missing or its position is NaN).
+        """
+        k = self._n_targets
+        pos = _rows("observation.target_positions_ne_m", observation.target_positions_ne_m, k)
+        vel = _rows("observation.target_velocities_ne_mps", observation.target_velocities_ne_mps, k)
         out = self._islands + [
             ObstacleState(p[0], p[1], v[0], v[1], rs, rm)
             for p, v, (rs, rm) in zip(pos, vel, self._target_radii)
@@ -349,10 +352,14 @@ class VesselGuidanceController:
 
     def step(self, observation: VesselObservation, /) -> tuple[VesselCommand, VesselGuidanceRecord]:
         """One guidance period: the surge and heading references and the decision record."""
+        if not isinstance(observation, VesselObservation):
+            raise InvalidParameterError(
+                "observation", type(observation).__name__, "must be a VesselObservation"
+            )
         p, path = self.params, self.path
-        x, y, psi = observation.eta.tolist()
-        u_g, v_g, _ = observation.nu.tolist()
-        cur_n, cur_e = observation.current_ne_mps.tolist()
+        x, y, psi = _vector("observation.eta", observation.eta, 3)
+        u_g, v_g, _ = _vector("observation.nu", observation.nu, 3)
+        cur_n, cur_e = _vector("observation.current_ne_mps", observation.current_ne_mps, 2)
         obstacles = self.obstacles(observation)
         theta = self._theta if self._theta is not None else path.project(x, y)
         theta = self._theta = path.update_theta(theta, x, y)
@@ -476,3 +483,35 @@ class VesselGuidanceController:
             params=self._algo,
             surge_mps=surge_mps if slip else None,
         )
+
+
+def _vector(field: str, value: object, size: int) -> list[float]:
+    """``value`` as ``size`` finite floats, or an error naming ``field``."""
+    try:
+        flat = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(field, value, f"must be {size} numbers") from None
+    if flat.shape != (size,):
+        raise InvalidParameterError(field, flat.shape, f"must have shape ({size},)")
+    out: list[float] = flat.tolist()
+    if not all(map(math.isfinite, out)):
+        raise InvalidParameterError(field, value, "must be finite")
+    return out
+
+
+def _rows(field: str, value: object, rows: int) -> list[list[float]]:
+    """``value`` as ``rows`` finite (north, east) pairs, or an error naming ``field``."""
+    try:
+        flat = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(field, value, f"must be {rows} (north, east) rows") from None
+    if rows == 0 and flat.size == 0:
+        return []
+    if flat.shape != (rows, 2):
+        raise InvalidParameterError(
+            field, flat.shape, f"must have shape ({rows}, 2) for the {rows} configured targets"
+        )
+    out: list[list[float]] = flat.tolist()
+    if not all(math.isfinite(a) and math.isfinite(b) for a, b in out):
+        raise InvalidParameterError(field, value, "must be finite")
+    return out
