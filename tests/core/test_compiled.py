@@ -439,4 +439,8 @@ def test_random_stacks_match_the_reference(bounds, sphere, goal_scale, options, 
     def advance(q: FloatArray, q_dot: FloatArray) -> FloatArray:
         return q + dt_s * q_dot
 
-    assert _lockstep(make, np.zeros(3), advance, 120, shared=True) >= 1
+    # long enough to reach the bound at the velocity limit (found by hypothesis: 0.25 rad/s
+    # at dt 0.01 s covered 0.3 of the 0.5 rad in 120 steps, and nothing froze)
+    limit = options.get("velocity_limits", math.inf)
+    steps = 120 if math.isinf(limit) else max(120, math.ceil(1.5 * upper / (limit * dt_s)))
+    assert _lockstep(make, np.zeros(3), advance, steps, shared=True) >= 1

@@ -205,3 +205,29 @@ def test_a_named_baseline_without_the_baselines_is_an_input_error(monkeypatch):
     scenario = type(base).model_validate({**base.model_dump(), "controller": "barrier"})
     with pytest.raises(InvalidParameterError, match=r"controller.*barrier"):
         build(scenario)
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"lookahead_m": 0.0}, "params.lookahead_m"),  # every command was NaN
+        ({"safe_radius_m": -0.1}, "params.safe_radius_m"),
+        ({"mode_radius_m": 0.05}, "params.mode_radius_m"),
+        ({"speed_guard": 1.0}, "params.speed_guard"),
+        ({"k2": float("nan")}, "params.k2"),
+    ],
+)
+def test_a_users_bad_constants_are_refused(change, field):
+    from dataclasses import replace
+
+    from setbased.scenarios import load_scenario
+    from setbased.unicycle.controller import FleetController
+
+    good = FleetController.from_scenario(load_scenario("robotarium-straight-4"))
+    with pytest.raises(InvalidParameterError, match=field.replace(".", r"\.")):
+        FleetController(
+            good.paths,
+            replace(good.params, **change),
+            good.theta0,
+            angular_velocity_limit_radps=good.angular_velocity_limit_radps,
+        )

@@ -40,7 +40,7 @@ SPEED_BOUND_MPS = 3.0 * limit_for("speed_mps", "vessel").max_abs
 YAW_RATE_BOUND_RADPS = math.pi
 
 
-def position_bound_m(duration_s: float) -> float:
+def _position_bound_m(duration_s: float) -> float:
     """Observation bound of every position [m]: the schema's largest coordinate (20 000 km)
     plus the farthest a ship at :data:`SPEED_BOUND_MPS` gets in ``duration_s``. (Before, a
     fixed 1e6 m: a scenario in UTM coordinates validated, and its first observation was
@@ -138,7 +138,7 @@ class VesselEnv(ContractEnv[VesselScenario, VesselObservation, VesselCommand]):
 
     def _observation_bounds(self, observation: VesselObservation) -> tuple[FloatArray, FloatArray]:
         k = observation.target_positions_ne_m.shape[0]
-        reach = position_bound_m(self.scenario.duration_s)
+        reach = _position_bound_m(self.scenario.duration_s)
         high = np.concatenate(
             [
                 [reach, reach, math.pi],

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from setbased._validation import FloatArray
+from setbased._validation import FloatArray, nonnegative_float, positive_float
 from setbased.contract import FleetCommand, FleetObservation
 from setbased.errors import InvalidParameterError
 from setbased.platforms.unicycle import RobotParams, si_to_uni, wheel_speeds
@@ -98,6 +98,7 @@ class FleetController:
             raise InvalidParameterError(
                 "theta0", theta.shape, f"must have shape ({paths.x0.shape[0]},), one per path"
             )
+        _check_params(params)
         self.paths = paths
         self.params = params
         self.theta0 = theta.copy()
@@ -180,3 +181,24 @@ class FleetController:
             sweeps=out.sweeps,
         )
         return FleetCommand(v_mps=uni[0], omega_radps=uni[1]), record
+
+
+def _check_params(params: ControllerParams) -> None:
+    """A user's own constants (a scenario's are checked by its schema); here, not in
+    ``ControllerParams``, because the kernel module is copied into the exported Robotarium
+    script, which imports nothing of setbased. Before, ``lookahead_m = 0`` made every
+    command NaN without an error."""
+    for name in ("safe_radius_m", "mode_radius_m", "speed_mps", "lookahead_m", "dt_s"):
+        positive_float(f"params.{name}", getattr(params, name))
+    for name in ("k1", "k2", "wall_margin_m"):
+        nonnegative_float(f"params.{name}", getattr(params, name))
+    if params.mode_radius_m <= params.safe_radius_m:
+        raise InvalidParameterError(
+            "params.mode_radius_m",
+            params.mode_radius_m,
+            f"must exceed safe_radius_m = {params.safe_radius_m}",
+        )
+    if not 0.0 < params.speed_guard < 1.0:
+        raise InvalidParameterError("params.speed_guard", params.speed_guard, "must be in (0, 1)")
+    if not 0.0 < params.brake_gain <= 1.0:
+        raise InvalidParameterError("params.brake_gain", params.brake_gain, "must be in (0, 1]")

@@ -47,9 +47,6 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from setbased._validation import nonnegative_float, positive_float
-from setbased.errors import InvalidParameterError
-
 __all__ = [
     "PATH_FOLLOWING",
     "SAFETY_BAND_M",
@@ -153,19 +150,6 @@ class ControllerParams:
     brake_gain: float = 0.5
     arena_m: tuple[float, float, float, float] | None = None
     wall_margin_m: float = 0.05
-
-    def __post_init__(self) -> None:
-        # a user's own parameters (the scenario schema checks its own): lookahead_m = 0 made
-        # every command NaN without an error
-        # (the kernel's own copy with R_s widened by ORBIT_BAND_M passes here too)
-        for name in ("safe_radius_m", "mode_radius_m", "speed_mps", "lookahead_m", "dt_s"):
-            positive_float(name, getattr(self, name))
-        for name in ("k1", "k2", "wall_margin_m"):
-            nonnegative_float(name, getattr(self, name))
-        if not 0.0 < self.speed_guard < 1.0:
-            raise InvalidParameterError("speed_guard", self.speed_guard, "must be in (0, 1)")
-        if not 0.0 < self.brake_gain <= 1.0:
-            raise InvalidParameterError("brake_gain", self.brake_gain, "must be in (0, 1]")
 
 
 @dataclass(frozen=True)
