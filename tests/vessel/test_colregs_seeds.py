@@ -217,6 +217,43 @@ def test_the_hysteresis_band_yields_to_a_stand_on_duty():
     assert m["safe_set_violations"] == 0
 
 
+def test_three_slow_ships_whose_circles_overlap_keep_r_s():
+    # 4 m/s, three slow ships (0.5-1.3 m/s) whose safe circles overlap around the own ship:
+    # every one-obstacle candidate of Algorithm 5 was predicted to bring another ship inside
+    # R_s, the least deep one was taken step after step, and the own ship, circling one of
+    # them, ran into the pocket between the other two: 35.6 m inside R_s (259 samples), then
+    # looping for about 2000 s. The escape heading (item 14 of setbased.vessel.rules) leaves
+    # the pocket while it is still open
+    res, m = _run(215, 4.0, "gunnerus")
+    assert m["safe_set_violations"] == 0
+    assert bool(np.all(res.distance_m >= res.safe_radius_m))
+    assert m["min_clearance_m"] > 0.0
+    assert m["extra_path_length_m"] < 3000.0  # 5859 m before
+
+
+def test_escape_clearance_is_the_closest_approach_along_turn_and_line():
+    from setbased.vessel.rules import _escape_clearance
+
+    # a still ship 2000 m ahead and 300 m to starboard: keeping the heading, the closest
+    # approach of the straight line, 300 m
+    o = ObstacleState(2000.0, 300.0, 0.0, 0.0, 500.0, 800.0)
+    kept = _escape_clearance(0.0, 0.0, 0.0, 0.0, 4.0, 0.0, o, 8.0, math.radians(6.0))
+    assert kept == pytest.approx(300.0, abs=1e-6)
+    # turning 90 deg to port, away from it: the range falls only while the heading comes
+    # round (2022 m now, 1989 m at the least), then opens
+    away = _escape_clearance(0.0, 0.0, 0.0, -0.5 * math.pi, 4.0, 0.0, o, 8.0, math.radians(6.0))
+    assert 1950.0 < away < math.hypot(2000.0, 300.0)
+    # turning 90 deg to starboard towards a ship 600 m abeam: the line after the turn passes
+    # as far from it as the ship ran north during the turn (45 m)
+    near = ObstacleState(0.0, 600.0, 0.0, 0.0, 500.0, 800.0)
+    at = _escape_clearance(0.0, 0.0, 0.0, 0.5 * math.pi, 4.0, 0.0, near, 8.0, math.radians(6.0))
+    assert 0.0 < at < 100.0
+    # an obstacle crossing ahead with the same velocity as the own ship never closes
+    twin = ObstacleState(0.0, 700.0, 4.0, 0.0, 500.0, 800.0)
+    same = _escape_clearance(0.0, 0.0, 0.0, 0.0, 4.0, 0.0, twin, 8.0, math.radians(6.0))
+    assert same == pytest.approx(700.0)
+
+
 def test_in_doubt_a_fine_crossing_on_the_bow_is_head_on():
     # 4 m/s, one ship 17 deg off the reciprocal course with the own ship on its bow: Woerner's
     # 13 deg head-on sector called it a give-way crossing, and the starboard turn crossed its

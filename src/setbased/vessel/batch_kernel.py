@@ -52,6 +52,8 @@ _APPARENT_MARGIN_RAD = math.radians(1.0)
 _DOUBT_HEAD_ON_RAD = math.radians(22.5)
 _DEFAULT_HORIZON_S = 60.0
 _PRE_HOLD_LAGS = 2.0
+_ESCAPE_STEP_RAD = math.radians(5.0)
+_ESCAPE_DT_S = 1.0
 
 # Situation codes (declaration order of setbased.mobile.colregs.Situation)
 STATIONARY = 0
@@ -749,7 +751,8 @@ R_ACTIVE = 1
 R_DWELL = 2
 R_ACTIVE_S = 3
 R_ORDER = 4  # the next E_ORDER
-N_R = 5
+R_ESCAPING = 5  # 1.0: the last avoidance step took the escape heading (item 14)
+N_R = 6
 
 
 @_jit
@@ -892,6 +895,149 @@ def _safe_turn_back(
 
 
 @_jit
+def _predicted_range(
+    g: np.ndarray,
+    psi: float,
+    turn: float,
+    rate: float,
+    speed: float,
+    beta: float,
+    t_turn: float,
+    horizon: float,
+) -> float:
+    """``setbased.vessel.rules._predicted_range``: the range at the end of the horizon."""
+    inward = angle_diff(g[1] + math.pi - beta, psi)
+    if inward * turn > 0.0 and abs(inward) < abs(turn):
+        least = -speed - g[4]
+    else:
+        now = speed * math.cos(g[1] - psi - beta) - g[4]
+        least = rate if rate < now else now  # min(now, rate)
+    return float(g[0] + least * t_turn + rate * (horizon - t_turn))
+
+
+@_jit
+def _escape_clearance(
+    x: float,
+    y: float,
+    psi: float,
+    cand: float,
+    speed: float,
+    beta: float,
+    o: np.ndarray,
+    lag: float,
+    yaw: float,
+) -> float:
+    """``setbased.vessel.rules._escape_clearance``: the least range to ``o`` along the turn
+    to ``cand`` and the straight line after it."""
+    dt = _ESCAPE_DT_S
+    h = psi
+    rx, ry = x - o[O_X], y - o[O_Y]
+    least2 = rx * rx + ry * ry
+    n = math.ceil((lag + abs(angle_diff(cand, psi)) / yaw) / dt) if lag > 0.0 else 0
+    for _ in range(n):
+        r = angle_diff(cand, h) / lag
+        r = -yaw if r < -yaw else yaw if r > yaw else r  # max(-yaw, min(yaw, r))
+        h += r * dt
+        rx += (speed * math.cos(h + beta) - o[O_VX]) * dt
+        ry += (speed * math.sin(h + beta) - o[O_VY]) * dt
+        d2 = rx * rx + ry * ry
+        if d2 < least2:
+            least2 = d2
+    wx = speed * math.cos(cand + beta) - o[O_VX]
+    wy = speed * math.sin(cand + beta) - o[O_VY]
+    w2 = wx * wx + wy * wy
+    closing = rx * wx + ry * wy
+    if closing < 0.0 and w2 > 0.0:
+        c = rx * wy - ry * wx
+        d2 = c * c / w2  # the closest approach of the straight line
+        if d2 < least2:
+            least2 = d2
+    return math.sqrt(least2)
+
+
+@_jit
+def _escape_heading(
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    beta: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    engaged: np.ndarray,
+    acting: np.ndarray,
+    enc: np.ndarray,
+    turning: int,
+    lag: float,
+    max_yaw: float,
+    hold: int,
+    la: float,
+) -> tuple[float, int, float]:
+    """``ColregsGuidance._escape_heading``: the heading, its conflicts and depth."""
+    if turning == 1:
+        lag_e, yaw = lag, max_yaw
+    else:
+        lag_e, yaw = 0.0, _INF
+    m = round(_TWO_PI / _ESCAPE_STEP_RAD)
+    have = False
+    b_unsafe, b_depth, b_viol, b_step = 0, 0.0, 0, 0
+    b_closer, b_closer_depth = 0, 0.0
+    b_psi = psi
+    for k in range(m):
+        step = (k + 1) // 2 * (1 if k % 2 else -1)  # 0, +1, -1, +2, ... grid steps
+        cand = remainder(psi + step * _ESCAPE_STEP_RAD, _TWO_PI)
+        unsafe = 0
+        depth = 0.0
+        closer = 0
+        closer_depth = 0.0
+        for i in range(n):
+            if not acting[i]:
+                continue
+            least = _escape_clearance(x, y, psi, cand, speed, beta, obs[i], lag_e, yaw)
+            if least < obs[i, O_RS]:
+                unsafe += 1
+                depth += obs[i, O_RS] - least
+            kept = obs[i, O_RS]  # ColregsGuidance._kept_radius: R_t or R_s, at most R_s + la
+            if hold == 1 and int(enc[i, E_SIT]) != STATIONARY:
+                kept = enc[i, E_TRACKED]
+            cap = obs[i, O_RS] + la
+            kept = cap if cap < kept else kept  # min(kept, R_s + Delta_oa)
+            if least < kept:
+                closer += 1
+                closer_depth += kept - least
+        violations = 0
+        for i in range(n):
+            if not engaged[i] or enc[i, E_ON] == 0.0 or not _rule_bound(int(enc[i, E_SIT])):
+                continue
+            rate = speed * math.cos(geos[i, 1] - cand - beta) - geos[i, 4]
+            if step < 0 or (
+                rate < 0.0 and enc[i, E_LAM] * _circling(x, y, cand, speed, beta, obs[i]) < 0.0
+            ):
+                violations += 1  # a turn to port, or closing against lambda
+        a_step = abs(step)
+        better = not have
+        if have:  # rank = (unsafe, depth, violations, closer, closer_depth, |step|) < best
+            if unsafe != b_unsafe:
+                better = unsafe < b_unsafe
+            elif depth != b_depth:
+                better = depth < b_depth
+            elif violations != b_viol:
+                better = violations < b_viol
+            elif closer != b_closer:
+                better = closer < b_closer
+            elif closer_depth != b_closer_depth:
+                better = closer_depth < b_closer_depth
+            else:
+                better = a_step < b_step
+        if better:
+            have = True
+            b_unsafe, b_depth, b_viol, b_step, b_psi = unsafe, depth, violations, a_step, cand
+            b_closer, b_closer_depth = closer, closer_depth
+    return b_psi, b_unsafe, b_depth
+
+
+@_jit
 def rules_step(
     x: float,
     y: float,
@@ -1013,6 +1159,7 @@ def rules_step(
                     break
     if ok or n_acting == 0:
         rmem[0], rmem[1], rmem[2] = PATH_FOLLOWING, -1.0, 0.0
+        rmem[R_ESCAPING] = 0.0
         for i in range(n):
             enc[i, E_IN_ACTION] = 0.0
         out[0], out[1], out[2], out[3], out[4], out[5], out[6] = (
@@ -1122,6 +1269,45 @@ def rules_step(
             have = True
             b_unsafe, b_depth, b_viol, b_tier, b_cost = unsafe, depth, violations, tier, cost
             b_j, b_psi, b_k, b_feas, b_lam = j, psi_j, k_j, feas, lam_j
+    unsafe, depth = b_unsafe, b_depth
+    if rmem[R_ESCAPING] != 0.0:
+        # the escape is left only for a candidate that is also safe for its own obstacle on
+        # the turn to it
+        g = geos[b_j]
+        turn = angle_diff(b_psi, psi)
+        if turning == 1:
+            t_turn = lag + abs(turn) / max_yaw
+            t_turn = t_turn if t_turn < horizon else horizon  # min(horizon, ...)
+        else:
+            t_turn = 0.0
+        rate = speed * math.cos(g[1] - b_psi - beta) - g[4]
+        ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, t_turn)
+        if ahead < obs[b_j, O_RS]:
+            unsafe += 1
+            depth += obs[b_j, O_RS] - ahead
+    rmem[R_ESCAPING] = 0.0
+    if unsafe > 0:  # every candidate is predicted unsafe: the escape heading (item 14)
+        e_psi, e_unsafe, e_depth = _escape_heading(
+            x,
+            y,
+            psi,
+            speed,
+            beta,
+            obs,
+            n,
+            geos,
+            engaged,
+            acting,
+            enc,
+            turning,
+            lag,
+            max_yaw,
+            ip[I_HOLD],
+            la,
+        )
+        if e_unsafe < unsafe or (e_unsafe == unsafe and e_depth < depth):
+            b_psi, b_k, b_feas = e_psi, 0.0, e_unsafe == 0
+            rmem[R_ESCAPING] = 1.0
     rmem[R_ACTIVE_S] = rmem[R_ACTIVE_S] + fp[F_DT] if b_j == rmem[R_ACTIVE] else 0.0
     enc[b_j, E_LAM] = b_lam
     if enc[b_j, E_HEADING] != enc[b_j, E_HEADING]:

@@ -92,10 +92,35 @@ rules extension"):
     faster ship that does not start overtaking from astern, that has other obstacles beside
     it (the evasion looks at no other), or whose ``R_m`` is below that action radius.
 
+14. **An escape heading when every candidate is unsafe.** The candidates of Algorithm 5 are
+    one-obstacle headings: where the safe circles of several slow ships overlap, each one's
+    circle can lead into the pocket between the others, and item 6 then only picks the least
+    deep of unsafe candidates, step after step (seed 215 at 4 m/s: 35.6 m inside ``R_s``).
+    When the best candidate still has a predicted safety conflict, the *escape heading* is
+    considered: of headings on an :data:`ESCAPE_STEP_RAD` grid, ranked by (acting obstacles
+    predicted inside ``R_s``, the summed depth, COLREGs conflicts, obstacles predicted
+    closer than the kept radius ``min(R_t, R_s + Delta_oa)``, the summed shortfall, the
+    turn; ties: starboard), with every acting obstacle predicted by
+    :func:`_escape_clearance`: the turn to the heading (first-order response of time
+    constant ``T``, rate limited to ``r_max``, stepped by :data:`ESCAPE_DT_S`) and then the
+    straight line's closest approach, without a horizon (each ship keeps its velocity).
+    COLREGs conflicts are those of item 2 plus, for each engaged rule-bound ship, a turn to
+    port. It replaces the candidate when its (conflicts, depth) are lower. Once taken, it is
+    left only for a candidate that has no conflict with the other ships (item 6) and none
+    with its own obstacle along the turn to it (the range at the least rate swept on the
+    way, as in item 5; eq. (30) keeps ``R_t`` once on its heading, not during the turn).
+    Measured on the 1000-seed sets of ``docs/vessel.md`` (no violation at 4 and 10 m/s, no
+    verdict worse); variants measured on single seeds: by least turn alone, without the
+    kept-radius tier, the escape grazed ``R_s`` (20.5 m above it at 10 m/s, seed 539);
+    without the port-turn conflict it turned to port past a head-on ship (seed 590,
+    passed starboard to starboard); an earlier variant without the leaving rule turned
+    back through the ship it had escaped (seed 424, 11.8 m inside ``R_s``).
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
 the fewest safety conflicts wins, then the shallowest, then the fewest COLREGs conflicts,
-then the paper's cheapest.
+then the paper's cheapest; if even that one has a safety conflict, the escape heading of
+item 14 is taken when it has fewer (or the same number, shallower).
 """
 
 from __future__ import annotations
@@ -157,6 +182,10 @@ APPARENT_MARGIN_RAD = math.radians(1.0)
 PRE_HOLD_LAGS = 2.0
 #: Grid of the evasion heading of a faster ship (item 13) [rad].
 EVASION_STEP_RAD = math.radians(1.0)
+#: Grid of the escape heading (item 14) [rad].
+ESCAPE_STEP_RAD = math.radians(5.0)
+#: Step [s] of the escape heading's prediction (item 14).
+ESCAPE_DT_S = 1.0
 #: Horizon [s] of the safety ranking when the turning ability is unknown.
 DEFAULT_HORIZON_S = 60.0
 
@@ -269,15 +298,23 @@ class ColregsGuidance:
         self.active = -1
         self.dwell_s = 0.0
         self.active_s = 0.0
+        self.escaping = False
 
-    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float, float]:
+    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float, float, bool]:
         """The memory, to :meth:`restore` after a trial :meth:`step`."""
         enc = {i: dataclasses.replace(e) for i, e in self.encounters.items()}
-        return enc, self.mode, self.active, self.dwell_s, self.active_s
+        return enc, self.mode, self.active, self.dwell_s, self.active_s, self.escaping
 
-    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float, float]) -> None:
+    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float, float, bool]) -> None:
         """Put back a :meth:`snapshot`."""
-        self.encounters, self.mode, self.active, self.dwell_s, self.active_s = saved
+        (
+            self.encounters,
+            self.mode,
+            self.active,
+            self.dwell_s,
+            self.active_s,
+            self.escaping,
+        ) = saved
 
     def _update_encounters(
         self,
@@ -415,6 +452,79 @@ class ColregsGuidance:
                 best_turn, best_miss, best_psi = abs(step), miss, cand
         return best_psi, False
 
+    def _escape_heading(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        beta: float,
+        obstacles: Sequence[ObstacleState],
+        geos: Sequence[ObstacleGeometry],
+        engaged: Sequence[bool],
+        acting: Sequence[int],
+    ) -> tuple[float, int, float]:
+        """The escape heading of item 14 and its predicted safety conflicts and depth.
+
+        Of headings on an :data:`ESCAPE_STEP_RAD` grid, the one with the fewest acting
+        obstacles predicted inside ``R_s`` (:func:`_escape_clearance`: along the turn to the
+        heading and the straight line after it), then the least summed depth inside, then
+        the fewest COLREGs conflicts (item 2, and a turn to port for each engaged rule-bound
+        ship), then the fewest acting obstacles predicted closer than
+        :meth:`_kept_radius`, then the least summed shortfall, then the least turn (ties:
+        starboard).
+        """
+        if self.turning is not None:
+            lag, yaw = self.turning.lag_s, self.turning.max_yaw_rate_radps
+        else:
+            lag, yaw = 0.0, _INF
+        n = round(2.0 * math.pi / ESCAPE_STEP_RAD)
+        best: tuple[int, float, int, int, float, int] | None = None
+        best_psi = psi
+        for k in range(n):
+            step = (k + 1) // 2 * (1 if k % 2 else -1)  # 0, +1, -1, +2, ... grid steps
+            cand = math.remainder(psi + step * ESCAPE_STEP_RAD, 2.0 * math.pi)
+            unsafe = 0
+            depth = 0.0
+            closer = 0
+            closer_depth = 0.0
+            for i in acting:
+                o = obstacles[i]
+                least = _escape_clearance(x, y, psi, cand, speed, beta, o, lag, yaw)
+                if least < o.safe_radius_m:
+                    unsafe += 1
+                    depth += o.safe_radius_m - least
+                kept = self._kept_radius(i, o)
+                if least < kept:
+                    closer += 1
+                    closer_depth += kept - least
+            violations = 0
+            for i in range(len(obstacles)):
+                enc_i = self.encounters.get(i)
+                if not engaged[i] or enc_i is None or enc_i.situation not in RULE_BOUND:
+                    continue
+                g = geos[i]
+                rate = speed * math.cos(g.phi_rad - cand - beta) - g.radial_speed_mps
+                if step < 0 or (
+                    rate < 0.0
+                    and enc_i.lam * _circling(x, y, cand, speed, beta, obstacles[i]) < 0.0
+                ):
+                    violations += 1  # a turn to port, or closing against lambda (item 2)
+            rank = (unsafe, depth, violations, closer, closer_depth, abs(step))
+            if best is None or rank < best:
+                best, best_psi = rank, cand
+        assert best is not None
+        return best_psi, best[0], best[1]
+
+    def _kept_radius(self, i: int, o: ObstacleState) -> float:
+        """The range the escape heading (item 14) prefers to keep from obstacle ``i``: the
+        radius eq. (30) keeps (``R_t`` of item 4, or ``R_s``), at most ``R_s + Delta_oa``."""
+        enc = self.encounters.get(i)
+        kept = o.safe_radius_m
+        if self.hold and enc is not None and enc.situation is not Situation.STATIONARY:
+            kept = enc.tracked_radius_m
+        return min(kept, o.safe_radius_m + self.params.lookahead_oa_m)
+
     def _geometry(self, i: int, x: float, y: float, o: ObstacleState) -> ObstacleGeometry:
         enc = self.encounters.get(i)
         if self.hold and enc is not None and enc.situation is not Situation.STATIONARY:
@@ -546,6 +656,7 @@ class ColregsGuidance:
                 ok = False  # the give-way turn is not yet apparent (rule 16)
         if ok or not acting:
             self.mode, self.active, self.dwell_s = Mode.PATH_FOLLOWING, -1, 0.0
+            self.escaping = False
             for e in self.encounters.values():
                 e.in_action = False
             return GuidanceOutput(
@@ -629,15 +740,7 @@ class ColregsGuidance:
                 rate = speed * math.cos(g.phi_rad - psi_j - beta) - g.radial_speed_mps
                 if i in acting:
                     cost -= self.params.k2 * rate  # Algorithm 5 line 15
-                    # the range after the turn to psi_j (at the least rate swept on the
-                    # way) and the rest of the horizon at psi_j
-                    inward = angle_diff(g.phi_rad + math.pi - beta, psi)
-                    if inward * turn > 0.0 and abs(inward) < abs(turn):
-                        least = -speed - g.radial_speed_mps
-                    else:
-                        now = speed * math.cos(g.phi_rad - psi - beta) - g.radial_speed_mps
-                        least = min(now, rate)
-                    ahead = g.distance_m + least * t_turn + rate * (horizon - t_turn)
+                    ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, horizon)
                     if ahead < obstacles[i].safe_radius_m:
                         unsafe += 1
                         depth += obstacles[i].safe_radius_m - ahead
@@ -659,6 +762,29 @@ class ColregsGuidance:
                 best = (rank, j, psi_j, k_j, feas, lam_j)
         assert best is not None  # acting is not empty
         _, j, psi_des, k, feasible, lam = best
+        unsafe, depth = best[0][0], best[0][1]
+        if self.escaping:
+            # the escape is left only for a candidate that is also safe for its own obstacle
+            # on the turn to it (eq. (30) keeps R_t once on its heading, not on the way)
+            g = geos[j]
+            turn = angle_diff(psi_des, psi)
+            if self.turning is not None:
+                t_turn = min(
+                    horizon, self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
+                )
+            else:
+                t_turn = 0.0
+            rate = speed * math.cos(g.phi_rad - psi_des - beta) - g.radial_speed_mps
+            ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, t_turn)
+            if ahead < obstacles[j].safe_radius_m:
+                unsafe += 1
+                depth += obstacles[j].safe_radius_m - ahead
+        self.escaping = False
+        if unsafe > 0:  # every candidate is predicted unsafe: the escape heading (item 14)
+            esc = self._escape_heading(x, y, psi, speed, beta, obstacles, geos, engaged, acting)
+            if esc[1:3] < (unsafe, depth):
+                psi_des, k, feasible = esc[0], 0.0, esc[1] == 0
+                self.escaping = True
         self.active_s = self.active_s + self.dt_s if j == self.active else 0.0
         enc = self.encounters[j]
         enc.lam = lam
@@ -681,6 +807,70 @@ class ColregsGuidance:
             feasible,
             GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, enc.lam, j, enc.situation),
         )
+
+
+def _escape_clearance(
+    x: float,
+    y: float,
+    psi: float,
+    cand: float,
+    speed: float,
+    beta: float,
+    o: ObstacleState,
+    lag: float,
+    yaw: float,
+) -> float:
+    """The least range [m] to ``o`` when the own ship turns from ``psi`` to ``cand`` and then
+    keeps ``cand`` for good, at constant speed and drift ``beta``, and ``o`` keeps its
+    velocity: the turn (``lag + |cand - psi| / yaw``; first-order heading response of time
+    constant ``lag``, its rate limited to ``yaw``) in Euler steps of :data:`ESCAPE_DT_S`,
+    then the straight line's closest approach."""
+    dt = ESCAPE_DT_S
+    h = psi
+    rx, ry = x - o.x_m, y - o.y_m
+    least2 = rx * rx + ry * ry
+    n = math.ceil((lag + abs(angle_diff(cand, psi)) / yaw) / dt) if lag > 0.0 else 0
+    for _ in range(n):
+        r = angle_diff(cand, h) / lag
+        r = max(-yaw, min(yaw, r))
+        h += r * dt
+        rx += (speed * math.cos(h + beta) - o.vx_mps) * dt
+        ry += (speed * math.sin(h + beta) - o.vy_mps) * dt
+        d2 = rx * rx + ry * ry
+        if d2 < least2:
+            least2 = d2
+    wx = speed * math.cos(cand + beta) - o.vx_mps
+    wy = speed * math.sin(cand + beta) - o.vy_mps
+    w2 = wx * wx + wy * wy
+    closing = rx * wx + ry * wy
+    if closing < 0.0 and w2 > 0.0:
+        c = rx * wy - ry * wx
+        d2 = c * c / w2  # the closest approach of the straight line
+        if d2 < least2:
+            least2 = d2
+    return math.sqrt(least2)
+
+
+def _predicted_range(
+    g: ObstacleGeometry,
+    psi: float,
+    turn: float,
+    rate: float,
+    speed: float,
+    beta: float,
+    t_turn: float,
+    horizon: float,
+) -> float:
+    """The range at the end of the horizon (item 6): the turn ``turn`` from ``psi`` at the
+    least distance rate swept on the way, for ``t_turn``, then the rest of the horizon at the
+    rate ``rate`` of the new heading."""
+    inward = angle_diff(g.phi_rad + math.pi - beta, psi)
+    if inward * turn > 0.0 and abs(inward) < abs(turn):
+        least = -speed - g.radial_speed_mps
+    else:
+        now = speed * math.cos(g.phi_rad - psi - beta) - g.radial_speed_mps
+        least = min(now, rate)
+    return g.distance_m + least * t_turn + rate * (horizon - t_turn)
 
 
 def _acting_radius(enc: Encounter, safe_radius_m: float) -> float:
