@@ -247,6 +247,21 @@ def _time_stack(
     kernel_iw = np.empty_like(kernel_inputs[0][1])
     kernel_next = _next_region(kernel_fw, kernel_inputs[0][1])
     kernel = np.empty(steps)
+
+    def replay_kernel(k: int) -> int:
+        """Time [ns] of step k's kernel call on its recorded inputs (the same mode, checked)."""
+        fw0, iw0, feeds = kernel_inputs[k]
+        kernel_fw[:] = fw0
+        kernel_iw[:] = iw0
+        fed = iter(feeds).__next__
+        t0 = CLOCK()
+        for _ in search(kernel_fw, kernel_iw):
+            kernel_next[:] = fed()
+        t1 = CLOCK()
+        if 1 + int(kernel_iw[kernel_iw[I_RESULT]]) != modes["compiled"][k]:
+            raise RuntimeError("the replayed kernel differs from the recorded step")
+        return t1 - t0
+
     total = {b: np.empty(steps) for b in backends}
     own = {b: np.empty(steps) for b in backends}
     clock = CLOCK
@@ -270,18 +285,9 @@ def _time_stack(
                     total[backend][k - WARMUP] = t1 - t0
                     own[backend][k - WARMUP] = t3 - t2
             # the compiled mode selection and solves alone, on this step's recorded inputs
-            fw0, iw0, feeds = kernel_inputs[k]
-            kernel_fw[:] = fw0
-            kernel_iw[:] = iw0
-            fed = iter(feeds).__next__
-            t4 = clock()
-            for _ in search(kernel_fw, kernel_iw):
-                kernel_next[:] = fed()
-            t5 = clock()
-            if 1 + int(kernel_iw[kernel_iw[I_RESULT]]) != modes["compiled"][k]:
-                raise RuntimeError("the replayed kernel differs from the recorded step")
+            elapsed = replay_kernel(k)
             if k >= WARMUP:
-                kernel[k - WARMUP] = t5 - t4
+                kernel[k - WARMUP] = elapsed
         # the same stub steps back to back (warm caches: no user code between them)
         warm = np.empty(steps)
         stub = stubs["compiled"]
@@ -297,16 +303,10 @@ def _time_stack(
                 warm[k - WARMUP] = t1 - t0
         # and the kernel alone back to back
         kernel_warm = np.empty(steps)
-        for k, (fw0, iw0, feeds) in enumerate(kernel_inputs):
-            kernel_fw[:] = fw0
-            kernel_iw[:] = iw0
-            fed = iter(feeds).__next__
-            t0 = clock()
-            for _ in search(kernel_fw, kernel_iw):
-                kernel_next[:] = fed()
-            t1 = clock()
+        for k in range(len(kernel_inputs)):
+            elapsed = replay_kernel(k)
             if k >= WARMUP:
-                kernel_warm[k - WARMUP] = t1 - t0
+                kernel_warm[k - WARMUP] = elapsed
     finally:
         if was_enabled:
             gc.enable()

@@ -487,6 +487,10 @@ class VesselGuidanceController:
 
 def _vector(field: str, value: object, size: int) -> list[float]:
     """``value`` as ``size`` finite floats, or an error naming ``field``."""
+    if type(value) is np.ndarray and value.shape == (size,) and value.dtype == np.float64:
+        fast: list[float] = value.tolist()
+        if math.isfinite(sum(fast)):  # NaN and inf propagate (a sum that overflows is
+            return fast  # checked value by value below)
     try:
         flat = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -501,6 +505,13 @@ def _vector(field: str, value: object, size: int) -> list[float]:
 
 def _rows(field: str, value: object, rows: int) -> list[list[float]]:
     """``value`` as ``rows`` finite (north, east) pairs, or an error naming ``field``."""
+    if type(value) is np.ndarray and value.shape == (rows, 2) and value.dtype == np.float64:
+        fast: list[list[float]] = value.tolist()
+        total = 0.0
+        for a, b in fast:
+            total += a + b
+        if math.isfinite(total):
+            return fast
     try:
         flat = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
