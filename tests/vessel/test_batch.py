@@ -49,13 +49,13 @@ def _seed(seed: int, speed: float, model: str) -> VesselScenario:
 
 
 #: the regression seeds: give-way exit, hysteresis, apparent turn, in-doubt head-on ...,
-#: the escape heading (215; 539 takes it at 10 m/s)
+#: the escape heading (215; 539 takes it at 10 m/s), the exit test at the held heading (680, 427)
 SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"),
          (85, 4.0, "gunnerus"), (35, 4.0, "gunnerus"), (112, 4.0, "gunnerus"),
          (135, 4.0, "gunnerus"), (1, 8.0, "gunnerus"), (46, 10.0, "kinematic"),
          (244, 4.0, "gunnerus"), (427, 4.0, "gunnerus"),
          (380, 10.0, "kinematic"), (215, 4.0, "gunnerus"),
-         (539, 10.0, "kinematic")]  # fmt: skip
+         (539, 10.0, "kinematic"), (680, 10.0, "kinematic"), (427, 4.0, "gunnerus")]  # fmt: skip
 SCENARIOS = [_variant(i) for i in range(8)] + [_seed(*s) for s in SEEDS]
 
 

@@ -301,3 +301,19 @@ def test_island_in_a_1_mps_current_towards_west_keeps_r_s(side: float):
     (o,) = m["obstacles"]
     assert o["avoidance_activations"] == 1
     assert o["direction"] == (-1 if side > 0 else 1)
+
+
+@pytest.mark.parametrize(
+    ("seed", "speed", "model", "switches_before"),
+    [(680, 10.0, "kinematic", 25), (427, 4.0, "gunnerus", 7)],
+)
+def test_no_one_step_stay_in_path_following_while_a_stand_on_ship_is_about_to_engage(
+    seed, speed, model, switches_before
+):
+    """Item 15: the ship left avoidance because LOS (28) opened every target, path following
+    then kept the present heading (a stand-on ship about to engage, item 9), which did not,
+    and it re-entered avoidance the next step (0.2 s stays; seed 680: 25 switches)."""
+    _, m = _run(seed, speed, model)
+    assert m["safe_set_violations"] == 0
+    assert not m["shortest_dwell_s"] <= 1.0  # NaN: a single stay
+    assert m["mode_switches"] < switches_before / 2

@@ -1147,6 +1147,14 @@ def rules_step(
                 ):
                     ok = False  # hysteresis, and the turn back to psi_pf keeps R_s
                     break
+        if ok and pre_hold:  # item 15: path following will keep the present heading
+            for i in range(n):
+                g = geos[i]
+                if acting[i] and (
+                    speed * math.cos(g[1] - psi - beta) - g[4] < _EXIT_RATE_FRACTION * speed
+                ):
+                    ok = False
+                    break
         if ok:
             for i in range(n):
                 if (

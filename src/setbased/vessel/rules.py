@@ -116,6 +116,13 @@ rules extension"):
     passed starboard to starboard); an earlier variant without the leaving rule turned
     back through the ship it had escaped (seed 424, 11.8 m inside ``R_s``).
 
+15. **Leaving into a held heading** (``docs/vessel.md`` item 19): while a stand-on ship is
+    about to engage (item 9), path following keeps the present heading, so avoidance is
+    left only if that heading, as well as ``psi_pf``, opens every acting target by
+    :data:`EXIT_RATE_FRACTION` of ``U``. Before, the exit tests at ``psi_pf`` alone let the
+    ship leave, keep a heading that closed, and re-enter the next step (0.2 s stays; 25
+    switches in one run at 10 m/s).
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
 the fewest safety conflicts wins, then the shallowest, then the fewest COLREGs conflicts,
@@ -646,6 +653,17 @@ class ColregsGuidance:
             ):
                 ok = False  # hysteresis: leave only when clearly opening, and only if the
                 # turn back to psi_pf (the ship turns slowly) keeps R_s
+            if (
+                ok
+                and pre_hold
+                and any(
+                    speed * math.cos(geos[i].phi_rad - psi - beta) - geos[i].radial_speed_mps
+                    < EXIT_RATE_FRACTION * speed
+                    for i in acting
+                )
+            ):
+                ok = False  # item 15: path following will keep the present heading (item 9),
+                # so leave only if that heading opens every acting target as well
             if ok and any(
                 self.encounters[i].situation is Situation.CROSSING_FROM_RIGHT
                 and not self.encounters[i].apparent_done
