@@ -868,6 +868,18 @@ def _acting_radius(enc: np.ndarray, i: int, safe_radius: float) -> float:
 
 
 @_jit
+def _turn_time(
+    turn: float, turning: int, lag: float, max_yaw: float, cap: float, unknown: float
+) -> float:  # pragma: no cover - compiled
+    """``ColregsGuidance._turn_time``: lag plus the turn at the largest yaw rate, at most
+    ``cap`` (``min(cap, ...)``); ``unknown`` without a turning ability."""
+    if turning != 1:
+        return unknown
+    t = lag + abs(turn) / max_yaw
+    return t if t < cap else cap
+
+
+@_jit
 def _safe_turn_back(
     g: np.ndarray,
     safe_radius: float,
@@ -890,7 +902,7 @@ def _safe_turn_back(
         least = then if then < now else now  # min(now, then)
     if least >= 0.0:
         return True
-    t_turn = lag + abs(turn) / max_yaw if turning == 1 else _DEFAULT_HORIZON_S
+    t_turn = _turn_time(turn, turning, lag, max_yaw, math.inf, _DEFAULT_HORIZON_S)
     return bool(g[0] + least * t_turn >= safe_radius)
 
 
@@ -1224,11 +1236,7 @@ def rules_step(
         depth = 0.0
         cost = k1 * abs(angle_diff(psi, psi_j))
         turn = angle_diff(psi_j, psi)
-        if turning == 1:
-            t_turn = lag + abs(turn) / max_yaw
-            t_turn = t_turn if t_turn < horizon else horizon  # min(horizon, ...)
-        else:
-            t_turn = 0.0
+        t_turn = _turn_time(turn, turning, lag, max_yaw, horizon, 0.0)
         for i in range(n):
             if i == j or not engaged[i]:
                 continue
@@ -1283,11 +1291,7 @@ def rules_step(
         # the turn to it
         g = geos[b_j]
         turn = angle_diff(b_psi, psi)
-        if turning == 1:
-            t_turn = lag + abs(turn) / max_yaw
-            t_turn = t_turn if t_turn < horizon else horizon  # min(horizon, ...)
-        else:
-            t_turn = 0.0
+        t_turn = _turn_time(turn, turning, lag, max_yaw, horizon, 0.0)
         rate = speed * math.cos(g[1] - b_psi - beta) - g[4]
         ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, t_turn)
         if ahead < obs[b_j, O_RS]:

@@ -567,11 +567,15 @@ class ColregsGuidance:
             least = min(now, speed * math.cos(g.phi_rad - psi_pf - beta) - g.radial_speed_mps)
         if least >= 0.0:
             return True
-        if self.turning is not None:
-            t_turn = self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
-        else:
-            t_turn = DEFAULT_HORIZON_S
+        t_turn = self._turn_time(turn, _INF, DEFAULT_HORIZON_S)
         return g.distance_m + least * t_turn >= safe_radius_m
+
+    def _turn_time(self, turn: float, cap: float, unknown: float) -> float:
+        """The time to turn by ``turn`` [rad]: lag plus the turn at the largest yaw rate, at
+        most ``cap``; ``unknown`` without a turning ability."""
+        if self.turning is None:
+            return unknown
+        return min(cap, self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps)
 
     def step(
         self,
@@ -745,12 +749,7 @@ class ColregsGuidance:
             depth = 0.0
             cost = self.params.k1 * abs(angle_diff(psi, psi_j))
             turn = angle_diff(psi_j, psi)
-            if self.turning is not None:
-                t_turn = min(
-                    horizon, self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
-                )
-            else:
-                t_turn = 0.0
+            t_turn = self._turn_time(turn, horizon, 0.0)
             for i in range(len(obstacles)):
                 if i == j or not engaged[i]:
                     continue
@@ -786,12 +785,7 @@ class ColregsGuidance:
             # on the turn to it (eq. (30) keeps R_t once on its heading, not on the way)
             g = geos[j]
             turn = angle_diff(psi_des, psi)
-            if self.turning is not None:
-                t_turn = min(
-                    horizon, self.turning.lag_s + abs(turn) / self.turning.max_yaw_rate_radps
-                )
-            else:
-                t_turn = 0.0
+            t_turn = self._turn_time(turn, horizon, 0.0)
             rate = speed * math.cos(g.phi_rad - psi_des - beta) - g.radial_speed_mps
             ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, t_turn)
             if ahead < obstacles[j].safe_radius_m:
