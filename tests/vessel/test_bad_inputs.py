@@ -10,6 +10,11 @@ from setbased.sim.vessel import simulate
 from .helpers import scenario
 
 ISLAND = {"center_m": [0.0, 1000.0], "safe_radius_m": 100.0, "mode_radius_m": 200.0}
+LAND = {
+    "polygon_m": [[1000.0, 1000.0], [1000.0, 1200.0], [1200.0, 1200.0]],
+    "safe_radius_m": 50.0,
+    "mode_radius_m": 300.0,
+}
 SHIP = {
     "name": "ship",
     "position_m": [0.0, 2000.0],
@@ -114,6 +119,7 @@ SHIP = {
         # two ships called "ship": the result's columns of the first were overwritten
         ({"targets": [SHIP, {**SHIP, "position_m": [500.0, 2000.0]}]}, "targets", "distinct"),
         ({"islands": [{**ISLAND, "name": "ship"}], "targets": [SHIP]}, "targets", "distinct"),
+        ({"targets": [SHIP], "land": [{**LAND, "name": "ship"}]}, "land", "distinct"),
         (
             {"targets": [{**SHIP, "name": ""}, {**SHIP, "name": "obstacle-0"}]},
             "targets",

@@ -14,6 +14,7 @@ they overtake from astern with ``R_m`` large enough to evade them) are made here
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
@@ -43,6 +44,7 @@ __all__ = [
     "StraightPathConfig",
     "TargetConfig",
     "VesselScenario",
+    "obstacle_names",
 ]
 
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
@@ -265,6 +267,18 @@ class KinematicConfig(StrictModel):
             max_yaw_rate_radps=math.radians(self.max_yaw_rate_deg_s),
             max_accel_mps2=self.max_accel_mps2,
         )
+
+
+def obstacle_names(
+    islands: Sequence[IslandConfig], targets: Sequence[TargetConfig], land: Sequence[LandSpec]
+) -> tuple[str, ...]:
+    """The names a vessel result gives its obstacles (columns, metrics): islands, targets,
+    then the land polygons (:meth:`LandConfig.specs`, one per polygon); unnamed ones
+    ``obstacle-<j>`` and ``land-<i>``."""
+    circles = [*islands, *targets]
+    return tuple(c.name or f"obstacle-{j}" for j, c in enumerate(circles)) + tuple(
+        a.name or f"land-{i}" for i, a in enumerate(land)
+    )
 
 
 def _turning(vessel_model: str, kinematic: KinematicConfig) -> TurningAbility:
@@ -525,15 +539,13 @@ class VesselScenario(StrictModel):
     @field_validator("targets", "land")
     @classmethod
     def _distinct_names(cls, items: list[Any], info: ValidationInfo) -> list[Any]:
-        # the result's columns and metrics are named after the obstacles (as in VesselResult)
-        circles = [*(info.data.get("islands") or []), *(info.data.get("targets") or [])]
+        # the result's columns and metrics are named after the obstacles (obstacle_names)
+        islands = info.data.get("islands") or []
         if info.field_name == "targets":
-            circles += items
-            land: list[Any] = []
+            names = obstacle_names(islands, items, ())
         else:
-            land = items
-        names = [c.name or f"obstacle-{j}" for j, c in enumerate(circles)]
-        names += [a.name or f"land-{i}" for i, a in enumerate(land)]
+            specs = [spec for area in items for spec in area.specs()]
+            names = obstacle_names(islands, info.data.get("targets") or [], specs)
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
             raise ValueError(

@@ -29,7 +29,7 @@ from setbased.platforms.vessel import (
     VesselPlant,
     VesselState,
 )
-from setbased.scenarios.vessel import IslandConfig, VesselScenario
+from setbased.scenarios.vessel import IslandConfig, VesselScenario, obstacle_names
 from setbased.sim.vessel_outputs import SERIES, VesselResult
 from setbased.vessel.controller import (
     IslandSpec,
@@ -293,7 +293,6 @@ class VesselRecorder:
         items: list[Any] = [*sc.islands, *sc.targets]
         vel = np.zeros((self.n, 2))
         vel[len(sc.islands) : len(items)] = self.plant.target_v_ne_mps
-        land_names = tuple(a.name or f"land-{i}" for i, a in enumerate(self._land))
         series = {name: rec[:, _COL[name]] for name in SERIES}
         return VesselResult(
             scenario=sc,
@@ -301,7 +300,7 @@ class VesselRecorder:
             controller=controller_name,
             obstacle_xy_m=self.obs_xy[:steps],
             distance_m=self.dist[:steps],
-            names=tuple(i.name or f"obstacle-{j}" for j, i in enumerate(items)) + land_names,
+            names=obstacle_names(sc.islands, sc.targets, self._land),
             kinds=tuple("island" if isinstance(i, IslandConfig) else "target" for i in items)
             + ("land",) * len(self._land),
             safe_radius_m=np.array(
