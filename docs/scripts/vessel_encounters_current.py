@@ -2,7 +2,8 @@
 
 Seeds 0..N-1 of :func:`setbased.vessel.encounters.random_encounter` with 2 or 3 target ships
 (``2 + seed % 2``), each given a constant current of 0.2 m/s to a quarter of the own speed in
-a uniform direction (seeded by ``10000 + seed``); encounters the schema refuses in that current
+a uniform direction (:func:`~setbased.vessel.encounters.in_random_current`, seeded by
+``10000 + seed``); encounters the schema refuses in that current
 (a target no longer slower than 95 % of the own worst-case ground speed) are counted and
 skipped. Runs them on the compiled batch simulator and prints one JSON summary.
 
@@ -21,7 +22,7 @@ from setbased.errors import SetbasedError
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import compute_metrics
 from setbased.sim.vessel_batch import simulate_batch
-from setbased.vessel.encounters import random_encounter
+from setbased.vessel.encounters import in_random_current, random_encounter
 
 
 def main() -> None:
@@ -37,14 +38,8 @@ def main() -> None:
             np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=args.speed,
             model=args.model,
         )  # fmt: skip
-        rng = np.random.default_rng(10_000 + seed)
-        data = sc.model_dump()
-        data["current"] = {
-            "speed_mps": float(rng.uniform(0.2, 0.25 * args.speed)),
-            "direction_deg": float(rng.uniform(0.0, 360.0)),
-        }
         try:
-            made.append((seed, VesselScenario.model_validate(data)))
+            made.append((seed, in_random_current(sc, np.random.default_rng(10_000 + seed))))
         except (ValueError, SetbasedError):
             refused += 1
     violations, worst, short = [], float("inf"), 0

@@ -12,7 +12,7 @@ from setbased.scenarios.base import read_scenario
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import SERIES, compute_metrics, simulate
 from setbased.sim.vessel_batch import simulate_batch, supports
-from setbased.vessel.encounters import random_encounter
+from setbased.vessel.encounters import in_random_current, random_encounter
 
 
 def _variant(i: int) -> VesselScenario:
@@ -56,7 +56,22 @@ SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"
          (244, 4.0, "gunnerus"), (427, 4.0, "gunnerus"),
          (380, 10.0, "kinematic"), (215, 4.0, "gunnerus"),
          (539, 10.0, "kinematic"), (680, 10.0, "kinematic"), (427, 4.0, "gunnerus")]  # fmt: skip
-SCENARIOS = [_variant(i) for i in range(8)] + [_seed(*s) for s in SEEDS]
+#: seeds of docs/scripts/vessel_encounters_current.py: turns across a current (item 16)
+CURRENT_SEEDS = [(46, 4.0, "gunnerus"), (215, 4.0, "gunnerus")]
+
+
+def _in_current(seed: int, speed: float, model: str) -> VesselScenario:
+    sc, _ = random_encounter(
+        np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=speed, model=model
+    )
+    return in_random_current(sc, np.random.default_rng(10_000 + seed))
+
+
+SCENARIOS = (
+    [_variant(i) for i in range(8)]
+    + [_seed(*s) for s in SEEDS]
+    + [_in_current(*s) for s in CURRENT_SEEDS]
+)
 
 
 def _assert_same(batch, scalar) -> None:

@@ -15,8 +15,8 @@ from setbased.mobile.avoidance import obstacle_geometry
 from setbased.scenarios import load_scenario, parse_scenario
 from setbased.sim.vessel import compute_metrics, simulate
 from setbased.vessel.derived import TurningAbility
-from setbased.vessel.encounters import random_encounter
-from setbased.vessel.rules import ColregsGuidance
+from setbased.vessel.encounters import in_random_current, random_encounter
+from setbased.vessel.rules import ColregsGuidance, _relative_motion
 
 
 def _run(seed: int, speed: float, model: str) -> tuple[Any, dict[str, Any]]:
@@ -317,3 +317,60 @@ def test_no_one_step_stay_in_path_following_while_a_stand_on_ship_is_about_to_en
     assert m["safe_set_violations"] == 0
     assert not m["shortest_dwell_s"] <= 1.0  # NaN: a single stay
     assert m["mode_switches"] < switches_before / 2
+
+
+def _in_current(seed: int, speed: float, model: str) -> Any:
+    """Seed ``seed`` of ``docs/scripts/vessel_encounters_current.py`` (2-3 targets)."""
+    sc, _ = random_encounter(
+        np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=speed, model=model
+    )
+    return in_random_current(sc, np.random.default_rng(10_000 + seed))
+
+
+@pytest.mark.parametrize(("seed", "depth_before"), [(46, 26.7), (215, 44.8)])
+def test_turns_across_a_current_are_predicted_relative_to_the_water(seed, depth_before):
+    """Item 16: the predictions along a turn used the ground speed and drift of the heading
+    just commanded at every heading of the turn; seed 46 (0.60 m/s current, two slow ships)
+    took a 154 deg turn predicted safe and ran 26.7 m into R_s, seed 215 44.8 m."""
+    sc = _in_current(seed, 4.0, "gunnerus")
+    assert sc.current.speed_mps > 0.4
+    res = simulate(sc)
+    m = compute_metrics(res)
+    assert m["safe_set_violations"] == 0
+    assert bool(np.all(res.distance_m >= res.safe_radius_m))
+    assert int(res.mode.sum()) > 0  # it did avoid
+    assert len(m["obstacles"]) >= 2
+
+
+def test_relative_motion_gives_the_distance_rate_at_every_heading():
+    """Item 16: with the water-relative own velocity and the obstacles' velocities relative
+    to the water, the rate of eq. (42) at any heading is the exact rate of the ground motion
+    (water velocity turned to that heading plus the current, minus the target's velocity)."""
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(200):
+        x, y = rng.uniform(-2000.0, 2000.0, 2)
+        water = (float(rng.uniform(0.5, 10.0)), float(rng.uniform(-1.0, 1.0)))
+        current = (float(rng.uniform(-2.0, 2.0)), float(rng.uniform(-2.0, 2.0)))
+        ox, oy = rng.uniform(-3000.0, 3000.0, 2)
+        ovx, ovy = rng.uniform(-5.0, 5.0, 2)
+        o = ObstacleState(float(ox), float(oy), float(ovx), float(ovy), 500.0, 900.0)
+        geos = [obstacle_geometry(x, y, o)]
+        rel = _relative_motion(x, y, 9.9, 0.3, water, current, [o], geos)  # ground U unused
+        g = rel.geos[0]
+        assert g.distance_m == geos[0].distance_m
+        assert g.phi_rad == geos[0].phi_rad
+        for h in rng.uniform(-math.pi, math.pi, 5):
+            c, s = math.cos(h), math.sin(h)
+            vx = water[0] * c - water[1] * s + current[0] - o.vx_mps
+            vy = water[0] * s + water[1] * c + current[1] - o.vy_mps
+            exact = ((x - o.x_m) * vx + (y - o.y_m) * vy) / geos[0].distance_m
+            rate = rel.speed * math.cos(g.phi_rad - h - rel.beta) - g.radial_speed_mps
+            assert rate == pytest.approx(exact, abs=1e-9)
+            checked += abs(current[0]) + abs(current[1]) > 0.5  # a current that matters
+    assert checked > 500
+    # without a current: the ground-frame values themselves (the results bit for bit)
+    geos = [obstacle_geometry(0.0, 0.0, o)]
+    same = _relative_motion(0.0, 0.0, 4.0, 0.1, (3.98, 0.4), (0.0, 0.0), [o], geos)
+    assert (same.speed, same.beta) == (4.0, 0.1)
+    assert same.geos is geos

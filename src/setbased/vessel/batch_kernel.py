@@ -773,8 +773,12 @@ def _update_encounters(
     max_yaw: float,
     la: float,
     act_speed: float,
+    wspeed: float,
+    wbeta: float,
+    pobs: np.ndarray,
 ) -> None:
-    """``ColregsGuidance._update_encounters``."""
+    """``ColregsGuidance._update_encounters`` (``wspeed``, ``wbeta``, ``pobs``: the relative
+    motion of item 16, :func:`setbased.vessel.rules._relative_motion`)."""
     for i in range(n):
         o = obs[i]
         g = geos[i]
@@ -812,10 +816,10 @@ def _update_encounters(
         enc[i, E_TRACKED] = t if t > o[O_RS] else o[O_RS]  # max(R_s, ...)
         if (
             g[0] > o[O_RM]
-            and _opening(x, y, psi, speed, beta, o) >= 0.0
+            and _opening(x, y, psi, wspeed, wbeta, pobs[i]) >= 0.0
             and (
                 g[0] > _FORGET_RANGE_FACTOR * o[O_RM]
-                or _opening(x, y, psi_pf, speed, beta, o) >= 0.0
+                or _opening(x, y, psi_pf, wspeed, wbeta, pobs[i]) >= 0.0
             )
         ):
             enc[i, E_ON] = 0.0  # CPA passed and clear, also once back on the path
@@ -1069,11 +1073,16 @@ def rules_step(
     acting: np.ndarray,
     geo_j: np.ndarray,
     out: np.ndarray,
+    water_u: float,
+    water_v: float,
+    moved: np.ndarray,
+    moved_geos: np.ndarray,
 ) -> None:
     """:meth:`setbased.vessel.rules.ColregsGuidance.step`.
 
     ``rmem``: the memory (``R_*``); ``enc``: the encounters (``E_*`` columns);
-    ``out`` as in :func:`algorithm4`.
+    ``out`` as in :func:`algorithm4`; ``water_u``, ``water_v``: the water-relative surge and
+    sway, ``moved``, ``moved_geos``: scratch for the obstacles relative to the water (item 16).
     """
     la = fp[F_LA_OA]
     turning, lag, max_yaw = ip[I_TURNING], fp[F_LAG], fp[F_MAX_YAW]
@@ -1081,6 +1090,18 @@ def rules_step(
     for i in range(n):
         o = obs[i]
         obstacle_geometry(x, y, o, o[O_RS], geos[i])
+    cn, ce = fp[F_CUR_N], fp[F_CUR_E]
+    if cn == 0.0 and ce == 0.0:  # _relative_motion: item 16
+        wspeed, wbeta = speed, beta
+        pobs, pgeos = obs, geos
+    else:
+        wspeed, wbeta = hypot(water_u, water_v), math.atan2(water_v, water_u)
+        for i in range(n):
+            moved[i, :] = obs[i]
+            moved[i, O_VX] = obs[i, O_VX] - cn
+            moved[i, O_VY] = obs[i, O_VY] - ce
+            obstacle_geometry(x, y, moved[i], moved[i, O_RS], moved_geos[i])
+        pobs, pgeos = moved, moved_geos
     _update_encounters(
         x,
         y,
@@ -1098,6 +1119,9 @@ def rules_step(
         max_yaw,
         la,
         fp[F_ACT_SPEED],
+        wspeed,
+        wbeta,
+        pobs,
     )
     if rmem[R_MODE] == PATH_FOLLOWING:
         first = -1.0
@@ -1131,7 +1155,8 @@ def rules_step(
     n_acting = 0
     for i in range(n):
         g = geos[i]
-        rates[i] = speed * math.cos(g[1] - psi_pf - beta) - g[4]  # eq. (42) under PF
+        # eq. (42) under PF, relative to the water (item 16)
+        rates[i] = wspeed * math.cos(pgeos[i, 1] - psi_pf - wbeta) - pgeos[i, 4]
         engaged[i] = g[0] <= obs[i, O_RM]
         acting[i] = (
             enc[i, E_ON] != 0.0
@@ -1154,16 +1179,16 @@ def rules_step(
                 if acting[i] and (
                     rates[i] < _EXIT_RATE_FRACTION * speed
                     or not _safe_turn_back(
-                        geos[i], obs[i, O_RS], psi, psi_pf, speed, beta, turning, lag, max_yaw
+                        pgeos[i], obs[i, O_RS], psi, psi_pf, wspeed, wbeta, turning, lag, max_yaw
                     )
                 ):
                     ok = False  # hysteresis, and the turn back to psi_pf keeps R_s
                     break
         if ok and pre_hold:  # item 15: path following will keep the present heading
             for i in range(n):
-                g = geos[i]
+                g = pgeos[i]
                 if acting[i] and (
-                    speed * math.cos(g[1] - psi - beta) - g[4] < _EXIT_RATE_FRACTION * speed
+                    wspeed * math.cos(g[1] - psi - wbeta) - g[4] < _EXIT_RATE_FRACTION * speed
                 ):
                     ok = False
                     break
@@ -1240,17 +1265,17 @@ def rules_step(
         for i in range(n):
             if i == j or not engaged[i]:
                 continue
-            g = geos[i]
-            rate = speed * math.cos(g[1] - psi_j - beta) - g[4]
+            g = pgeos[i]
+            rate = wspeed * math.cos(g[1] - psi_j - wbeta) - g[4]
             if acting[i]:
                 cost -= k2 * rate  # Algorithm 5 line 15
                 # the range after the turn to psi_j (at the least rate swept on the way)
                 # and the rest of the horizon at psi_j
-                inward = angle_diff(g[1] + math.pi - beta, psi)
+                inward = angle_diff(g[1] + math.pi - wbeta, psi)
                 if inward * turn > 0.0 and abs(inward) < abs(turn):
-                    least = -speed - g[4]
+                    least = -wspeed - g[4]
                 else:
-                    now = speed * math.cos(g[1] - psi - beta) - g[4]
+                    now = wspeed * math.cos(g[1] - psi - wbeta) - g[4]
                     least = rate if rate < now else now  # min(now, rate)
                 ahead = g[0] + least * t_turn + rate * (horizon - t_turn)
                 if ahead < obs[i, O_RS]:
@@ -1260,7 +1285,7 @@ def rules_step(
                 enc[i, E_ON] != 0.0
                 and _rule_bound(int(enc[i, E_SIT]))
                 and rate < 0.0
-                and enc[i, E_LAM] * _circling(x, y, psi_j, speed, beta, obs[i]) < 0.0
+                and enc[i, E_LAM] * _circling(x, y, psi_j, wspeed, wbeta, pobs[i]) < 0.0
             ):
                 violations += 1
         tier = 0
@@ -1289,11 +1314,11 @@ def rules_step(
     if rmem[R_ESCAPING] != 0.0:
         # the escape is left only for a candidate that is also safe for its own obstacle on
         # the turn to it
-        g = geos[b_j]
+        g = pgeos[b_j]
         turn = angle_diff(b_psi, psi)
         t_turn = _turn_time(turn, turning, lag, max_yaw, horizon, 0.0)
-        rate = speed * math.cos(g[1] - b_psi - beta) - g[4]
-        ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, t_turn)
+        rate = wspeed * math.cos(g[1] - b_psi - wbeta) - g[4]
+        ahead = _predicted_range(g, psi, turn, rate, wspeed, wbeta, t_turn, t_turn)
         if ahead < obs[b_j, O_RS]:
             unsafe += 1
             depth += obs[b_j, O_RS] - ahead
@@ -1303,11 +1328,11 @@ def rules_step(
             x,
             y,
             psi,
-            speed,
-            beta,
-            obs,
+            wspeed,
+            wbeta,
+            pobs,
             n,
-            geos,
+            pgeos,
             engaged,
             acting,
             enc,
@@ -1367,14 +1392,19 @@ def _guide(
     acting: np.ndarray,
     geo_j: np.ndarray,
     out: np.ndarray,
+    u_filt: float,
+    v_filt: float,
+    moved: np.ndarray,
+    moved_geos: np.ndarray,
 ) -> None:
     """``VesselGuidanceController._guide``: Algorithm 4 or the COLREGs rules extension."""
     u = surge if ip[I_SLIP] == 1 else fp[F_U_DES]
     speed, beta = hypot(u, sway), math.atan2(sway, u)  # _speed_beta
     if ip[I_RULES] == 1:
+        w_u, w_v = (u_filt, v_filt) if ip[I_SLIP] == 1 else (u, 0.0)
         rules_step(
             x, y, psi, psi_pf, speed, beta, obs, n, enc, rmem, ip, fp,
-            geos, rates, engaged, acting, geo_j, out,
+            geos, rates, engaged, acting, geo_j, out, w_u, w_v, moved, moved_geos,
         )  # fmt: skip
         return
     algorithm4(
@@ -1571,6 +1601,8 @@ def run_one(
     engaged = np.zeros(max(n, 1), dtype=np.bool_)
     acting = np.zeros(max(n, 1), dtype=np.bool_)
     geo_j = np.empty(6)
+    moved = np.empty((max(n, 1), obs0.shape[1]))  # item 16: obstacles relative to the water
+    moved_geos = np.empty((max(n, 1), 6))
     enc = np.zeros((max(n, 1), N_E))
     enc_saved = np.zeros((max(n, 1), N_E))
     rmem = np.zeros(N_R)  # ColregsGuidance: mode, active, dwell, active_s, the entry counter
@@ -1621,7 +1653,7 @@ def run_one(
             rmem_saved[:] = rmem
         _guide(
             x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
-            geos, rates, engaged, acting, geo_j, out,
+            geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
         )  # fmt: skip
         if trial:
             if rules:  # rules.restore(saved)
@@ -1631,7 +1663,7 @@ def run_one(
             psi_pf = los_heading(gamma, y_e, la_pf, sway, surge)
             _guide(
                 x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
-                geos, rates, engaged, acting, geo_j, out,
+                geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
             )  # fmt: skip
         psi_des = out[0]
         if not rules:  # self.memory = out.memory

@@ -8,6 +8,10 @@ own ship's planned track with a random course (uniform over 360 deg), a random s
 the look-aheads are the derived defaults and ``R_m = R_s + 1.25 m`` with ``m`` the smallest
 safe margin (:mod:`setbased.vessel.derived`). The guidance is the COLREGs extension
 (``rules = "colregs"``, ``approach = "hold-distance"``, 10 s minimum dwell).
+
+:func:`in_random_current` puts such an encounter in a constant current of random speed
+(0.2 m/s to a quarter of the own speed) and direction (uniform over 360 deg), the family of
+``docs/scripts/vessel_encounters_current.py``.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from setbased.vessel.derived import derive, min_mode_margin_m
 if TYPE_CHECKING:
     from setbased.scenarios.vessel import VesselScenario
 
-__all__ = ["SAFE_RADIUS_M", "random_encounter"]
+__all__ = ["SAFE_RADIUS_M", "in_random_current", "random_encounter"]
 
 #: ``R_s`` of every target [m].
 SAFE_RADIUS_M = 500.0
@@ -141,3 +145,20 @@ def random_encounter(
     )
     row.update(path_length_m=length, duration_s=float(duration))
     return VesselScenario.model_validate(base), row
+
+
+def in_random_current(scenario: VesselScenario, rng: np.random.Generator) -> VesselScenario:
+    """``scenario`` in a constant current drawn from ``rng`` (module docstring).
+
+    Raises:
+        pydantic.ValidationError: the scenario's validation refuses it in that current (a
+            target no longer slower than 95 % of the own worst-case ground speed).
+    """
+    from setbased.scenarios.vessel import VesselScenario
+
+    data = scenario.model_dump()
+    data["current"] = {
+        "speed_mps": float(rng.uniform(0.2, 0.25 * scenario.speed_mps)),
+        "direction_deg": float(rng.uniform(0.0, 360.0)),
+    }
+    return VesselScenario.model_validate(data)

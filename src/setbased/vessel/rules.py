@@ -123,6 +123,18 @@ rules extension"):
     ship leave, keep a heading that closed, and re-enter the next step (0.2 s stays; 25
     switches in one run at 10 m/s).
 
+16. **Predictions in the water frame under a current** (``docs/vessel.md`` item 20): the
+    distance rates (42) at headings other than the one just commanded, the ranges predicted
+    along a turn (items 5, 6, 14) and the side a ship is circled on (item 2) are computed
+    with the own water-relative velocity (surge and sway turned to each heading) and each
+    target's velocity relative to the water (over ground minus the current): the relative
+    motion at any heading, exact for a constant current. Before, they used the ground speed
+    and drift of the commanded heading at every heading of a 180 deg turn, so a turn across
+    a 0.6 m/s current was predicted safe and ran 26.7 m into ``R_s`` (seed 46 of
+    ``docs/scripts/vessel_encounters_current.py``). Without a current nothing changes, bit
+    for bit. Eq. (30) and the COLREGs classification keep the ground-frame ``U`` and
+    ``beta``.
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
 the fewest safety conflicts wins, then the shallowest, then the fewest COLREGs conflicts,
@@ -136,6 +148,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from setbased.core.tangent_cone import in_tangent_cone
 from setbased.mobile.angles import angle_diff
@@ -333,6 +346,7 @@ class ColregsGuidance:
         geos: Sequence[ObstacleGeometry],
         beta: float,
         psi_pf: float,
+        rel: _Relative,
     ) -> None:
         for i, (o, g) in enumerate(zip(obstacles, geos)):
             enc = self.encounters.get(i)
@@ -375,10 +389,10 @@ class ColregsGuidance:
             enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
             if (
                 g.distance_m > o.mode_radius_m
-                and _opening(x, y, psi, speed, beta, o) >= 0.0
+                and _opening(x, y, psi, rel.speed, rel.beta, rel.obstacles[i]) >= 0.0
                 and (
                     g.distance_m > FORGET_RANGE_FACTOR * o.mode_radius_m
-                    or _opening(x, y, psi_pf, speed, beta, o) >= 0.0
+                    or _opening(x, y, psi_pf, rel.speed, rel.beta, rel.obstacles[i]) >= 0.0
                 )
             ):
                 del self.encounters[i]  # CPA passed and clear, also once back on the path
@@ -600,7 +614,8 @@ class ColregsGuidance:
         if water is None:
             water = (speed * math.cos(beta), speed * math.sin(beta))
         geos = [obstacle_geometry(x, y, o) for o in obstacles]
-        self._update_encounters(x, y, psi, speed, obstacles, geos, beta, psi_pf_rad)
+        rel = _relative_motion(x, y, speed, beta, water, current_ne_mps, obstacles, geos)
+        self._update_encounters(x, y, psi, speed, obstacles, geos, beta, psi_pf_rad, rel)
         held = False
         if self.mode is Mode.PATH_FOLLOWING:
             for e in self.encounters.values():
@@ -622,8 +637,9 @@ class ColregsGuidance:
             ):
                 psi_pf_rad = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
         rates = tuple(
-            speed * math.cos(g.phi_rad - psi_pf_rad - beta) - g.radial_speed_mps for g in geos
-        )  # eq. (42) under path following
+            rel.speed * math.cos(g.phi_rad - psi_pf_rad - rel.beta) - g.radial_speed_mps
+            for g in rel.geos
+        )  # eq. (42) under path following (item 16: relative to the water)
         sigmas = tuple(g.distance_m for g in geos)
         engaged = tuple(g.distance_m <= o.mode_radius_m for g, o in zip(geos, obstacles))
         acting = [
@@ -651,7 +667,7 @@ class ColregsGuidance:
             if ok and any(
                 rates[i] < EXIT_RATE_FRACTION * speed
                 or not self._safe_turn_back(
-                    geos[i], obstacles[i].safe_radius_m, psi, psi_pf_rad, speed, beta
+                    rel.geos[i], obstacles[i].safe_radius_m, psi, psi_pf_rad, rel.speed, rel.beta
                 )
                 for i in acting
             ):
@@ -661,7 +677,8 @@ class ColregsGuidance:
                 ok
                 and pre_hold
                 and any(
-                    speed * math.cos(geos[i].phi_rad - psi - beta) - geos[i].radial_speed_mps
+                    rel.speed * math.cos(rel.geos[i].phi_rad - psi - rel.beta)
+                    - rel.geos[i].radial_speed_mps
                     < EXIT_RATE_FRACTION * speed
                     for i in acting
                 )
@@ -725,7 +742,8 @@ class ColregsGuidance:
                     x, y, psi, water, current_ne_mps, obstacles[j], side
                 )
                 k_j = 0.0
-                lam_j = 1 if _circling(x, y, psi_j, speed, beta, obstacles[j]) >= 0.0 else -1
+                circling = _circling(x, y, psi_j, rel.speed, rel.beta, rel.obstacles[j])
+                lam_j = 1 if circling >= 0.0 else -1
             elif enc.situation in STAND_ON:
                 ref = enc.heading_at_action_rad
                 ref = psi if ref != ref else ref
@@ -753,11 +771,13 @@ class ColregsGuidance:
             for i in range(len(obstacles)):
                 if i == j or not engaged[i]:
                     continue
-                g = geos[i]
-                rate = speed * math.cos(g.phi_rad - psi_j - beta) - g.radial_speed_mps
+                g = rel.geos[i]
+                rate = rel.speed * math.cos(g.phi_rad - psi_j - rel.beta) - g.radial_speed_mps
                 if i in acting:
                     cost -= self.params.k2 * rate  # Algorithm 5 line 15
-                    ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, horizon)
+                    ahead = _predicted_range(
+                        g, psi, turn, rate, rel.speed, rel.beta, t_turn, horizon
+                    )
                     if ahead < obstacles[i].safe_radius_m:
                         unsafe += 1
                         depth += obstacles[i].safe_radius_m - ahead
@@ -766,7 +786,8 @@ class ColregsGuidance:
                     enc_i is not None
                     and enc_i.situation in RULE_BOUND
                     and rate < 0.0
-                    and enc_i.lam * _circling(x, y, psi_j, speed, beta, obstacles[i]) < 0.0
+                    and enc_i.lam * _circling(x, y, psi_j, rel.speed, rel.beta, rel.obstacles[i])
+                    < 0.0
                 ):
                     violations += 1
             rank = (unsafe, depth, violations, 0, cost)
@@ -783,17 +804,19 @@ class ColregsGuidance:
         if self.escaping:
             # the escape is left only for a candidate that is also safe for its own obstacle
             # on the turn to it (eq. (30) keeps R_t once on its heading, not on the way)
-            g = geos[j]
+            g = rel.geos[j]
             turn = angle_diff(psi_des, psi)
             t_turn = self._turn_time(turn, horizon, 0.0)
-            rate = speed * math.cos(g.phi_rad - psi_des - beta) - g.radial_speed_mps
-            ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, t_turn)
+            rate = rel.speed * math.cos(g.phi_rad - psi_des - rel.beta) - g.radial_speed_mps
+            ahead = _predicted_range(g, psi, turn, rate, rel.speed, rel.beta, t_turn, t_turn)
             if ahead < obstacles[j].safe_radius_m:
                 unsafe += 1
                 depth += obstacles[j].safe_radius_m - ahead
         self.escaping = False
         if unsafe > 0:  # every candidate is predicted unsafe: the escape heading (item 14)
-            esc = self._escape_heading(x, y, psi, speed, beta, obstacles, geos, engaged, acting)
+            esc = self._escape_heading(
+                x, y, psi, rel.speed, rel.beta, rel.obstacles, rel.geos, engaged, acting
+            )
             if esc[1:3] < (unsafe, depth):
                 psi_des, k, feasible = esc[0], 0.0, esc[1] == 0
                 self.escaping = True
@@ -819,6 +842,40 @@ class ColregsGuidance:
             feasible,
             GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, enc.lam, j, enc.situation),
         )
+
+
+class _Relative(NamedTuple):
+    """The own speed and drift and the obstacles the predictions of item 16 use."""
+
+    speed: float
+    beta: float
+    obstacles: Sequence[ObstacleState]
+    geos: Sequence[ObstacleGeometry]
+
+
+def _relative_motion(
+    x: float,
+    y: float,
+    speed: float,
+    beta: float,
+    water: tuple[float, float],
+    current: tuple[float, float],
+    obstacles: Sequence[ObstacleState],
+    geos: Sequence[ObstacleGeometry],
+) -> _Relative:
+    """Item 16: without a current, the ground-frame ``speed``, ``beta``, ``obstacles`` and
+    ``geos`` themselves; under a current, the own water-relative speed and drift (``water``:
+    surge, sway) and every obstacle with its velocity relative to the water."""
+    cn, ce = current
+    if cn == 0.0 and ce == 0.0:
+        return _Relative(speed, beta, obstacles, geos)
+    moved = [o._replace(vx_mps=o.vx_mps - cn, vy_mps=o.vy_mps - ce) for o in obstacles]
+    return _Relative(
+        math.hypot(water[0], water[1]),
+        math.atan2(water[1], water[0]),
+        moved,
+        [obstacle_geometry(x, y, o) for o in moved],
+    )
 
 
 def _escape_clearance(
