@@ -18,6 +18,14 @@ COLREGs extension (or ``--paper`` for the paper's law on the same encounters), a
 ``--batch N`` runs N seeds at a time on the compiled batch simulator (the same results bit
 for bit; much faster for the full sets).
 
+``--current``: the multi-ship family in a current (tag ``..._current``): seed ``s`` has
+``2 + s % 2`` targets and a constant current of 0.2 m/s to a quarter of the own speed in a
+uniform direction (:func:`setbased.vessel.encounters.in_random_current`, seeded by
+``10000 + s``); an encounter the schema refuses in its current (a target no longer slower than
+95 % of the own worst-case ground speed) is counted (``refused_in_the_current``), not run.
+
+    python docs/scripts/vessel_encounters.py --speed 4 --model gunnerus --current --batch 25
+
 The summary lists ``failing_seeds`` per failure (violation, rule, stand-on port turn); rerun
 them with ``--seeds`` (the seed alone fixes the encounter).
 """
@@ -35,35 +43,58 @@ from typing import Any
 import numpy as np
 
 
-def _encounter(seed: int, speed: float, model: str, paper: bool) -> tuple[Any, dict[str, Any]]:
-    from setbased.vessel.encounters import random_encounter
+def _encounter(
+    seed: int, speed: float, model: str, paper: bool, current: bool
+) -> tuple[Any, dict[str, Any]] | None:
+    """The encounter of ``seed`` (None: refused in its current)."""
+    from pydantic import ValidationError
 
+    from setbased.vessel.encounters import in_random_current, random_encounter
+
+    targets = 2 + seed % 2 if current else 1 + seed % 3
     sc, row = random_encounter(
-        np.random.default_rng(seed), n_targets=1 + seed % 3, speed_mps=speed, model=model
+        np.random.default_rng(seed), n_targets=targets, speed_mps=speed, model=model
     )
+    if current:
+        try:
+            sc = in_random_current(sc, np.random.default_rng(10_000 + seed))
+        except ValidationError:
+            return None
+        row.update(
+            current_speed_mps=sc.current.speed_mps, current_direction_deg=sc.current.direction_deg
+        )
     if paper:
         sc = sc.model_copy(update={"rules": "paper", "approach": "paper", "min_dwell_s": 0.0})
     return sc, row
 
 
-def one_run(args: tuple[int, float, str, bool]) -> dict[str, Any]:
+def one_run(args: tuple[int, float, str, bool, bool]) -> dict[str, Any]:
     from setbased.sim.vessel import compute_metrics, simulate
 
-    seed, speed, model, paper = args
-    sc, row = _encounter(seed, speed, model, paper)
+    seed = args[0]
+    made = _encounter(*args)
+    if made is None:
+        return {"seed": seed, "refused": True}
+    sc, row = made
     return _row(seed, row, compute_metrics(simulate(sc)))
 
 
-def batch_runs(args: tuple[list[int], float, str, bool]) -> list[dict[str, Any]]:
+def batch_runs(args: tuple[list[int], float, str, bool, bool]) -> list[dict[str, Any]]:
     """Several seeds in one compiled batch (``setbased.sim.vessel_batch``, the same results
     bit for bit as ``simulate``: ``tests/vessel/test_batch.py``)."""
     from setbased.sim.vessel import compute_metrics
     from setbased.sim.vessel_batch import simulate_batch
 
-    seeds, speed, model, paper = args
-    made = [_encounter(s, speed, model, paper) for s in seeds]
-    results = simulate_batch([sc for sc, _ in made])
-    return [_row(s, row, compute_metrics(r)) for s, (_, row), r in zip(seeds, made, results)]
+    seeds, rest = args[0], args[1:]
+    made = {s: _encounter(s, *rest) for s in seeds}
+    run = [s for s in seeds if made[s] is not None]
+    results = dict(zip(run, simulate_batch([made[s][0] for s in run])))  # type: ignore[index]
+    return [
+        _row(s, made[s][1], compute_metrics(results[s]))  # type: ignore[index]
+        if s in results
+        else {"seed": s, "refused": True}
+        for s in seeds
+    ]
 
 
 def _row(seed: int, row: dict[str, Any], m: dict[str, Any]) -> dict[str, Any]:
@@ -89,7 +120,9 @@ def _row(seed: int, row: dict[str, Any], m: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def summarise(rows: list[dict[str, Any]], current: bool = False) -> dict[str, Any]:
+    refused = sum(1 for r in rows if r.get("refused"))
+    rows = [r for r in rows if not r.get("refused")]
     by_type: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
     stand_on_port = stand_on_port_relieved = 0
     reasons: collections.Counter[str] = collections.Counter()
@@ -114,6 +147,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     dwell = [r["shortest_dwell_s"] for r in rows if r["shortest_dwell_s"] is not None]
     return {
         "runs": len(rows),
+        **({"refused_in_the_current": refused} if current else {}),
         "runs_with_violations": sum(1 for r in rows if r["safe_set_violations"]),
         "runs_by_targets": dict(sorted(n_t.items())),
         "violations_by_targets": dict(sorted(viol_t.items())),
@@ -138,6 +172,7 @@ def figures(
     speed: float,
     model: str,
     paper: bool,
+    current: bool,
 ) -> None:
     import matplotlib
 
@@ -146,7 +181,6 @@ def figures(
 
     from setbased.plotting.vessel import plot_map
     from setbased.sim.vessel import simulate
-    from setbased.vessel.encounters import random_encounter
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     clear = np.array([r["min_clearance_m"] for r in rows])
@@ -165,19 +199,16 @@ def figures(
     b.tick_params(axis="x", rotation=25)
     b.legend()
     b.set_title("COLREGs verdict per target (type at first engagement)")
-    fig.suptitle(f"{model} at {speed:g} m/s, {'paper law' if paper else 'COLREGs extension'}")
+    law = "paper law" if paper else "COLREGs extension"
+    fig.suptitle(
+        f"{model} at {speed:g} m/s, {law}" + (", 2-3 ships in a current" if current else "")
+    )
     fig.savefig(out / f"{tag}_summary.png", dpi=110, bbox_inches="tight")
     plt.close(fig)
     worst = min(rows, key=lambda r: r["min_clearance_m"])
-    sc, _ = random_encounter(
-        np.random.default_rng(worst["seed"]),
-        n_targets=worst["n_targets"],
-        speed_mps=speed,
-        model=model,
-    )
-    if paper:
-        sc = sc.model_copy(update={"rules": "paper", "approach": "paper", "min_dwell_s": 0.0})
-    ax = plot_map(simulate(sc))
+    made = _encounter(worst["seed"], speed, model, paper, current)
+    assert made is not None  # the worst run was run
+    ax = plot_map(simulate(made[0]))
     ax.set_title(
         f"{tag}: seed {worst['seed']} (smallest clearance {worst['min_clearance_m']:.1f} m)"
     )
@@ -198,6 +229,9 @@ def main() -> None:
         help="run only these seeds (comma-separated; e.g. the failing_seeds of a summary)",
     )
     p.add_argument("--paper", action="store_true", help="the paper's law on the same encounters")
+    p.add_argument(
+        "--current", action="store_true", help="2-3 targets in a random current (docstring)"
+    )
     p.add_argument("--workers", type=int, default=1)
     p.add_argument(
         "--batch",
@@ -213,16 +247,20 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=Path("docs/figures"))
     a = p.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
-    tag = f"encounters_{a.model}_{a.speed:g}mps" + ("_paper" if a.paper else "")
+    tag = (
+        f"encounters_{a.model}_{a.speed:g}mps"
+        + ("_paper" if a.paper else "")
+        + ("_current" if a.current else "")
+    )
     log = a.out / f"{tag}.jsonl"
     if not a.summarise_only:
         seeds = a.seeds if a.seeds is not None else range(a.first_seed, a.first_seed + a.runs)
-        jobs = [(s, a.speed, a.model, a.paper) for s in seeds]
+        jobs = [(s, a.speed, a.model, a.paper, a.current) for s in seeds]
         with open(log, "w") as f:
             if a.batch > 0:
                 seeds = list(seeds)
                 chunks = [
-                    (seeds[i : i + a.batch], a.speed, a.model, a.paper)
+                    (seeds[i : i + a.batch], a.speed, a.model, a.paper, a.current)
                     for i in range(0, len(seeds), a.batch)
                 ]
                 with multiprocessing.Pool(max(1, a.workers)) as pool:
@@ -240,14 +278,23 @@ def main() -> None:
                     f.write(json.dumps(one_run(job)) + "\n")
                     f.flush()
     rows = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
-    summary = summarise(rows)
+    summary = summarise(rows, a.current)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k[0] == "t", k))
     with open(a.out / f"{tag}.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
     (a.out / f"{tag}.json").write_text(json.dumps(summary, indent=1))
-    figures(rows, summary, a.out, tag, a.speed, a.model, a.paper)
+    figures(
+        [r for r in rows if not r.get("refused")],
+        summary,
+        a.out,
+        tag,
+        a.speed,
+        a.model,
+        a.paper,
+        a.current,
+    )
     print(json.dumps(summary, indent=1))  # noqa: T201 (a script)
 
 

@@ -174,3 +174,69 @@ def test_flatten_metrics():
         "obstacles.m.max": 3.0,
         "obstacles.k.all": "t|u",
     }
+
+
+def test_random_vessel_family_puts_the_draw_in_its_current_and_refuses_gunnerus_overspeed(
+    tmp_path,
+):
+    import pytest
+
+    from setbased.campaign import load_campaign
+    from setbased.campaign.execute import scenario_for
+    from setbased.errors import SetbasedError
+
+    fam = FAMILIES["vessel-random"]
+    params = {
+        "n_targets": 2,
+        "speed_mps": 10.0,
+        "model": "kinematic",
+        "current_speed_mps": 1.5,
+        "current_direction_deg": 200.0,
+    }
+    sc, _ = fam.generate(np.random.default_rng(5), params, "x")
+    assert (sc.current.speed_mps, sc.current.direction_deg) == (1.5, 200.0)
+    assert sc.speed_mps == 10.0
+    assert len(sc.targets) == 2
+    still, _ = fam.generate(np.random.default_rng(5), {**params, "current_speed_mps": 0.0}, "x")
+    assert still.current.speed_mps == 0.0
+    assert [t.position_m for t in still.targets] == [t.position_m for t in sc.targets]
+    # the built-in campaign at 10 m/s draws what its file says
+    spec = load_campaign("vessel-random-10mps-current")
+    drawn, p = scenario_for(spec, 0)
+    assert 0.2 <= p["current_speed_mps"] <= 2.5
+    assert drawn.current.speed_mps == p["current_speed_mps"]
+    # a Gunnerus faster than its steady top speed is refused when the file is read
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        'name = "bad"\nfamily = "vessel-random"\nseed = 1\ncount = 1\n'
+        '[parameters]\nspeed_mps = { min = 4.0, max = 9.5 }\nmodel = ["gunnerus", "kinematic"]\n'
+    )
+    with pytest.raises(SetbasedError, match=r"steady top speed 9\.28"):
+        load_campaign(bad)
+
+
+def test_random_vessel_campaign_counts_the_verdicts_of_every_target(tmp_path):
+    import pandas as pd
+
+    from setbased.campaign import load_campaign, run_campaign, write_report
+    from setbased.campaign.families import TARGET_TYPES
+
+    spec_file = tmp_path / "multi.toml"
+    spec_file.write_text(
+        'name = "multi"\nfamily = "vessel-random"\nseed = 11\ncount = 3\n'
+        'controllers = ["setbased"]\n[parameters]\nn_targets = 3\nspeed_mps = 10.0\n'
+    )
+    done = run_campaign(load_campaign(spec_file), tmp_path / "out", workers=1)
+    assert done.errors == 0
+    table = pd.read_parquet(done.table_path)
+    keys = [k.replace("-", "_") for k in TARGET_TYPES]
+    judged = sum(int(table[f"targets_{k}_{v}"].sum()) for k in keys for v in ("passed", "failed"))
+    engaged = int((table["colregs.encounter.all"].str.split("|").explode() != "not-engaged").sum())
+    assert judged == engaged > 0  # every engaged target counted once, under its type
+    passed = sum(int(table[f"targets_{k}_passed"].sum()) for k in keys)
+    assert passed == int(table["colregs_passed"].sum()) - int(
+        (table["colregs.encounter.all"].str.split("|").explode() == "not-engaged").sum()
+    )
+    write_report(tmp_path / "out")
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "COLREGs verdicts per target ship" in report

@@ -56,7 +56,7 @@ SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"
          (244, 4.0, "gunnerus"), (427, 4.0, "gunnerus"),
          (380, 10.0, "kinematic"), (215, 4.0, "gunnerus"),
          (539, 10.0, "kinematic"), (680, 10.0, "kinematic"), (427, 4.0, "gunnerus")]  # fmt: skip
-#: seeds of docs/scripts/vessel_encounters_current.py: turns across a current (item 16)
+#: seeds of docs/scripts/vessel_encounters.py --current: turns across a current (item 16)
 CURRENT_SEEDS = [(46, 4.0, "gunnerus"), (215, 4.0, "gunnerus")]
 
 

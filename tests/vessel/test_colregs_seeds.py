@@ -320,7 +320,7 @@ def test_no_one_step_stay_in_path_following_while_a_stand_on_ship_is_about_to_en
 
 
 def _in_current(seed: int, speed: float, model: str) -> Any:
-    """Seed ``seed`` of ``docs/scripts/vessel_encounters_current.py`` (2-3 targets)."""
+    """Seed ``seed`` of ``docs/scripts/vessel_encounters.py --current`` (2-3 targets)."""
     sc, _ = random_encounter(
         np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=speed, model=model
     )

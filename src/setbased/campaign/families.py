@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from setbased.campaign.params import Param, check_values
+from setbased.campaign.params import Param, RangeSpec, check_values
 
 __all__ = ["FAMILIES", "Family", "colregs_compliance"]
 
@@ -323,21 +323,95 @@ def _random_vessel(
     scenario, derived = module.random_encounter(
         rng, n_targets=int(p["n_targets"]), speed_mps=float(p["speed_mps"]), model=p["model"]
     )
-    scenario = scenario.model_copy(update={"name": name})
-    return scenario, dict(derived)
+    data = scenario.model_dump()
+    data["name"] = name
+    if float(p["current_speed_mps"]) > 0.0:
+        data["current"] = {
+            "speed_mps": float(p["current_speed_mps"]),
+            "direction_deg": float(p["current_direction_deg"]),
+        }  # the schema refuses a target no longer slower than the worst-case ground speed
+    return type(scenario).model_validate(data), dict(derived)
+
+
+#: The judged encounter types of :func:`random_vessel_measure` (``setbased.vessel.evaluation``).
+TARGET_TYPES = ("head-on", "crossing-from-right", "crossing-from-left", "overtaking", "overtaken")
+
+
+def random_vessel_measure(result: Any, _params: dict[str, Any]) -> dict[str, Any]:
+    """COLREGs verdicts of a multi-ship encounter, counted per encounter type:
+    ``targets_<type>_passed`` / ``_failed`` (the type judged at first engagement, dashes as
+    underscores) and ``stand_on_port_turns`` (first manoeuvres to port for a crossing ship on
+    the own port side, judged alone, i.e. not relieved by another ship's duties)."""
+    from setbased.sim.vessel_outputs import judge_colregs
+
+    out: dict[str, Any] = {}
+    for kind in TARGET_TYPES:
+        key = kind.replace("-", "_")
+        out[f"targets_{key}_passed"] = 0
+        out[f"targets_{key}_failed"] = 0
+    port = 0
+    for j in judge_colregs(result):
+        if j.encounter in TARGET_TYPES:
+            key = j.encounter.replace("-", "_")
+            out[f"targets_{key}_{'passed' if j.passed else 'failed'}"] += 1
+        if j.encounter == "crossing-from-left" and j.first_turn == "port" and not j.relieved:
+            port += 1
+    out["stand_on_port_turns"] = port
+    return out
+
+
+def _check_random_vessel(values: Mapping[str, Any]) -> None:
+    """The Gunnerus model cannot hold more than its steady top speed: a campaign asking for
+    more is refused when its file is read (the kinematic model has no such limit)."""
+    from setbased.platforms.vessel import steady_top_speed_mps
+
+    model = values.get("model", "kinematic")
+    if "gunnerus" not in (model if isinstance(model, list) else [model]):
+        return
+    speed = values.get("speed_mps", (3.0, 5.0))
+    if isinstance(speed, RangeSpec):
+        top = float(speed.max)
+    elif isinstance(speed, (list, tuple)):
+        top = max(float(v) for v in speed)
+    else:
+        top = float(speed)
+    limit = steady_top_speed_mps()
+    if top >= limit:
+        raise ValueError(
+            f"parameters.speed_mps: {top:g} m/s is not below the Gunnerus model's steady top "
+            f'speed {limit:.2f} m/s (use model = "kinematic" for faster ships)'
+        )
 
 
 _RANDOM_VESSEL = Family(
     name="vessel-random",
     platform="vessel",
-    description="random single- and multi-target encounters with currents (vessel area)",
+    description="random encounters with 1-3 (or more) target ships, optionally in a current",
     params=(
         Param("n_targets", "int", (1, 3), low=1, high=50, doc="target ships"),
-        Param("speed_mps", "float", (3.0, 5.0), low=0.5, high=6.5, doc="own speed [m/s]"),
+        Param("speed_mps", "float", (3.0, 5.0), low=0.5, high=20.0, doc="own speed [m/s]"),
         Param("model", "choice", "kinematic", ("kinematic", "gunnerus"), doc="vessel model"),
+        Param(
+            "current_speed_mps",
+            "float",
+            0.0,
+            low=0.0,
+            high=5.0,
+            doc="current speed [m/s] (0: none)",
+        ),
+        Param(
+            "current_direction_deg",
+            "float",
+            0.0,
+            low=0.0,
+            high=360.0,
+            doc="current towards [deg]",
+        ),
     ),
     generate=_random_vessel,
+    measure=random_vessel_measure,
     requires="setbased.vessel.encounters:random_encounter",
+    check=_check_random_vessel,
 )
 
 

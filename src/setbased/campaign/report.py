@@ -14,7 +14,8 @@ Figures (PNG, next to the report):
 Tables: the violation summary; per-run metrics side by side (CPA, extra path length,
 arrival, path length, closest pair, final error, wall time per simulated step:
 whichever the family records); the Robotarium verdict and arrival (unicycles); COLREGs
-compliance by encounter type (vessels).
+compliance by encounter type (vessels); COLREGs verdicts per target ship by encounter type
+(multi-ship vessel families).
 """
 
 from __future__ import annotations
@@ -152,6 +153,32 @@ def _metric_lines(ok: pd.DataFrame, controllers: list[str]) -> list[str]:
     return [*lines, ""]
 
 
+def _target_verdict_lines(ok: pd.DataFrame, controllers: list[str]) -> list[str]:
+    """COLREGs verdicts per target ship by encounter type (multi-ship families:
+    ``targets_<type>_passed`` / ``_failed`` columns), and stand-on port turns."""
+    kinds = [c[len("targets_") : -len("_passed")] for c in ok.columns if c.startswith("targets_")]
+    kinds = [k for k in kinds if f"targets_{k}_failed" in ok]
+    if not kinds:
+        return []
+    lines = [
+        "## COLREGs verdicts per target ship (type at first engagement)",
+        "",
+        "| controller | " + " | ".join(k.replace("_", "-") for k in kinds) + " | "
+        "stand-on first turns to port (alone) |",
+        "| --- |" + " --- |" * (len(kinds) + 1),
+    ]
+    for c in controllers:
+        sub = ok[ok["controller"] == c]
+        cells = []
+        for k in kinds:
+            passed = int(sub[f"targets_{k}_passed"].sum())
+            total = passed + int(sub[f"targets_{k}_failed"].sum())
+            cells.append(f"{passed}/{total}")
+        port = int(sub["stand_on_port_turns"].sum()) if "stand_on_port_turns" in sub else "-"
+        lines.append(f"| {c} | " + " | ".join(cells) + f" | {port} |")
+    return [*lines, ""]
+
+
 def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
     """Write ``report.md`` and its figures from ``out_dir/runs.parquet``; returns the files.
 
@@ -262,6 +289,7 @@ def write_report(out_dir: Path, *, title: str | None = None) -> list[Path]:
                 f"{int(sub['robotarium.boundary_steps'].sum())} | {actuator} | {arrived} |"
             )
         lines.append("")
+    lines += _target_verdict_lines(ok, controllers)
     # compliance
     if "colregs_compliant" in ok and "param.encounter" in ok:
         types = [t for t in dict.fromkeys(ok["param.encounter"])]

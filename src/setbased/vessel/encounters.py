@@ -11,7 +11,7 @@ safe margin (:mod:`setbased.vessel.derived`). The guidance is the COLREGs extens
 
 :func:`in_random_current` puts such an encounter in a constant current of random speed
 (0.2 m/s to a quarter of the own speed) and direction (uniform over 360 deg), the family of
-``docs/scripts/vessel_encounters_current.py``.
+``docs/scripts/vessel_encounters.py --current``.
 """
 
 from __future__ import annotations

@@ -131,7 +131,7 @@ rules extension"):
     motion at any heading, exact for a constant current. Before, they used the ground speed
     and drift of the commanded heading at every heading of a 180 deg turn, so a turn across
     a 0.6 m/s current was predicted safe and ran 26.7 m into ``R_s`` (seed 46 of
-    ``docs/scripts/vessel_encounters_current.py``). Without a current nothing changes, bit
+    ``docs/scripts/vessel_encounters.py --current``). Without a current nothing changes, bit
     for bit. Eq. (30) and the COLREGs classification keep the ground-frame ``U`` and
     ``beta``.
 
