@@ -182,3 +182,19 @@ def test_bench_prints_the_step_rates(capsys):
     for key in ("batch_steps_per_s", "batch_parallel_steps_per_s", "scalar_steps_per_s"):
         assert figures[key] > 0.0
     assert main(["bench", "vessel-batch", "--agents", "100000"]) == 2
+
+
+def test_the_kernel_constants_are_the_rules_constants():
+    """Each ``_NAME`` tuning constant of the batch kernel equals ``NAME`` of
+    ``setbased.vessel.rules`` (the kernel mirrors the rules; a constant changed in one place
+    only would make the backends differ on cases the bit-identity seeds may not reach)."""
+    from setbased.vessel import batch_kernel, rules
+
+    twins = [
+        name
+        for name in vars(batch_kernel)
+        if name.startswith("_") and name[1:].isupper() and hasattr(rules, name[1:])
+    ]
+    assert len(twins) >= 12
+    for name in twins:
+        assert getattr(batch_kernel, name) == getattr(rules, name[1:]), name

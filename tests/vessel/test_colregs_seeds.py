@@ -374,3 +374,20 @@ def test_relative_motion_gives_the_distance_rate_at_every_heading():
     same = _relative_motion(0.0, 0.0, 4.0, 0.1, (3.98, 0.4), (0.0, 0.0), [o], geos)
     assert (same.speed, same.beta) == (4.0, 0.1)
     assert same.geos is geos
+
+
+def test_the_escape_never_commands_an_exact_reversal():
+    """Item 17: the escape grid's reversal candidate was exactly psi + pi; the heading
+    autopilot's error remainder(psi_des - psi) then flipped between +pi and -pi and the ship
+    kept its heading for about 30 s while closing on a crossing ship (run 975 of the
+    vessel-random-4mps-current campaign: 82.4 m inside R_s)."""
+    from setbased.campaign import load_campaign
+    from setbased.campaign.execute import scenario_for
+
+    sc, _ = scenario_for(load_campaign("vessel-random-4mps-current"), 975)
+    res = simulate(sc)
+    m = compute_metrics(res)
+    turn = np.abs(np.remainder(res.psi_des_rad - res.psi_rad + np.pi, 2.0 * np.pi) - np.pi)
+    assert float(turn.max()) > math.radians(150.0)  # it did command a near reversal
+    assert not bool(np.any(turn > np.pi - math.radians(0.5)))
+    assert m["safe_set_violations"] == 0

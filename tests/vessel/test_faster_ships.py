@@ -17,7 +17,12 @@ from setbased.scenarios import parse_scenario
 from setbased.sim.vessel import simulate
 from setbased.sim.vessel_outputs import compute_metrics
 from setbased.vessel.derived import EVASION_MARGIN_FRACTION, evasion_action_radius_m
-from setbased.vessel.rules import EVASION_STEP_RAD, ColregsGuidance, _miss_distance
+from setbased.vessel.rules import (
+    EVASION_STEP_RAD,
+    REVERSAL_MARGIN_RAD,
+    ColregsGuidance,
+    _miss_distance,
+)
 
 R_S = 500.0
 
@@ -129,7 +134,9 @@ def test_the_evasion_heading_is_the_nearest_that_keeps_the_margin(
     )
     heading, found = g._evasion_heading(0.0, 0.0, psi, (u, 0.0), (0.0, 0.0), target, side)
     keep = (1 + EVASION_MARGIN_FRACTION) * R_S
-    grid = [psi + s * k * EVASION_STEP_RAD for k in range(181) for s in ((1, -1) if k else (1,))]
+    # the 1 deg grid; the reversal is psi + pi - REVERSAL_MARGIN_RAD (item 17), not psi +- pi
+    grid = [psi + s * k * EVASION_STEP_RAD for k in range(180) for s in ((1, -1) if k else (1,))]
+    grid.append(psi + math.pi - REVERSAL_MARGIN_RAD)
     allowed = [h for h in grid if side is None or math.remainder(h - side, 2 * math.pi) >= 0]
     ok = [h for h in allowed if _miss_distance(0.0, 0.0, h, (u, 0.0), (0.0, 0.0), target) >= keep]
     assert found == bool(ok)

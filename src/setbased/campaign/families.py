@@ -19,7 +19,7 @@ import numpy as np
 
 from setbased.campaign.params import Param, RangeSpec, check_values
 
-__all__ = ["FAMILIES", "Family", "colregs_compliance"]
+__all__ = ["FAMILIES", "TARGET_TYPES", "Family", "colregs_compliance", "random_vessel_measure"]
 
 #: Controller names per platform (``docs/baselines.md``); "setbased" is the paper's method.
 PLATFORM_CONTROLLERS: dict[str, tuple[str, ...]] = {

@@ -156,8 +156,11 @@ def _metric_lines(ok: pd.DataFrame, controllers: list[str]) -> list[str]:
 def _target_verdict_lines(ok: pd.DataFrame, controllers: list[str]) -> list[str]:
     """COLREGs verdicts per target ship by encounter type (multi-ship families:
     ``targets_<type>_passed`` / ``_failed`` columns), and stand-on port turns."""
-    kinds = [c[len("targets_") : -len("_passed")] for c in ok.columns if c.startswith("targets_")]
-    kinds = [k for k in kinds if f"targets_{k}_failed" in ok]
+    kinds = [
+        c[len("targets_") : -len("_passed")]
+        for c in ok.columns
+        if c.startswith("targets_") and c.endswith("_passed") and f"{c[:-7]}_failed" in ok
+    ]
     if not kinds:
         return []
     lines = [

@@ -54,6 +54,7 @@ _DEFAULT_HORIZON_S = 60.0
 _PRE_HOLD_LAGS = 2.0
 _ESCAPE_STEP_RAD = math.radians(5.0)
 _ESCAPE_DT_S = 1.0
+_REVERSAL_MARGIN_RAD = math.radians(1.0)
 
 # Situation codes (declaration order of setbased.mobile.colregs.Situation)
 STATIONARY = 0
@@ -1002,7 +1003,10 @@ def _escape_heading(
     b_psi = psi
     for k in range(m):
         step = (k + 1) // 2 * (1 if k % 2 else -1)  # 0, +1, -1, +2, ... grid steps
-        cand = remainder(psi + step * _ESCAPE_STEP_RAD, _TWO_PI)
+        cand = remainder(
+            psi + step * _ESCAPE_STEP_RAD - (_REVERSAL_MARGIN_RAD if 2 * step == m else 0.0),
+            _TWO_PI,
+        )  # the reversal a little short of pi (item 17)
         unsafe = 0
         depth = 0.0
         closer = 0

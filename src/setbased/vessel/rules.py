@@ -134,6 +134,10 @@ rules extension"):
     ``docs/scripts/vessel_encounters.py --current``). Without a current nothing changes, bit
     for bit. Eq. (30) and the COLREGs classification keep the ground-frame ``U`` and
     ``beta``.
+17. **No exact reversal** (``docs/vessel.md`` item 21): the reversal candidate of the escape
+    and evasion grids is ``psi + pi -`` :data:`REVERSAL_MARGIN_RAD`, a starboard turn (the
+    direction the predictions assume). Exactly opposite, the heading autopilot's error
+    flipped between ``+pi`` and ``-pi`` by rounding and the ship kept its heading for 30 s.
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
@@ -200,6 +204,10 @@ APPARENT_MARGIN_RAD = math.radians(1.0)
 #: Path following stops turning when a stand-on ship could engage within this many lags ``T``
 #: of the turning ability (item 9; the Gunnerus yaw rate decays within about one lag).
 PRE_HOLD_LAGS = 2.0
+#: The reversal candidate of the escape and evasion grids is ``psi + pi`` less this (item 17):
+#: exactly opposite, the heading autopilot's error ``remainder(psi_des - psi)`` flips between
+#: +pi and -pi with rounding and the ship does not turn [rad].
+REVERSAL_MARGIN_RAD = math.radians(1.0)
 #: Grid of the evasion heading of a faster ship (item 13) [rad].
 EVASION_STEP_RAD = math.radians(1.0)
 #: Grid of the escape heading (item 14) [rad].
@@ -463,7 +471,10 @@ class ColregsGuidance:
         for k in range(n):
             # turns 0, +1, -1, +2, -2, ... grid steps: the first admissible is the nearest
             step = (k + 1) // 2 * (1 if k % 2 else -1)
-            cand = math.remainder(psi + step * EVASION_STEP_RAD, 2.0 * math.pi)
+            cand = math.remainder(
+                psi + step * EVASION_STEP_RAD - (REVERSAL_MARGIN_RAD if 2 * step == n else 0.0),
+                2.0 * math.pi,
+            )  # the reversal a little short of pi, so the autopilot turns to starboard
             if ref is not None and angle_diff(cand, ref) < 0.0:
                 continue
             miss = _miss_distance(x, y, cand, water, current, o)
@@ -504,7 +515,10 @@ class ColregsGuidance:
         best_psi = psi
         for k in range(n):
             step = (k + 1) // 2 * (1 if k % 2 else -1)  # 0, +1, -1, +2, ... grid steps
-            cand = math.remainder(psi + step * ESCAPE_STEP_RAD, 2.0 * math.pi)
+            cand = math.remainder(
+                psi + step * ESCAPE_STEP_RAD - (REVERSAL_MARGIN_RAD if 2 * step == n else 0.0),
+                2.0 * math.pi,
+            )  # the reversal a little short of pi, so the autopilot turns to starboard
             unsafe = 0
             depth = 0.0
             closer = 0
