@@ -248,6 +248,7 @@ def lazy_bench(module: str) -> BenchFn:
 if TYPE_CHECKING:
     # Each platform's concrete Assembly type (its own plant state and controller record).
     from setbased.sim.arm import ArmAssembly
+    from setbased.sim.arm_model import MjArmAssembly
     from setbased.sim.unicycle import FleetAssembly
     from setbased.sim.vessel import VesselAssembly
 
@@ -287,7 +288,7 @@ def _arm_model_figures(result: MjArmResult, out_dir: Path, /, *, animate: bool) 
 
 
 @cache
-def arm_model_platform() -> Platform[ArmModelScenario, MjArmResult, object]:
+def arm_model_platform() -> Platform[ArmModelScenario, MjArmResult, MjArmAssembly]:
     """An arm from a model file (MJCF / URDF through MuJoCo): the ``arm`` platform's second
     schema, chosen by a ``[model]`` table in the scenario file (see :func:`platform_of`)."""
     from setbased.scenarios.arm_model import ArmModelScenario
@@ -301,6 +302,7 @@ def arm_model_platform() -> Platform[ArmModelScenario, MjArmResult, object]:
         compute_metrics=arm_model.compute_metrics,
         save_series=arm_model.save_series,
         write_figures=_arm_model_figures,
+        build=arm_model.build,
     )
 
 

@@ -3,15 +3,17 @@
 import numpy as np
 import pytest
 
-from setbased.envs import ArmEnv, VesselEnv
+from setbased.envs import ArmEnv, ArmModelEnv, VesselEnv
 from setbased.errors import InvalidParameterError
 from setbased.scenarios import load_scenario
 
 
-@pytest.fixture(scope="module", params=["arm", "vessel"])
+@pytest.fixture(scope="module", params=["arm", "arm-model", "vessel"])
 def env(request):
     if request.param == "arm":
         return ArmEnv(load_scenario("ur5-column").model_copy(update={"duration_s": 0.2}))
+    if request.param == "arm-model":
+        return ArmModelEnv(load_scenario("panda-crate").model_copy(update={"duration_s": 0.2}))
     return VesselEnv(load_scenario("gunnerus-head-on").model_copy(update={"duration_s": 5.0}))
 
 
@@ -72,6 +74,8 @@ def test_bad_reset_options(env, options):
     [
         (ArmEnv, "gunnerus-head-on", "not a VesselScenario"),
         (ArmEnv, "ur5-column-mj", "not a ArmModelScenario"),
+        (ArmModelEnv, "ur5-column", "not a ArmScenario"),
+        (ArmModelEnv, "robotarium-straight-4", "not a UnicycleScenario"),
         (VesselEnv, "ur5-column", "not a ArmScenario"),
     ],
 )
@@ -86,6 +90,8 @@ def test_a_scenario_of_another_kind_says_so(cls, name, fragment):
     [
         (ArmEnv, "ur5-column", "start_noise_rad"),
         (ArmEnv, "ur5-column", "violation_penalty"),
+        (ArmModelEnv, "ur5-column-mj", "start_noise_rad"),
+        (ArmModelEnv, "ur5-column-mj", "violation_penalty"),
         (VesselEnv, "gunnerus-head-on", "start_noise_m"),
         (VesselEnv, "gunnerus-head-on", "arrival_radius_m"),
     ],

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -10,16 +11,25 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import setbased.envs  # registers the ids
-from setbased.contract import FleetObservation
-from setbased.envs import ENV_IDS, ArmEnv, FleetEnv, VesselEnv
-from setbased.errors import InvalidParameterError, SetbasedError
-from setbased.platform import arm_platform, unicycle_platform, vessel_platform
+from setbased.contract import ArmObservation, FleetObservation
+from setbased.envs import ENV_IDS, ArmEnv, ArmModelEnv, FleetEnv, VesselEnv
+from setbased.errors import InvalidParameterError, SetbasedError, UnsafeStartError
+from setbased.platform import (
+    arm_model_platform,
+    arm_platform,
+    unicycle_platform,
+    vessel_platform,
+)
 from setbased.scenarios.arm import ArmScenario
+from setbased.scenarios.arm_model import ArmModelScenario
 from setbased.scenarios.base import read_scenario
 from setbased.scenarios.unicycle import UnicycleScenario
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.arm import build as build_arm
 from setbased.sim.arm import simulate as simulate_arm
+from setbased.sim.arm_model import build as build_arm_model
+from setbased.sim.arm_model import check as check_arm_model
+from setbased.sim.arm_model import simulate as simulate_arm_model
 from setbased.sim.loop import run_loop
 from setbased.sim.unicycle import build as build_fleet
 from setbased.sim.unicycle import simulate_setup
@@ -29,6 +39,16 @@ from setbased.unicycle.setup import build as build_setup
 
 def _arm(duration_s: float = 0.4) -> ArmScenario:
     return read_scenario("ur5-column", ArmScenario).model_copy(update={"duration_s": duration_s})
+
+
+def _arm_model(
+    duration_s: float = 0.4, name: str = "ur5-column-mj", plant: str = "kinematic"
+) -> ArmModelScenario:
+    """A built-in model-file arm scenario, validated again with a shorter run (and a plant)."""
+    data = read_scenario(name, ArmModelScenario).model_dump()
+    data["duration_s"] = duration_s
+    data["model"]["plant"] = plant
+    return ArmModelScenario.model_validate(data)
 
 
 def _fleet(duration_s: float = 1.0) -> UnicycleScenario:
@@ -43,6 +63,7 @@ def _vessel(duration_s: float = 20.0) -> VesselScenario:
 
 CASES = {
     "setbased/Arm-v0": (ArmEnv, _arm, build_arm),
+    "setbased/ArmModel-v0": (ArmModelEnv, _arm_model, build_arm_model),
     "setbased/Vessel-v0": (VesselEnv, _vessel, build_vessel),
     "setbased/Fleet-v0": (FleetEnv, _fleet, build_fleet),
 }
@@ -52,6 +73,7 @@ def test_every_platform_has_a_registered_env():
     assert set(ENV_IDS) == set(CASES)
     for env_id in CASES:
         assert env_id in gym.registry
+        assert ENV_IDS[env_id].env_id == env_id
 
 
 @pytest.mark.parametrize("env_id", sorted(CASES))
@@ -225,6 +247,7 @@ def test_bad_arguments_are_refused():
     ("cls", "scenario", "platform"),
     [
         (ArmEnv, _arm, arm_platform),
+        (ArmModelEnv, _arm_model, arm_model_platform),
         (VesselEnv, _vessel, vessel_platform),
         (FleetEnv, _fleet, unicycle_platform),
     ],
@@ -265,3 +288,199 @@ def test_a_scenario_in_utm_coordinates_passes_check_env():
     assert observation[0] > 7.0e6
     assert env.observation_space.contains(observation)
     check_env(env, skip_render_check=True)
+
+
+# --- the model-file arm (ArmModelEnv) ------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "plant"),
+    [("panda-crate", "kinematic"), ("arm7-moving", "kinematic"), ("ur5-column-mj", "physics")],
+)
+def test_arm_model_env_passes_check_env_on_more_scenarios(name, plant):
+    env = gym.make(
+        "setbased/ArmModel-v0", scenario=_arm_model(0.2, name, plant), render_mode="rgb_array"
+    )
+    check_env(env.unwrapped)
+    frame = env.unwrapped.render()
+    assert frame.shape == (256, 256, 3)
+    assert frame.min() < frame.max()
+    env.close()
+
+
+class _StatePlant:
+    """A plant that keeps every state it returns (to compare the physics plant's states)."""
+
+    def __init__(self, plant) -> None:
+        self.plant = plant
+        self.states: list[object] = []
+
+    def step(self, state, command, dt_s):
+        out = self.plant.step(state, command, dt_s)
+        self.states.append(out)
+        return out
+
+    def observe(self, state, t_s):
+        return self.plant.observe(state, t_s)
+
+
+@pytest.mark.parametrize(
+    ("name", "plant", "duration_s"),
+    [
+        ("ur5-column-mj", "kinematic", 1.2),  # the column freezes a pair from step 85
+        ("panda-crate", "kinematic", 1.0),  # the crate from step 106
+        ("arm7-moving", "kinematic", 1.6),  # the moving ball from step 174
+        ("arm7-shelf", "physics", 0.6),  # the shelf from step 39, through the servos
+    ],
+)
+def test_arm_model_env_reproduces_the_arm_model_simulator(name, plant, duration_s):
+    plants: list[_StatePlant] = []
+
+    def build(scenario):
+        assembly = build_arm_model(scenario)
+        plants.append(_StatePlant(assembly.plant))
+        return type(assembly)(
+            controller=assembly.controller,
+            plant=plants[-1],
+            state0=assembly.state0,
+            dt_s=assembly.dt_s,
+            steps=assembly.steps,
+        )
+
+    env = ArmModelEnv(_arm_model(duration_s, name, plant), build=build, normalize_actions=False)
+    records, actions = _policy_run(env, seed=5)
+    assert env.episode_scenario != env.scenario  # the start was perturbed
+    result = simulate_arm_model(env.episode_scenario)
+    assert np.any(result.mode > 1), "the run must reach a frozen (avoidance) mode"
+    q_obs = np.array([r.q_rad for r in records])
+    assert q_obs.shape == (result.q_des.shape[0] + 1, result.q_des.shape[1])
+    assert np.array_equal(q_obs[:-1], result.q_des)  # what the controller saw
+    assert np.array_equal(actions, result.q_dot)  # what it commanded
+    states = plants[-1].states  # the episode's plant (the first one opened the spaces)
+    adr = env._tools.probe.arm.qpos_adr
+    q_sim = np.array([env.episode_scenario.model.start_q_rad] + [s.qpos[adr] for s in states])
+    assert np.array_equal(q_sim[:-1], result.q)  # the simulated q (physics: not q_des)
+    if plant == "physics":
+        assert not np.array_equal(result.q, result.q_des)  # the servos lag the reference
+    else:
+        # the reward's measurements are the simulator's clearance_m and position error
+        clearances = np.array([env.clearances_m(r) for r in records[:-1]])
+        assert np.array_equal(clearances, result.clearance_m)
+        errors = np.array([env.position_error_m(r) for r in records[:-1]])
+        assert np.array_equal(errors, result.position_error_m)
+
+
+def test_arm_model_reward_is_progress_and_telescopes():
+    env = ArmModelEnv(_arm_model(1.0), build=build_arm_model, normalize_actions=False)
+    records, _ = _policy_run(env, seed=1)
+    rewards = [env.reward(a, b) for a, b in itertools.pairwise(records)]
+    assert all(env.violations(r) == 0 for r in records)  # no penalty in this run
+    total = env.position_error_m(records[0]) - env.position_error_m(records[-1])
+    assert total > 0.0
+    assert np.isclose(sum(rewards), total, rtol=0.0, atol=1e-12)
+
+
+def test_arm_model_reward_counts_pairs_inside_their_safe_distance_at_the_observed_time():
+    # arm7-moving with the hand held at its goal: the ball reaches the hand's links at 1.6 s
+    env = ArmModelEnv(_arm_model(5.0, "arm7-moving"), build=build_arm_model, violation_penalty=2.5)
+    q = simulate_arm_model(env.scenario).q[-1]
+    before = ArmObservation(t_s=0.0, q_rad=q)
+    after = ArmObservation(t_s=1.6, q_rad=q)
+    assert env.violations(before) == 0
+    assert env.violations(after) == 4  # links 4, 5, 6 and 7 against the ball
+    assert env.reward(before, after) == pytest.approx(-2.5 * 4)  # the hand did not move
+    assert env.terminated(after)
+
+
+def test_arm_model_unsafe_start_draws_are_redrawn():
+    # arm7-shelf starts 8 mm outside a pair's safe distance: +-0.2 rad puts about one draw in
+    # ten inside it. Every start that reset hands out passes the simulator's start check.
+    sc = _arm_model(0.2, "arm7-shelf")
+    env = ArmModelEnv(sc, build=build_arm_model, start_noise_rad=0.2)
+    draws = []
+    for seed in range(10):
+        _, info = env.reset(seed=seed)
+        draws.append(info["start_draws"])
+        check_arm_model(env.episode_scenario)  # raises UnsafeStartError if it were unsafe
+        if info["start_draws"] > 1:  # the first draw of this seed was unsafe
+            rng, _ = gym.utils.seeding.np_random(seed)
+            with pytest.raises(UnsafeStartError):
+                check_arm_model(env.perturb(sc, rng))
+    assert sum(d > 1 for d in draws) >= 1, f"no reset met an unsafe draw: {draws}"
+
+
+def test_arm_model_limits_and_bounds_are_the_models():
+    panda = ArmModelEnv(_arm_model(2.0, "panda-crate"), build=build_arm_model)
+    limits = np.array([2.175] * 4 + [2.61] * 3)  # the URDF's velocity limits
+    assert np.array_equal(panda.limits, limits)
+    q0 = np.array(panda.scenario.model.start_q_rad)
+    reach = np.abs(q0) + panda.start_noise_rad + limits * 2.0
+    assert np.allclose(panda.observation_space.high, reach, rtol=0.0, atol=1e-12)
+    # the generated UR5 has no speed limit: pi rad/s, as ArmEnv's default
+    ur5 = ArmModelEnv(_arm_model(0.2), build=build_arm_model, normalize_actions=False)
+    assert np.array_equal(ur5.limits, np.full(6, np.pi))
+    assert np.array_equal(ur5.action_space.high, np.full(6, np.pi))
+    upper = ur5._tools.probe.arm.upper_rad
+    assert np.allclose(upper, 2.0 * np.pi)
+    assert np.array_equal(ur5.observation_space.high, upper)  # its joint range: the wider
+    # the scenario's own limits win
+    data = _arm_model(0.2).model_dump()
+    data["model"]["joint_speed_limit_rps"] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0]
+    own = ArmModelEnv(ArmModelScenario.model_validate(data), build=build_arm_model)
+    assert np.array_equal(own.limits, [1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
+
+
+def test_a_policy_at_the_speed_limit_stays_in_the_arm_model_observation_space():
+    env = ArmModelEnv(_arm_model(1.0, "panda-crate"), build=build_arm_model)
+    obs, _ = env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        obs, _, _, truncated, _ = env.step(np.ones(env.action_space.shape))
+        assert env.observation_space.contains(obs), obs
+    upper = np.array(env._tools.probe.arm.upper_rad)
+    assert np.any(obs > upper), "the reference is integrated past a joint's range"
+
+
+@pytest.mark.parametrize(
+    ("cls", "given", "fragment"),
+    [
+        (ArmModelEnv, "ur5-column", r"use ArmEnv \(setbased/Arm-v0\)"),
+        (ArmModelEnv, _arm, r"use ArmEnv \(setbased/Arm-v0\)"),
+        (ArmEnv, "ur5-column-mj", r"use ArmModelEnv \(setbased/ArmModel-v0\)"),
+        (ArmEnv, _arm_model, r"use ArmModelEnv \(setbased/ArmModel-v0\)"),
+        (ArmModelEnv, "gunnerus-head-on", r"use VesselEnv \(setbased/Vessel-v0\)"),
+    ],
+)
+def test_an_arm_scenario_of_the_other_kind_names_the_env_that_takes_it(cls, given, fragment):
+    scenario = given if isinstance(given, str) else given()
+    with pytest.raises(InvalidParameterError, match=fragment) as info:
+        cls(scenario)
+    assert info.value.field == "scenario"
+
+
+def test_a_relative_model_file_is_read_from_the_scenario_directory(tmp_path, monkeypatch):
+    from setbased.arm.mjrobots import generated_mjcf
+
+    (tmp_path / "robot").mkdir()
+    (tmp_path / "robot" / "ur5.xml").write_text(generated_mjcf("ur5"))
+    text = (
+        'platform = "arm"\nname = "ur5-file"\nduration_s = 0.2\n'
+        '[model]\nfile = "ur5.xml"\nee_site = "ee"\n'
+        "start_q_rad = [-0.5739, -2.1979, -1.5648, 0.6211, 2.1447, -1.5708]\n"
+        "[task]\ngoal_m = [0.55, 0.40, 0.30]\n"
+    )
+    (tmp_path / "robot" / "ur5-file.toml").write_text(text)
+    monkeypatch.chdir(tmp_path)  # not the scenario's directory
+    env = ArmModelEnv(Path("robot") / "ur5-file.toml")
+    assert Path(env.scenario.model.file).resolve() == (tmp_path / "robot" / "ur5.xml").resolve()
+    check_env(env, skip_render_check=True)
+
+
+def test_arm_model_bad_arguments_are_refused():
+    with pytest.raises(InvalidParameterError, match="render_mode"):
+        ArmModelEnv(_arm_model(), build=build_arm_model, render_mode="human")
+    with pytest.raises(InvalidParameterError, match="must be a ArmModelScenario"):
+        ArmModelEnv(object(), build=build_arm_model)
+    env = ArmModelEnv(_arm_model(), build=build_arm_model)
+    with pytest.raises(InvalidParameterError, match="action"):
+        env.step(np.zeros(7))  # the UR5 has 6 joints

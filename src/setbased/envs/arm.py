@@ -57,6 +57,7 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
     """
 
     schema = ArmScenario
+    env_id = "setbased/Arm-v0"
 
     def __init__(
         self,

@@ -20,7 +20,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Generic, TypeVar, cast
+from typing import TYPE_CHECKING, Any, ClassVar, Generic, TypeVar, cast
 
 import gymnasium as gym
 import numpy as np
@@ -31,7 +31,6 @@ from setbased._validation import FloatArray
 from setbased.contract import Assembly, Controller
 from setbased.errors import (
     InvalidParameterError,
-    ScenarioError,
     SetbasedError,
     UnsafeStartError,
 )
@@ -60,6 +59,10 @@ RecT = TypeVar("RecT")
 
 #: Draws of the perturbation tried before ``reset`` gives up on an unsafe start.
 START_ATTEMPTS = 20
+
+#: Each platform env by its scenario schema (filled as the env classes are defined), so that
+#: an env given another env's scenario names the env that takes it.
+_ENV_OF_SCHEMA: dict[type, type[ContractEnv[Any, Any, Any]]] = {}
 
 
 @dataclass(frozen=True)
@@ -121,24 +124,34 @@ def revalidate(scenario: ScenarioT, updates: dict[str, object]) -> ScenarioT:
 
 
 def _read(name: str | Path, schema: type[ScenarioT], env: str) -> ScenarioT:
-    """``read_scenario``; a valid scenario of another kind says so (not its schema errors)."""
-    try:
-        return read_scenario(name, schema)
-    except ScenarioError:
-        from setbased.scenarios.loading import load_scenario
+    """The scenario ``name`` as ``schema``; a valid scenario of another kind says so (and
+    which env takes it), not its schema errors.
 
-        try:
-            other = load_scenario(name)
-        except SetbasedError:
-            other = None
-        if other is None:
-            raise
-        raise InvalidParameterError(
-            "scenario",
-            str(name),
-            f"{env} takes a {schema.__name__}, not a {type(other).__name__} "
-            f"(platform '{other.platform}')",
-        ) from None
+    Read with :func:`~setbased.scenarios.loading.load_scenario` first, as ``setbased run``
+    reads it (a model-file arm's relative ``model.file`` is taken from the scenario's
+    directory); when that fails, :func:`read_scenario` reports ``schema``'s own errors.
+    """
+    from setbased.scenarios.loading import load_scenario
+
+    try:
+        other: object = load_scenario(name)
+    except SetbasedError:
+        return read_scenario(name, schema)  # raises the schema's errors (or reads it)
+    if isinstance(other, schema):
+        return other
+    raise _wrong_kind(env, schema, other, str(name))
+
+
+def _wrong_kind(env: str, schema: type, other: object, given: str) -> InvalidParameterError:
+    """The error of ``env`` given ``other``, a scenario model of another kind."""
+    right = _ENV_OF_SCHEMA.get(type(other))
+    use = "" if right is None else f": use {right.__name__} ({right.env_id})"
+    return InvalidParameterError(
+        "scenario",
+        given,
+        f"{env} takes a {schema.__name__}, not a {type(other).__name__} "
+        f"(platform '{getattr(other, 'platform', '?')}'){use}",
+    )
 
 
 def nonnegative(name: str, value: object) -> float:
@@ -181,6 +194,14 @@ class ContractEnv(gym.Env[FloatArray, FloatArray], ABC, Generic[ScenarioT, ObsT,
 
     #: The platform's scenario model class.
     schema: type[ScenarioT]
+    #: The env's Gymnasium id (``setbased/<Name>-v0``).
+    env_id: ClassVar[str]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        schema = cls.__dict__.get("schema")
+        if isinstance(schema, type):
+            _ENV_OF_SCHEMA[schema] = cls
 
     def __init__(
         self,
@@ -195,6 +216,9 @@ class ContractEnv(gym.Env[FloatArray, FloatArray], ABC, Generic[ScenarioT, ObsT,
         if isinstance(scenario, str | Path):
             scenario = _read(scenario, self.schema, type(self).__name__)
         elif not isinstance(scenario, self.schema):
+            if type(scenario) in _ENV_OF_SCHEMA:  # another env's scenario: name that env
+                name = type(scenario).__name__
+                raise _wrong_kind(type(self).__name__, self.schema, scenario, name)
             raise InvalidParameterError(
                 "scenario", type(scenario).__name__, f"must be a {self.schema.__name__}"
             )

@@ -52,6 +52,7 @@ class FleetEnv(ContractEnv[UnicycleScenario, FleetObservation, FleetCommand]):
     """
 
     schema = UnicycleScenario
+    env_id = "setbased/Fleet-v0"
 
     def __init__(
         self,

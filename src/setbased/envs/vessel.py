@@ -69,6 +69,7 @@ class VesselEnv(ContractEnv[VesselScenario, VesselObservation, VesselCommand]):
     """
 
     schema = VesselScenario
+    env_id = "setbased/Vessel-v0"
 
     def __init__(
         self,

@@ -32,12 +32,15 @@ from setbased.sim.results import SimulationResult
 
 __all__ = [
     "VIOLATION_M",
+    "MjArmAssembly",
     "MjArmController",
     "MjArmResult",
+    "SceneProbe",
     "build",
     "build_controller",
     "build_scene",
     "check",
+    "check_start",
     "compute_metrics",
     "save_series",
     "simulate",
@@ -45,6 +48,10 @@ __all__ = [
 
 #: A pair counts as violated when its distance is this far below its safe distance [m].
 VIOLATION_M = 1e-3
+
+#: What :func:`build` returns: the model-file arm's plant state, observation, command and
+#: any record.
+MjArmAssembly = Assembly[MjPlantState, ArmObservation, ArmCommand, object]
 
 
 def build_controller(scenario: ArmModelScenario, scene: Scene) -> MjArmController:
@@ -74,7 +81,7 @@ def build(
     *,
     controller: Controller[ArmObservation, ArmCommand, Any] | None = None,
     scene: Scene | None = None,
-) -> Assembly[MjPlantState, ArmObservation, ArmCommand, Any]:
+) -> MjArmAssembly:
     """Controller, plant and start state of the scenario (contract ``build``).
 
     Args:
@@ -118,8 +125,18 @@ def check(scenario: ArmModelScenario) -> None:
         InvalidParameterError: an unknown joint, site, body or geom name.
         UnsafeStartError: the start is closer than a safe distance to an obstacle or itself.
     """
-    scene = build_scene(scenario)
-    controller = build_controller(scenario, scene)
+    check_start(scenario, build_controller(scenario, build_scene(scenario)))
+
+
+def check_start(scenario: ArmModelScenario, controller: MjArmController) -> None:
+    """The start check of :func:`check` and :func:`simulate`: the scenario's start
+    ``model.start_q_rad`` against ``controller``'s pairs and joint-limit sets (a controller
+    built from this scenario, or from one that differs only in its start).
+
+    Raises:
+        UnsafeStartError: a pair closer than its safe distance or a joint outside its limit
+            task's set at the start (the field names the scenario and the pair or task).
+    """
     try:
         controller.check_start(np.array(scenario.model.start_q_rad, dtype=np.float64))
     except UnsafeStartError as exc:
@@ -216,16 +233,50 @@ class MjArmResult(SimulationResult):
         return pd.DataFrame(cols)
 
 
+class SceneProbe:
+    """MuJoCo's measurement of a scene at a configuration, independent of any controller.
+
+    Its own :class:`~setbased.arm.mjmodel.MjArm` (own ``MjData``) on the scene's model: the
+    simulator's recorder measures the simulated q with it, the Gymnasium env the observed q.
+
+    Args:
+        scene: The scene (model, end-effector site, pairs, obstacle motion).
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        arm = scene.arm
+        self.arm = MjArm(arm.model, joints=list(arm.joint_names))
+        self.site = arm.site_id(scene.site)
+
+    def place(self, q: FloatArray, t_s: float) -> None:
+        """Forward kinematics at ``q`` [rad] with the moving obstacles where they are at
+        ``t_s`` [s]; the other methods read this placement."""
+        motion = self.scene.motion
+        self.arm.state(q, mocap_pos_m=None if motion is None else motion(t_s))
+
+    def clearances_m(self) -> FloatArray:
+        """Distance minus safe distance of every pair, measured by MuJoCo [m], shape (P,)."""
+        return np.array(
+            [pair_distance(self.arm, p).distance_m - p.safe_distance_m for p in self.scene.pairs],
+            dtype=np.float64,
+        )
+
+    def ee_position_m(self) -> FloatArray:
+        """Position of the end-effector site [m], shape (3,)."""
+        out: FloatArray = self.arm.data.site_xpos[self.site].copy()
+        return out
+
+
 class _Recorder:
     """Preallocated recorder; measures every pair at the simulated q with its own MjData."""
 
     def __init__(self, scene: Scene, steps: int) -> None:
         self.scene = scene
         arm = scene.arm
-        self.probe = MjArm(arm.model, joints=list(arm.joint_names))
+        self.probe = SceneProbe(scene)
         n, p = arm.n, len(scene.pairs)
         nb, nm = arm.model.nbody, arm.model.nmocap
-        self.site = arm.site_id(scene.site)
         self.rows = {
             "time_s": np.zeros(steps),
             "q_des": np.zeros((steps, n)),
@@ -256,15 +307,13 @@ class _Recorder:
         decision: Any,
         /,
     ) -> None:
-        r, probe, scene = self.rows, self.probe, self.scene
-        q = state.qpos[probe.qpos_adr]
-        mocap = None if scene.motion is None else scene.motion(t_s)
-        probe.state(q, mocap_pos_m=mocap)
+        r, probe = self.rows, self.probe
+        q = state.qpos[probe.arm.qpos_adr]
+        probe.place(q, t_s)
         r["time_s"][k] = t_s
         r["q_des"][k], r["q"][k], r["q_dot"][k] = state.q_des_rad, q, command.q_dot_radps
-        r["ee_position_m"][k] = probe.data.site_xpos[self.site]
-        for j, pair in enumerate(scene.pairs):
-            r["clearance_m"][k, j] = pair_distance(probe, pair).distance_m - pair.safe_distance_m
+        r["ee_position_m"][k] = probe.ee_position_m()
+        r["clearance_m"][k] = probe.clearances_m()
         if isinstance(decision, MjArmRecord):
             r["controller_distance_m"][k] = np.where(
                 decision.measured, decision.pair_distance_m, np.nan
@@ -277,8 +326,8 @@ class _Recorder:
         r["contacts"][k] = state.contacts
         if state.peak_force is not None:
             r["joint_torque_nm"][k] = state.peak_force
-        r["body_positions_m"][k] = probe.data.xpos
-        r["mocap_positions_m"][k] = probe.data.mocap_pos
+        r["body_positions_m"][k] = probe.arm.data.xpos
+        r["mocap_positions_m"][k] = probe.arm.data.mocap_pos
         self.count = k + 1
 
 
@@ -300,12 +349,7 @@ def simulate(
     assembly = build(scenario, controller=controller, scene=scene)
     ctl = assembly.controller
     if isinstance(ctl, MjArmController):
-        try:
-            ctl.check_start(assembly.state0.q_des_rad)
-        except UnsafeStartError as exc:
-            raise UnsafeStartError(
-                f"{scenario.name}: pair {exc.field}", exc.value, exc.problem
-            ) from None
+        check_start(scenario, ctl)
     ctl.reset()
     recorder = _Recorder(scene, assembly.steps)
     _, done = run_loop(
