@@ -56,8 +56,9 @@ SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"
          (244, 4.0, "gunnerus"), (427, 4.0, "gunnerus"),
          (380, 10.0, "kinematic"), (215, 4.0, "gunnerus"),
          (539, 10.0, "kinematic"), (680, 10.0, "kinematic"), (427, 4.0, "gunnerus")]  # fmt: skip
-#: seeds of docs/scripts/vessel_encounters.py --current: turns across a current (item 16)
-CURRENT_SEEDS = [(46, 4.0, "gunnerus"), (215, 4.0, "gunnerus")]
+#: seeds of docs/scripts/vessel_encounters.py --current: turns across a current (item 16),
+#: eq. (30) at its own heading (176, item 18)
+CURRENT_SEEDS = [(46, 4.0, "gunnerus"), (215, 4.0, "gunnerus"), (176, 4.0, "gunnerus")]
 
 
 def _in_current(seed: int, speed: float, model: str) -> VesselScenario:

@@ -391,3 +391,25 @@ def test_the_escape_never_commands_an_exact_reversal():
     assert float(turn.max()) > math.radians(150.0)  # it did command a near reversal
     assert not bool(np.any(turn > np.pi - math.radians(0.5)))
     assert m["safe_set_violations"] == 0
+
+
+def test_eq_30_of_each_candidate_uses_the_drift_of_its_own_heading():
+    """Item 18: the controller's second pass evaluates the ground velocity at the heading the
+    first pass commanded; when it then chose another obstacle, that obstacle's eq. (30)
+    heading was computed with the first heading's drift (seed 176 of the current family:
+    -4 deg instead of +8 deg, the range to a slow overtaken ship falling 1.2 m/s for 80 s,
+    38.3 m inside R_s)."""
+    from setbased.vessel.controller import _ground_body_velocity
+    from setbased.vessel.rules import _ground_speed_beta
+
+    for psi in np.linspace(-math.pi, math.pi, 13):
+        u, v = _ground_body_velocity(float(psi), 3.9, -0.2, 0.5, -0.8)
+        assert _ground_speed_beta(float(psi), (3.9, -0.2), (0.5, -0.8)) == (
+            math.hypot(u, v),
+            math.atan2(v, u),
+        )
+    sc = _in_current(176, 4.0, "gunnerus")
+    res = simulate(sc)
+    m = compute_metrics(res)
+    assert m["safe_set_violations"] == 0
+    assert bool(np.all(res.distance_m >= res.safe_radius_m))

@@ -1095,6 +1095,7 @@ def rules_step(
         o = obs[i]
         obstacle_geometry(x, y, o, o[O_RS], geos[i])
     cn, ce = fp[F_CUR_N], fp[F_CUR_E]
+    drift = ip[I_SLIP] == 1 and (cn != 0.0 or ce != 0.0)  # drift_at_heading (item 18)
     if cn == 0.0 and ce == 0.0:  # _relative_motion: item 16
         wspeed, wbeta = speed, beta
         pobs, pgeos = obs, geos
@@ -1246,6 +1247,13 @@ def rules_step(
         else:
             lam_j = int(enc[j, E_LAM])
         psi_j, k_j, feas = oa_heading(geo_j, geo_j[5], lam_j, speed, beta, la)
+        if drift:  # item 18: eq. (30) at its own heading's U and beta
+            c_j, s_j = math.cos(psi_j), math.sin(psi_j)
+            u_j = water_u + c_j * cn + s_j * ce
+            v_j = water_v - s_j * cn + c_j * ce
+            psi_j, k_j, feas = oa_heading(
+                geo_j, geo_j[5], lam_j, hypot(u_j, v_j), math.atan2(v_j, u_j), la
+            )
         if _stand_on(sit_j):
             ref = enc[j, E_HEADING]
             ref = psi if ref != ref else ref

@@ -471,6 +471,7 @@ class VesselGuidanceController:
                 obstacles=considered,
                 water_mps=water,
                 current_ne_mps=current_ne,
+                drift_at_heading=slip and (current_ne[0] != 0.0 or current_ne[1] != 0.0),
             )
         return algorithm4(
             x_m=x,

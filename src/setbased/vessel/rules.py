@@ -138,6 +138,14 @@ rules extension"):
     and evasion grids is ``psi + pi -`` :data:`REVERSAL_MARGIN_RAD`, a starboard turn (the
     direction the predictions assume). Exactly opposite, the heading autopilot's error
     flipped between ``+pi`` and ``-pi`` by rounding and the ship kept its heading for 30 s.
+18. **Eq. (30) at its own heading under a current** (``docs/vessel.md`` item 22): the
+    controller evaluates the ground speed and drift at the heading its first pass commanded
+    (one fixed-point step); when the second pass chose another obstacle, its eq. (30) heading
+    was computed with the drift of the first pass's heading (seed 176 of
+    ``vessel_encounters.py --current``: 12 deg of drift unaccounted, the range to a slow
+    ship falling 1.2 m/s for 80 s, 38.3 m inside ``R_s``). With ``drift_at_heading`` each
+    candidate's eq. (30) is evaluated once more at the ground speed and drift of the heading
+    it gave.
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis, the paper's cost). When no candidate satisfies every engaged ship, the one with
@@ -617,12 +625,15 @@ class ColregsGuidance:
         obstacles: Sequence[ObstacleState],
         water_mps: tuple[float, float] | None = None,
         current_ne_mps: tuple[float, float] = (0.0, 0.0),
+        drift_at_heading: bool = False,
     ) -> GuidanceOutput:
         """One decision: path following or avoidance of one obstacle with its latched lambda.
 
         ``water_mps`` (water-relative surge and sway; None: ``speed_mps`` at ``beta_rad``) and
         ``current_ne_mps`` give the own velocity over ground at any heading, for the evasion of
-        a faster ship (item 13)."""
+        a faster ship (item 13) and the predictions (item 16); ``drift_at_heading``: eq. (30)
+        of each candidate is evaluated again at the ground speed and drift of the heading it
+        gave (item 18; the controller sets it under a current with the side-slip term on)."""
         x, y, psi, speed, beta = x_m, y_m, psi_rad, speed_mps, beta_rad
         water = water_mps
         if water is None:
@@ -749,6 +760,9 @@ class ColregsGuidance:
             else:
                 lam_j = enc.lam
             psi_j, k_j, feas = oa_heading(geo_j, lam_j, speed, beta, self.params)
+            if drift_at_heading:  # item 18: eq. (30) at its own heading's U and beta
+                u_j, beta_j = _ground_speed_beta(psi_j, water, current_ne_mps)
+                psi_j, k_j, feas = oa_heading(geo_j, lam_j, u_j, beta_j, self.params)
             if enc.fast:  # item 13: the evasion heading, not eq. (30)
                 ref = enc.heading_at_action_rad
                 side = (psi if ref != ref else ref) if enc.situation in RULE_BOUND else None
@@ -856,6 +870,18 @@ class ColregsGuidance:
             feasible,
             GuidanceMemory(Mode.OBSTACLE_AVOIDANCE, enc.lam, j, enc.situation),
         )
+
+
+def _ground_speed_beta(
+    psi: float, water: tuple[float, float], current: tuple[float, float]
+) -> tuple[float, float]:
+    """Speed over ground and drift ``atan2(v_g, u_g)`` at heading ``psi`` (item 18): the
+    water-relative ``water`` (surge, sway) plus the current (north, east) in the body frame,
+    as the controller's ``_ground_body_velocity``."""
+    c, s = math.cos(psi), math.sin(psi)
+    u = water[0] + c * current[0] + s * current[1]
+    v = water[1] - s * current[0] + c * current[1]
+    return math.hypot(u, v), math.atan2(v, u)
 
 
 class _Relative(NamedTuple):
