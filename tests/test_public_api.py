@@ -59,6 +59,8 @@ def test_every_name_in_all_exists(module_name: str) -> None:
 @pytest.mark.parametrize("module_name", CURATED)
 def test_nothing_else_leaks(module_name: str) -> None:
     module = importlib.import_module(module_name)
+    for name in _exported(module):  # a lazy package binds its names on first use: bind them
+        getattr(module, name)  # all now, so the check does not depend on earlier tests
     dunders = {name for name in _exported(module) if name.startswith("_")}  # __version__
     public = {
         name

@@ -49,19 +49,16 @@ def _encounter(
     """The encounter of ``seed`` (None: refused in its current)."""
     from pydantic import ValidationError
 
-    from setbased.vessel.encounters import in_random_current, random_encounter
+    from setbased.vessel.encounters import current_family_encounter, random_encounter
 
-    targets = 2 + seed % 2 if current else 1 + seed % 3
-    sc, row = random_encounter(
-        np.random.default_rng(seed), n_targets=targets, speed_mps=speed, model=model
-    )
     if current:
         try:
-            sc = in_random_current(sc, np.random.default_rng(10_000 + seed))
+            sc, row = current_family_encounter(seed, speed_mps=speed, model=model)
         except ValidationError:
             return None
-        row.update(
-            current_speed_mps=sc.current.speed_mps, current_direction_deg=sc.current.direction_deg
+    else:
+        sc, row = random_encounter(
+            np.random.default_rng(seed), n_targets=1 + seed % 3, speed_mps=speed, model=model
         )
     if paper:
         sc = sc.model_copy(update={"rules": "paper", "approach": "paper", "min_dwell_s": 0.0})

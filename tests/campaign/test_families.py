@@ -3,13 +3,23 @@
 import math
 
 import numpy as np
+import pandas as pd
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from setbased.campaign import flatten_metrics, wilson_interval
+from setbased.campaign import (
+    flatten_metrics,
+    load_campaign,
+    run_campaign,
+    wilson_interval,
+    write_report,
+)
 from setbased.campaign.crowds import open_crowd
 from setbased.campaign.encounters import ENCOUNTERS, classify, standard_encounter
-from setbased.campaign.families import FAMILIES
+from setbased.campaign.execute import scenario_for
+from setbased.campaign.families import FAMILIES, TARGET_TYPES
+from setbased.errors import SetbasedError
 from setbased.unicycle.crowds import MIN_START_SEPARATION_M, PATH_INSET_M, random_arena_crowd
 from setbased.unicycle.setup import build
 from setbased.vessel.derived import evasion_action_radius_m
@@ -179,12 +189,6 @@ def test_flatten_metrics():
 def test_random_vessel_family_puts_the_draw_in_its_current_and_refuses_gunnerus_overspeed(
     tmp_path,
 ):
-    import pytest
-
-    from setbased.campaign import load_campaign
-    from setbased.campaign.execute import scenario_for
-    from setbased.errors import SetbasedError
-
     fam = FAMILIES["vessel-random"]
     params = {
         "n_targets": 2,
@@ -213,14 +217,17 @@ def test_random_vessel_family_puts_the_draw_in_its_current_and_refuses_gunnerus_
     )
     with pytest.raises(SetbasedError, match=r"steady top speed 9\.28"):
         load_campaign(bad)
+    # a current the schema would refuse in every draw (not below 0.8 x the slowest speed)
+    bad.write_text(
+        'name = "bad"\nfamily = "vessel-random"\nseed = 1\ncount = 1\n'
+        "[parameters]\nspeed_mps = { min = 3.0, max = 5.0 }\n"
+        "current_speed_mps = { min = 0.5, max = 2.5 }\n"
+    )
+    with pytest.raises(SetbasedError, match=r"current_speed_mps': up to 2\.5 m/s"):
+        load_campaign(bad)
 
 
 def test_random_vessel_campaign_counts_the_verdicts_of_every_target(tmp_path):
-    import pandas as pd
-
-    from setbased.campaign import load_campaign, run_campaign, write_report
-    from setbased.campaign.families import TARGET_TYPES
-
     spec_file = tmp_path / "multi.toml"
     spec_file.write_text(
         'name = "multi"\nfamily = "vessel-random"\nseed = 11\ncount = 3\n'

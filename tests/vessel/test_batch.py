@@ -12,7 +12,7 @@ from setbased.scenarios.base import read_scenario
 from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import SERIES, compute_metrics, simulate
 from setbased.sim.vessel_batch import simulate_batch, supports
-from setbased.vessel.encounters import in_random_current, random_encounter
+from setbased.vessel.encounters import current_family_encounter, random_encounter
 
 
 def _variant(i: int) -> VesselScenario:
@@ -62,10 +62,8 @@ CURRENT_SEEDS = [(46, 4.0, "gunnerus"), (215, 4.0, "gunnerus"), (176, 4.0, "gunn
 
 
 def _in_current(seed: int, speed: float, model: str) -> VesselScenario:
-    sc, _ = random_encounter(
-        np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=speed, model=model
-    )
-    return in_random_current(sc, np.random.default_rng(10_000 + seed))
+    """Seed ``seed`` of ``docs/scripts/vessel_encounters.py --current`` (2-3 targets)."""
+    return current_family_encounter(seed, speed_mps=speed, model=model)[0]
 
 
 SCENARIOS = (

@@ -13,9 +13,10 @@ import pytest
 from setbased.mobile import GuidanceParams, ObstacleState
 from setbased.mobile.avoidance import obstacle_geometry
 from setbased.scenarios import load_scenario, parse_scenario
+from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import compute_metrics, simulate
 from setbased.vessel.derived import TurningAbility
-from setbased.vessel.encounters import in_random_current, random_encounter
+from setbased.vessel.encounters import current_family_encounter, random_encounter
 from setbased.vessel.rules import ColregsGuidance, _relative_motion
 
 
@@ -319,12 +320,9 @@ def test_no_one_step_stay_in_path_following_while_a_stand_on_ship_is_about_to_en
     assert m["mode_switches"] < switches_before / 2
 
 
-def _in_current(seed: int, speed: float, model: str) -> Any:
+def _in_current(seed: int, speed: float, model: str) -> VesselScenario:
     """Seed ``seed`` of ``docs/scripts/vessel_encounters.py --current`` (2-3 targets)."""
-    sc, _ = random_encounter(
-        np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=speed, model=model
-    )
-    return in_random_current(sc, np.random.default_rng(10_000 + seed))
+    return current_family_encounter(seed, speed_mps=speed, model=model)[0]
 
 
 @pytest.mark.parametrize(("seed", "depth_before"), [(46, 26.7), (215, 44.8)])
@@ -399,15 +397,16 @@ def test_eq_30_of_each_candidate_uses_the_drift_of_its_own_heading():
     heading was computed with the first heading's drift (seed 176 of the current family:
     -4 deg instead of +8 deg, the range to a slow overtaken ship falling 1.2 m/s for 80 s,
     38.3 m inside R_s)."""
-    from setbased.vessel.controller import _ground_body_velocity
     from setbased.vessel.rules import _ground_speed_beta
 
-    for psi in np.linspace(-math.pi, math.pi, 13):
-        u, v = _ground_body_velocity(float(psi), 3.9, -0.2, 0.5, -0.8)
-        assert _ground_speed_beta(float(psi), (3.9, -0.2), (0.5, -0.8)) == (
-            math.hypot(u, v),
-            math.atan2(v, u),
-        )
+    for psi in np.linspace(-math.pi, math.pi, 13):  # the ground velocity in the NED frame
+        c, s = math.cos(psi), math.sin(psi)
+        vn, ve = 3.9 * c + 0.2 * s + 0.5, 3.9 * s - 0.2 * c - 0.8  # R(psi) (3.9, -0.2) + v_c
+        speed, beta = _ground_speed_beta(float(psi), (3.9, -0.2), (0.5, -0.8))
+        assert speed == pytest.approx(math.hypot(vn, ve), abs=1e-12)
+        assert math.remainder(psi + beta - math.atan2(ve, vn), 2 * math.pi) == pytest.approx(
+            0.0, abs=1e-12
+        )  # course over ground = heading + drift
     sc = _in_current(176, 4.0, "gunnerus")
     res = simulate(sc)
     m = compute_metrics(res)

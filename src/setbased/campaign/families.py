@@ -360,21 +360,35 @@ def random_vessel_measure(result: Any, _params: dict[str, Any]) -> dict[str, Any
     return out
 
 
-def _check_random_vessel(values: Mapping[str, Any]) -> None:
-    """The Gunnerus model cannot hold more than its steady top speed: a campaign asking for
-    more is refused when its file is read (the kinematic model has no such limit)."""
-    from setbased.platforms.vessel import steady_top_speed_mps
+def _span(value: Any, default: tuple[float, float]) -> tuple[float, float]:
+    """The smallest and largest value a parameter can draw (a value, a list or a range)."""
+    if value is None:
+        return default
+    if isinstance(value, RangeSpec):
+        return float(value.min), float(value.max)
+    if isinstance(value, (list, tuple)):
+        return min(float(v) for v in value), max(float(v) for v in value)
+    return float(value), float(value)
 
+
+def _check_random_vessel(values: Mapping[str, Any]) -> None:
+    """Draws the vessel schema would refuse every time are refused when the file is read: a
+    Gunnerus faster than its steady top speed (the kinematic model has no such limit), and a
+    current that is not below ``MAX_CURRENT_RATIO`` of the slowest own speed drawn."""
+    from setbased.platforms.vessel import steady_top_speed_mps
+    from setbased.scenarios.vessel import MAX_CURRENT_RATIO
+
+    slowest, top = _span(values.get("speed_mps"), (3.0, 5.0))
+    current = _span(values.get("current_speed_mps"), (0.0, 0.0))[1]
+    if current >= MAX_CURRENT_RATIO * slowest:
+        raise ValueError(
+            f"parameters.current_speed_mps: up to {current:g} m/s is not below "
+            f"{MAX_CURRENT_RATIO:g} x the slowest speed_mps ({slowest:g} m/s): the own ship "
+            "could not keep its course over ground"
+        )
     model = values.get("model", "kinematic")
     if "gunnerus" not in (model if isinstance(model, list) else [model]):
         return
-    speed = values.get("speed_mps", (3.0, 5.0))
-    if isinstance(speed, RangeSpec):
-        top = float(speed.max)
-    elif isinstance(speed, (list, tuple)):
-        top = max(float(v) for v in speed)
-    else:
-        top = float(speed)
     limit = steady_top_speed_mps()
     if top >= limit:
         raise ValueError(

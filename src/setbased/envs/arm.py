@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, ClassVar, TypeVar
 
 import numpy as np
 
@@ -16,6 +17,7 @@ from setbased.contract import ArmCommand, ArmObservation, Assembly
 from setbased.envs.base import (
     ContractEnv,
     EnvSession,
+    ScenarioT,
     missing_build,
     nonnegative,
     open_session,
@@ -28,7 +30,7 @@ from setbased.sim.arm_build import build_chain, build_tasks
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["ArmEnv"]
+__all__ = ["ArmEnv", "JointSpaceEnv"]
 
 StateT = TypeVar("StateT")
 RecT = TypeVar("RecT")
@@ -38,7 +40,66 @@ RecT = TypeVar("RecT")
 Q_BOUND_RAD = 4.0 * np.pi
 
 
-class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
+class JointSpaceEnv(ContractEnv[ScenarioT, ArmObservation, ArmCommand]):
+    """What the two arm envs share (:class:`ArmEnv`, DH arms; ``ArmModelEnv``, model files):
+    joint angles in, joint velocities out, the reward of end-effector progress minus
+    ``violation_penalty`` per violation, terminated within ``_tolerance_m`` of the goal, and a
+    start perturbed joint by joint. A subclass sets ``start_noise_rad``,
+    ``violation_penalty``, ``_goal`` and ``_tolerance_m``, gives the end-effector error and the
+    violation count, and names in ``_start_table`` the scenario table holding ``start_q_rad``.
+    """
+
+    _start_table: ClassVar[str]
+    start_noise_rad: float
+    violation_penalty: float
+    _goal: FloatArray
+    _tolerance_m: float
+
+    @abstractmethod
+    def position_error_m(self, observation: ArmObservation) -> float:
+        """Distance of the end effector from ``task.goal_m`` [m]."""
+
+    @abstractmethod
+    def violations(self, observation: ArmObservation) -> int:
+        """How many obstacles (or collision pairs) are inside their safe distance."""
+
+    def perturb(self, scenario: ScenarioT, rng: np.random.Generator) -> ScenarioT:
+        table = getattr(scenario, self._start_table)
+        q = np.array(table.start_q_rad, dtype=np.float64)
+        q += rng.uniform(-self.start_noise_rad, self.start_noise_rad, q.shape)
+        data = table.model_dump()
+        data["start_q_rad"] = q.tolist()
+        return revalidate(scenario, {self._start_table: data})
+
+    def encode(self, observation: ArmObservation) -> FloatArray:
+        return np.array(observation.q_rad, dtype=np.float64)
+
+    def _reach_rad(self, observation: ArmObservation) -> FloatArray:
+        """What a policy holding the speed limit for the whole episode reaches from the
+        start, per joint: ``|q0| + start_noise_rad + limit x duration`` [rad]."""
+        session = self._session
+        reach: FloatArray = (
+            np.abs(observation.q_rad)
+            + self.start_noise_rad
+            + self.limits * session.steps * session.dt_s
+        )
+        return reach
+
+    def _command_from_array(self, values: FloatArray) -> ArmCommand:
+        return ArmCommand(q_dot_radps=values)
+
+    def _array_from_command(self, command: ArmCommand) -> FloatArray:
+        return np.array(command.q_dot_radps, dtype=np.float64)
+
+    def reward(self, before: ArmObservation, after: ArmObservation) -> float:
+        progress = self.position_error_m(before) - self.position_error_m(after)
+        return progress - self.violation_penalty * self.violations(after)
+
+    def terminated(self, observation: ArmObservation) -> bool:
+        return self.position_error_m(observation) < self._tolerance_m
+
+
+class ArmEnv(JointSpaceEnv[ArmScenario]):
     """A DH arm from an arm scenario; one step is one control period (``1 / rate_hz``).
 
     * Observation: the joint angles ``q_rad`` of :class:`~setbased.contract.ArmObservation`,
@@ -58,6 +119,7 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
 
     schema = ArmScenario
     env_id = "setbased/Arm-v0"
+    _start_table = "robot"
 
     def __init__(
         self,
@@ -78,6 +140,7 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         self._chain = build_chain(self.scenario)
         self._obstacles = [t for t in build_tasks(self.scenario) if isinstance(t, ObstacleTask)]
         self._goal = np.array(self.scenario.task.goal_m, dtype=np.float64)
+        self._tolerance_m = self.scenario.task.position_tolerance_m
 
     def _registry_opener(self) -> Callable[[ArmScenario], EnvSession[ArmObservation, ArmCommand]]:
         build = arm_platform().build
@@ -85,26 +148,9 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
             raise missing_build("arm")
         return lambda scenario: open_session(build(scenario))
 
-    def perturb(self, scenario: ArmScenario, rng: np.random.Generator) -> ArmScenario:
-        q = np.array(scenario.robot.start_q_rad, dtype=np.float64)
-        q += rng.uniform(-self.start_noise_rad, self.start_noise_rad, q.shape)
-        robot = scenario.robot.model_dump()
-        robot["start_q_rad"] = q.tolist()
-        return revalidate(scenario, {"robot": robot})
-
-    def encode(self, observation: ArmObservation) -> FloatArray:
-        return np.array(observation.q_rad, dtype=np.float64)
-
     def _observation_bounds(self, observation: ArmObservation) -> tuple[FloatArray, FloatArray]:
-        # no joint limit stops a joint: a policy holding the speed limit for the whole episode
-        # reaches |q0| + noise + limit * duration (beyond 4 pi in a 30 s UR5 episode)
-        session = self._session
-        reach = (
-            np.abs(observation.q_rad)
-            + self.start_noise_rad
-            + self.limits * session.steps * session.dt_s
-        )
-        bound = np.maximum(Q_BOUND_RAD, reach)
+        # no joint limit stops a joint (the reach is beyond 4 pi in a 30 s UR5 episode)
+        bound = np.maximum(Q_BOUND_RAD, self._reach_rad(observation))
         return -bound, bound
 
     def _command_limits(self, observation: ArmObservation) -> FloatArray:
@@ -113,12 +159,6 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         if limits is None:
             return np.full(n, DEFAULT_SPEED_LIMIT_RPS)
         return np.array(limits, dtype=np.float64)
-
-    def _command_from_array(self, values: FloatArray) -> ArmCommand:
-        return ArmCommand(q_dot_radps=values)
-
-    def _array_from_command(self, command: ArmCommand) -> FloatArray:
-        return np.array(command.q_dot_radps, dtype=np.float64)
 
     def _state(self, observation: ArmObservation) -> ArmState:
         return ArmState.compute(self._chain, observation.q_rad)
@@ -132,13 +172,9 @@ class ArmEnv(ContractEnv[ArmScenario, ArmObservation, ArmCommand]):
         state = self._state(observation)
         return np.array([t.value(state) - t.lower for t in self._obstacles], dtype=np.float64)
 
-    def reward(self, before: ArmObservation, after: ArmObservation) -> float:
-        progress = self.position_error_m(before) - self.position_error_m(after)
-        violations = int(np.count_nonzero(self.clearances_m(after) < 0.0))
-        return progress - self.violation_penalty * violations
-
-    def terminated(self, observation: ArmObservation) -> bool:
-        return self.position_error_m(observation) < self.scenario.task.position_tolerance_m
+    def violations(self, observation: ArmObservation) -> int:
+        """How many obstacle tasks are inside their safe radius (negative clearance)."""
+        return int(np.count_nonzero(self.clearances_m(observation) < 0.0))
 
     def draw(self, ax: Axes, observation: ArmObservation) -> None:
         frames = self._state(observation).frames[:, :3, 3]

@@ -15,13 +15,12 @@ from setbased._validation import FloatArray
 from setbased.arm.controller import DEFAULT_SPEED_LIMIT_RPS
 from setbased.arm.mjcontrol import MjArmController
 from setbased.contract import ArmCommand, ArmObservation, Assembly
+from setbased.envs.arm import JointSpaceEnv
 from setbased.envs.base import (
-    ContractEnv,
     EnvSession,
     missing_build,
     nonnegative,
     open_session,
-    revalidate,
 )
 from setbased.platform import arm_model_platform
 from setbased.scenarios.arm_model import ArmModelScenario
@@ -59,7 +58,7 @@ class _SceneTools:
     obstacles: NDArray[np.int64]  # obstacle geoms drawn in the top view (not planes)
 
 
-class ArmModelEnv(ContractEnv[ArmModelScenario, ArmObservation, ArmCommand]):
+class ArmModelEnv(JointSpaceEnv[ArmModelScenario]):
     """An arm from a model file (MJCF / URDF through MuJoCo) from an ``ArmModelScenario``,
     kinematic or physics plant; one step is one control period (``1 / rate_hz``).
 
@@ -91,6 +90,7 @@ class ArmModelEnv(ContractEnv[ArmModelScenario, ArmObservation, ArmCommand]):
 
     schema = ArmModelScenario
     env_id = "setbased/ArmModel-v0"
+    _start_table = "model"
 
     def __init__(
         self,
@@ -111,6 +111,7 @@ class ArmModelEnv(ContractEnv[ArmModelScenario, ArmObservation, ArmCommand]):
             normalize_actions=normalize_actions,
         )
         self._goal = np.array(self.scenario.task.goal_m, dtype=np.float64)
+        self._tolerance_m = self.scenario.task.position_tolerance_m
 
     @cached_property
     def _tools(self) -> _SceneTools:
@@ -150,38 +151,16 @@ class ArmModelEnv(ContractEnv[ArmModelScenario, ArmObservation, ArmCommand]):
         checked = self._checked(build)
         return lambda scenario: open_session(checked(scenario))
 
-    def perturb(self, scenario: ArmModelScenario, rng: np.random.Generator) -> ArmModelScenario:
-        q = np.array(scenario.model.start_q_rad, dtype=np.float64)
-        q += rng.uniform(-self.start_noise_rad, self.start_noise_rad, q.shape)
-        model = scenario.model.model_dump()
-        model["start_q_rad"] = q.tolist()
-        return revalidate(scenario, {"model": model})
-
-    def encode(self, observation: ArmObservation) -> FloatArray:
-        return np.array(observation.q_rad, dtype=np.float64)
-
     def _observation_bounds(self, observation: ArmObservation) -> tuple[FloatArray, FloatArray]:
-        session = self._session
-        reach = (
-            np.abs(observation.q_rad)
-            + self.start_noise_rad
-            + self.limits * session.steps * session.dt_s
-        )
         arm = self._tools.probe.arm
         span = np.maximum(np.abs(arm.lower_rad), np.abs(arm.upper_rad))
-        bound = np.maximum(reach, np.where(np.isfinite(span), span, 0.0))
+        bound = np.maximum(self._reach_rad(observation), np.where(np.isfinite(span), span, 0.0))
         return -bound, bound
 
     def _command_limits(self, observation: ArmObservation) -> FloatArray:
         limits = np.array(self._tools.probe.scene.arm.speed_limits_rps, dtype=np.float64)
         out: FloatArray = np.where(np.isfinite(limits), limits, DEFAULT_SPEED_LIMIT_RPS)
         return out
-
-    def _command_from_array(self, values: FloatArray) -> ArmCommand:
-        return ArmCommand(q_dot_radps=values)
-
-    def _array_from_command(self, command: ArmCommand) -> FloatArray:
-        return np.array(command.q_dot_radps, dtype=np.float64)
 
     def _place(self, observation: ArmObservation) -> SceneProbe:
         probe = self._tools.probe
@@ -200,13 +179,6 @@ class ArmModelEnv(ContractEnv[ArmModelScenario, ArmObservation, ArmCommand]):
     def violations(self, observation: ArmObservation) -> int:
         """How many pairs are more than ``VIOLATION_M`` inside their safe distance."""
         return int(np.count_nonzero(self.clearances_m(observation) < -VIOLATION_M))
-
-    def reward(self, before: ArmObservation, after: ArmObservation) -> float:
-        progress = self.position_error_m(before) - self.position_error_m(after)
-        return progress - self.violation_penalty * self.violations(after)
-
-    def terminated(self, observation: ArmObservation) -> bool:
-        return self.position_error_m(observation) < self.scenario.task.position_tolerance_m
 
     def draw(self, ax: Axes, observation: ArmObservation) -> None:
         tools = self._tools

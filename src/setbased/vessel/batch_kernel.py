@@ -1248,9 +1248,7 @@ def rules_step(
             lam_j = int(enc[j, E_LAM])
         psi_j, k_j, feas = oa_heading(geo_j, geo_j[5], lam_j, speed, beta, la)
         if drift:  # item 18: eq. (30) at its own heading's U and beta
-            c_j, s_j = math.cos(psi_j), math.sin(psi_j)
-            u_j = water_u + c_j * cn + s_j * ce
-            v_j = water_v - s_j * cn + c_j * ce
+            u_j, v_j = _ground_body_velocity(psi_j, water_u, water_v, cn, ce)
             psi_j, k_j, feas = oa_heading(
                 geo_j, geo_j[5], lam_j, hypot(u_j, v_j), math.atan2(v_j, u_j), la
             )
@@ -1378,7 +1376,7 @@ def rules_step(
 def _ground_body_velocity(
     psi: float, u_r: float, v_r: float, cur_n: float, cur_e: float
 ) -> tuple[float, float]:
-    """``setbased.vessel.controller._ground_body_velocity``."""
+    """``setbased.vessel.rules._ground_body_velocity``."""
     c, s = math.cos(psi), math.sin(psi)
     return u_r + c * cur_n + s * cur_e, v_r - s * cur_n + c * cur_e
 
@@ -1657,7 +1655,7 @@ def run_one(
             else:
                 u_filt += alpha * (u_rr - u_filt)
                 v_filt += alpha * (v_rr - v_filt)
-            # _ground_body_velocity(psi, ...) with the same cos(psi), sin(psi) once more
+            # _ground_body_velocity(psi, ...) with the same cos(psi), sin(psi) once more (rules.py)
             surge, sway = u_filt + c * cn + s * ce, v_filt - s * cn + c * ce
         psi_pf = los_heading(gamma, y_e, la_pf, sway, surge)  # eq. (28)
         if rules and trial:  # rules.snapshot()

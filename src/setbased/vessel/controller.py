@@ -43,7 +43,7 @@ from setbased.mobile.paths import Path
 from setbased.mobile.records import Mode
 from setbased.vessel.derived import TurningAbility
 from setbased.vessel.land import LandSpec, land_obstacle
-from setbased.vessel.rules import ColregsGuidance
+from setbased.vessel.rules import ColregsGuidance, _ground_body_velocity
 
 __all__ = [
     "IslandSpec",
@@ -240,14 +240,6 @@ def remap_active(active_members: tuple[int, ...] | None, members: Sequence[tuple
         return list(members).index(active_members)
     except ValueError:
         return -1
-
-
-def _ground_body_velocity(
-    psi: float, u_r: float, v_r: float, cur_n: float, cur_e: float
-) -> tuple[float, float]:
-    """Body-frame velocity over ground ``(u_g, v_g)`` [m/s]: ``nu_r + R(psi)^T v_c``."""
-    c, s = math.cos(psi), math.sin(psi)
-    return u_r + c * cur_n + s * cur_e, v_r - s * cur_n + c * cur_e
 
 
 class VesselGuidanceController:

@@ -11,7 +11,8 @@ safe margin (:mod:`setbased.vessel.derived`). The guidance is the COLREGs extens
 
 :func:`in_random_current` puts such an encounter in a constant current of random speed
 (0.2 m/s to a quarter of the own speed) and direction (uniform over 360 deg), the family of
-``docs/scripts/vessel_encounters.py --current``.
+``docs/scripts/vessel_encounters.py --current``; :func:`current_family_encounter` is seed
+``s`` of that family (``2 + s % 2`` targets, the current seeded by ``10000 + s``).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from setbased.vessel.derived import derive, min_mode_margin_m
 if TYPE_CHECKING:
     from setbased.scenarios.vessel import VesselScenario
 
-__all__ = ["SAFE_RADIUS_M", "in_random_current", "random_encounter"]
+__all__ = ["SAFE_RADIUS_M", "current_family_encounter", "in_random_current", "random_encounter"]
 
 #: ``R_s`` of every target [m].
 SAFE_RADIUS_M = 500.0
@@ -162,3 +163,24 @@ def in_random_current(scenario: VesselScenario, rng: np.random.Generator) -> Ves
         "direction_deg": float(rng.uniform(0.0, 360.0)),
     }
     return VesselScenario.model_validate(data)
+
+
+def current_family_encounter(
+    seed: int, *, speed_mps: float, model: str
+) -> tuple[VesselScenario, dict[str, float | int | str]]:
+    """Seed ``seed`` of the multi-ship current family (module docstring): the scenario and
+    every generated parameter, the current's included.
+
+    Raises:
+        pydantic.ValidationError: the encounter is refused in its current (see
+            :func:`in_random_current`).
+    """
+    scenario, row = random_encounter(
+        np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=speed_mps, model=model
+    )
+    scenario = in_random_current(scenario, np.random.default_rng(10_000 + seed))
+    row.update(
+        current_speed_mps=scenario.current.speed_mps,
+        current_direction_deg=scenario.current.direction_deg,
+    )
+    return scenario, row

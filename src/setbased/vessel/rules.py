@@ -478,11 +478,7 @@ class ColregsGuidance:
         best_turn, best_miss, best_psi = _INF, -_INF, psi
         for k in range(n):
             # turns 0, +1, -1, +2, -2, ... grid steps: the first admissible is the nearest
-            step = (k + 1) // 2 * (1 if k % 2 else -1)
-            cand = math.remainder(
-                psi + step * EVASION_STEP_RAD - (REVERSAL_MARGIN_RAD if 2 * step == n else 0.0),
-                2.0 * math.pi,
-            )  # the reversal a little short of pi, so the autopilot turns to starboard
+            step, cand = _grid_heading(psi, k, n, EVASION_STEP_RAD)
             if ref is not None and angle_diff(cand, ref) < 0.0:
                 continue
             miss = _miss_distance(x, y, cand, water, current, o)
@@ -522,11 +518,7 @@ class ColregsGuidance:
         best: tuple[int, float, int, int, float, int] | None = None
         best_psi = psi
         for k in range(n):
-            step = (k + 1) // 2 * (1 if k % 2 else -1)  # 0, +1, -1, +2, ... grid steps
-            cand = math.remainder(
-                psi + step * ESCAPE_STEP_RAD - (REVERSAL_MARGIN_RAD if 2 * step == n else 0.0),
-                2.0 * math.pi,
-            )  # the reversal a little short of pi, so the autopilot turns to starboard
+            step, cand = _grid_heading(psi, k, n, ESCAPE_STEP_RAD)
             unsafe = 0
             depth = 0.0
             closer = 0
@@ -872,15 +864,29 @@ class ColregsGuidance:
         )
 
 
+def _grid_heading(psi: float, k: int, n: int, step_rad: float) -> tuple[int, float]:
+    """Candidate ``k`` of an ``n``-heading grid around ``psi``: the grid step (0, +1, -1, +2,
+    -2, ...) and the heading, the reversal ``psi + pi`` a little short of pi so that the
+    autopilot turns to starboard (item 17)."""
+    step = (k + 1) // 2 * (1 if k % 2 else -1)
+    reversal = REVERSAL_MARGIN_RAD if 2 * step == n else 0.0
+    return step, math.remainder(psi + step * step_rad - reversal, 2.0 * math.pi)
+
+
+def _ground_body_velocity(
+    psi: float, u_r: float, v_r: float, cur_n: float, cur_e: float
+) -> tuple[float, float]:
+    """Body-frame velocity over ground ``(u_g, v_g)`` [m/s]: ``nu_r + R(psi)^T v_c``."""
+    c, s = math.cos(psi), math.sin(psi)
+    return u_r + c * cur_n + s * cur_e, v_r - s * cur_n + c * cur_e
+
+
 def _ground_speed_beta(
     psi: float, water: tuple[float, float], current: tuple[float, float]
 ) -> tuple[float, float]:
-    """Speed over ground and drift ``atan2(v_g, u_g)`` at heading ``psi`` (item 18): the
-    water-relative ``water`` (surge, sway) plus the current (north, east) in the body frame,
-    as the controller's ``_ground_body_velocity``."""
-    c, s = math.cos(psi), math.sin(psi)
-    u = water[0] + c * current[0] + s * current[1]
-    v = water[1] - s * current[0] + c * current[1]
+    """Speed over ground and drift ``atan2(v_g, u_g)`` at heading ``psi`` (item 18), of the
+    water-relative ``water`` (surge, sway) and the current (north, east)."""
+    u, v = _ground_body_velocity(psi, water[0], water[1], current[0], current[1])
     return math.hypot(u, v), math.atan2(v, u)
 
 
