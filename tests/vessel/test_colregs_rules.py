@@ -386,3 +386,36 @@ def test_passing_side_of_a_slow_ship_never_come_abeam_of_is_where_nearest_abeam(
     assert bool(np.all(rel_n < 0.0))  # never abeam: the fallback is what is tested
     assert j.cpa_distance_m == pytest.approx(math.hypot(400.0, 200.0), abs=1.0)
     assert j.side_of_target == ("port" if to_east else "starboard")
+
+
+@pytest.mark.parametrize(("swing_s", "first_turn"), [(0.0, "starboard"), (4.0, "starboard"), (15.0, "port")])
+def test_a_turn_in_progress_at_engagement_is_judged_from_where_it_stops(swing_s, first_turn):
+    """A ship swinging to port when a head-on ship engages (turning for the path or another
+    ship, seed 935 at 4 m/s and runs 42, 82, 823 of ``vessel-random-4mps``: 4.7 deg/s) checks
+    the swing and turns to starboard; the 8-11 deg the Gunnerus needs to stop were counted as
+    a first manoeuvre to port. The course changes are measured from where a turn in progress
+    stops, if it stops within TURN_SETTLE_S; a longer swing is a manoeuvre (a port turn), and
+    a ship not turning at engagement is judged from engagement (swing 0: it starts its
+    starboard turn at once)."""
+    from setbased.vessel.evaluation import TURN_SETTLE_S
+
+    t = np.arange(3000) * 0.5
+    own = np.column_stack([4.0 * t, np.zeros_like(t)])  # north at 4 m/s
+    target = np.column_stack([3000.0 - 3.0 * t, np.zeros_like(t)])  # southbound, dead ahead
+    t_eng = 214.5  # the first step with range 3000 - 7 t <= R_m = 1500
+    start = t_eng - 2.0 if swing_s > 0.0 else t_eng  # the swing is under way at engagement
+    stop = t_eng + swing_s
+    rate = math.radians(4.7)
+    psi = -rate * np.clip(t - start, 0.0, stop - start)  # the swing to port, then stopped
+    psi = psi + math.radians(3.0) * np.clip(t - stop, 0.0, 30.0)  # then 90 deg to starboard
+    j = _judge(t, own, target, (-3.0, 0.0), psi=psi)
+    assert j.encounter == "head-on"
+    assert j.engaged_at_s == pytest.approx(t_eng)
+    assert j.first_turn == first_turn
+    swung_past = math.degrees(rate * (stop - t_eng)) > 5.0  # beyond DETECTABLE_DEG to port
+    assert swung_past is (swing_s > 0.0)  # the swing is a detectable port change in both cases
+    if swing_s and swing_s < TURN_SETTLE_S:
+        assert j.course_reference_s == pytest.approx(stop)
+    else:
+        assert j.course_reference_s == pytest.approx(t_eng)
+    assert ("14: first manoeuvre port, not to starboard" in j.reasons) is (first_turn == "port")

@@ -12,7 +12,14 @@ pass/fail with reasons instead of a score. Per target ship (islands are not judg
   engaged: ``"not-engaged"``, passed.
 * **Course changes** are measured from the heading at engagement; a *manoeuvre* is the first
   change larger than :data:`DETECTABLE_DEG` (positive: to starboard); *apparent* means a
-  change of at least :data:`APPARENT_DEG` (Woerner's 30 deg).
+  change of at least :data:`APPARENT_DEG` (Woerner's 30 deg). A turn already in progress at
+  engagement (heading rate at least :data:`TURNING_DEG_S`, for the path or another ship) is
+  not an action for this ship: its swing until the heading's rate first changes sign is the
+  ship's inertia, so the changes are measured from the heading there, if that comes within
+  :data:`TURN_SETTLE_S` (a turn that goes on longer is judged from engagement, as any other;
+  ``course_reference_s``). Since 2026-12-21; before, a Gunnerus swinging to port at
+  4.7 deg/s as a head-on ship engaged, which the controller countered at once, was failed
+  for the 8-11 deg it took the ship to stop.
 * **Safety** (every type): the range stays above ``R_s`` less :data:`RANGE_TOLERANCE_M`.
 * **Rule 14, head-on**: the first manoeuvre is to starboard (none needed if, at engagement, the
   two ships' straight lines already pass at least ``R_s`` apart: no risk of collision, to
@@ -62,6 +69,8 @@ __all__ = [
     "APPARENT_DEG",
     "DETECTABLE_DEG",
     "RANGE_TOLERANCE_M",
+    "TURNING_DEG_S",
+    "TURN_SETTLE_S",
     "TargetJudgement",
     "judge_target",
 ]
@@ -73,6 +82,13 @@ DETECTABLE_DEG = 5.0
 APPARENT_DEG = 30.0
 #: Tolerance on the safe radius [m] (as ``safe_set_violations``).
 RANGE_TOLERANCE_M = 1.0
+#: Heading rate at engagement from which a turn is in progress [deg/s] (an LOS correction
+#: turns more slowly).
+TURNING_DEG_S = 1.0
+#: Longest swing of a turn in progress that is not counted as a manoeuvre [s] (the Gunnerus
+#: checks its largest yaw rate, 4.7 deg/s, in about 5 s; a swing that goes on longer is the
+#: turn commanded for this ship, not inertia: seed 71 swung 80 deg to starboard in 22 s).
+TURN_SETTLE_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -97,6 +113,9 @@ class TargetJudgement:
             ``"starboard"``).
         side_of_target: Side of the target's course line the own ship passed on
             (``"port"`` / ``"starboard"``): rule 14's passing side (module docstring).
+        course_reference_s: Time of the heading the course changes are measured from [s]:
+            the engagement, or where a turn in progress then stopped (module docstring;
+            None: never engaged).
     """
 
     name: str
@@ -113,6 +132,7 @@ class TargetJudgement:
     cpa_time_s: float
     passed_on: str
     side_of_target: str
+    course_reference_s: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
@@ -181,11 +201,12 @@ def judge_target(
         obstacle=obstacle,
     )
     i_cpa = i0 + int(np.argmin(rng[i0:]))
-    dpsi = _wrap_deg(psi_rad[i0 : i_cpa + 1] - psi_rad[i0])
+    i_ref = _turn_stopped(t_s, psi_rad, i0, i_cpa)
+    dpsi = _wrap_deg(psi_rad[i_ref : i_cpa + 1] - psi_rad[i_ref])
     turned = np.flatnonzero(np.abs(dpsi) > DETECTABLE_DEG)
     first = int(turned[0]) if len(turned) else None
     first_turn = None if first is None else ("starboard" if dpsi[first] > 0 else "port")
-    first_range = None if first is None else float(rng[i0 + first])
+    first_range = None if first is None else float(rng[i_ref + first])
     i_big = int(np.argmax(np.abs(dpsi))) if len(dpsi) else 0
     max_change = float(dpsi[i_big]) if len(dpsi) else 0.0
     passed_on = _side(own_xy_m[i_cpa], psi_rad[i_cpa], target_xy_m[i_cpa])
@@ -249,7 +270,26 @@ def judge_target(
         float(t_s[i_cpa]),
         passed_on,
         side_of_target,
+        float(t_s[i_ref]),
     )
+
+
+def _turn_stopped(t_s: np.ndarray, psi_rad: np.ndarray, i0: int, i_end: int) -> int:
+    """The step the course changes are measured from: ``i0``, or, when the own ship was
+    turning at ``i0`` (heading rate over the step before it at least :data:`TURNING_DEG_S`),
+    the first step after it where the heading's rate changes sign, if that comes within
+    :data:`TURN_SETTLE_S` and by ``i_end``."""
+    if i0 < 1 or i_end <= i0:
+        return i0
+    rate = float(_wrap_deg(psi_rad[i0 : i0 + 1] - psi_rad[i0 - 1 : i0])[0]) / float(
+        t_s[i0] - t_s[i0 - 1]
+    )
+    if abs(rate) < TURNING_DEG_S:
+        return i0
+    last = min(i_end, int(np.searchsorted(t_s, t_s[i0] + TURN_SETTLE_S, side="right")) - 1)
+    step = _wrap_deg(psi_rad[i0 + 1 : last + 1] - psi_rad[i0:last]) * math.copysign(1.0, rate)
+    stopped = np.flatnonzero(step <= 0.0)
+    return i0 + int(stopped[0]) if len(stopped) else i0
 
 
 def _side(own_xy: np.ndarray, psi: float, target_xy: np.ndarray) -> str:
