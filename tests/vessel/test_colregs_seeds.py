@@ -489,3 +489,28 @@ def test_either_side_targets_offer_both_sides_to_algorithm_5():
     assert [(j, other) for j, _, other in cands] == [(0, False), (0, True), (1, False)]
     assert cands[0][1] == -cands[1][1]
     assert cands[2][1] == -1
+
+
+def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round():
+    """Item 20: as a fast head-on ship engaged, the hold-distance heading was 184 deg to
+    starboard of the own heading, and the heading autopilot took the shorter way, 176 deg to
+    port: the Gunnerus swung 110 deg to port (run 82 of vessel-random-4mps, rule 14 failed on
+    that port turn). It now turns to starboard; both backends take the same turn."""
+    from setbased.campaign import load_campaign
+    from setbased.campaign.execute import scenario_for
+
+    sc, _ = scenario_for(load_campaign("vessel-random-4mps"), 82)
+    res = simulate(sc)
+    m = compute_metrics(res)
+    j = _verdicts(m)["t2"]
+    assert j["encounter"] == "head-on"
+    assert j["passed"], j["reasons"]
+    assert j["first_turn"] == "starboard"
+    i0 = int(np.searchsorted(res.t_s, j["engaged_at_s"]))
+    commanded = float(np.remainder(res.psi_des_rad[i0] - res.psi_rad[i0], 2.0 * np.pi))
+    # the substitute: just short of a reversal to starboard (the heading of eq. (30) itself,
+    # 184 deg to starboard, was 176 deg to port the shorter way)
+    assert math.degrees(commanded) == pytest.approx(179.0, abs=0.5)
+    assert m["safe_set_violations"] == 0
+    ref = simulate(sc, backend="reference")
+    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)

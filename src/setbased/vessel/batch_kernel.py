@@ -55,6 +55,7 @@ _PRE_HOLD_LAGS = 2.0
 _ESCAPE_STEP_RAD = math.radians(5.0)
 _ESCAPE_DT_S = 1.0
 _REVERSAL_MARGIN_RAD = math.radians(1.0)
+_STARBOARD_WINDOW_RAD = math.radians(30.0)
 
 # Situation codes (declaration order of setbased.mobile.colregs.Situation)
 STATIONARY = 0
@@ -1271,6 +1272,10 @@ def rules_step(
             elif angle_diff(psi_j, ref) < _APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD:
                 # rule 16: apparent action
                 psi_j = remainder(ref + (_APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD), _TWO_PI)
+        if (sit_j == HEAD_ON or sit_j == CROSSING_FROM_RIGHT) and angle_diff(psi_j, psi) < -(
+            math.pi - _STARBOARD_WINDOW_RAD
+        ):  # rules item 20: nearly behind, the starboard way round
+            psi_j = remainder(psi + math.pi - _REVERSAL_MARGIN_RAD, _TWO_PI)
         violations = 0
         unsafe = 0
         depth = 0.0

@@ -154,6 +154,13 @@ rules extension"):
     conflicts. Before, only the first was a candidate: seed 239 at 10 m/s passed a ship it
     overtook on the less sharp side and then crossed 1421 m ahead of a give-way crosser;
     seed 569 of the current family went 23.3 m inside ``R_s`` among three ships.
+20. **The starboard way round** (``docs/vessel.md`` item 25): a head-on or give-way
+    candidate heading more than ``pi -`` :data:`STARBOARD_WINDOW_RAD` to port of the present
+    heading (nearly behind: the hold-distance law running from a fast head-on ship) is
+    replaced by ``psi + pi -`` :data:`REVERSAL_MARGIN_RAD`, a starboard turn, until the ship
+    has turned far enough that the heading is the shorter way to starboard. Before, the
+    heading autopilot took the shorter way, to port: a Gunnerus at 4 m/s turned 110 deg to
+    port as a head-on ship engaged (run 82 of ``vessel-random-4mps``, rule 14).
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
@@ -225,6 +232,9 @@ PRE_HOLD_LAGS = 2.0
 #: exactly opposite, the heading autopilot's error ``remainder(psi_des - psi)`` flips between
 #: +pi and -pi with rounding and the ship does not turn [rad].
 REVERSAL_MARGIN_RAD = math.radians(1.0)
+#: A head-on or give-way candidate heading more than ``pi`` less this to port of the
+#: present heading is reached by a starboard turn (item 20) [rad].
+STARBOARD_WINDOW_RAD = math.radians(30.0)
 #: Grid of the evasion heading of a faster ship (item 13) [rad].
 EVASION_STEP_RAD = math.radians(1.0)
 #: Grid of the escape heading (item 14) [rad].
@@ -236,6 +246,9 @@ DEFAULT_HORIZON_S = 60.0
 
 #: Situations whose direction binds every candidate heading (lambda = -1, starboard).
 RULE_BOUND = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT)
+#: Situations whose avoidance turns to starboard and that no other clamp keeps from a port
+#: turn (item 20; the stand-on clamp of items 3 and 10 covers the others).
+STARBOARD_TURN = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT)
 #: Rule 14(c): a crossing with both bearings within this is taken as head-on [rad].
 DOUBT_HEAD_ON_RAD = math.radians(22.5)
 #: Situations in which the own ship stands on.
@@ -815,6 +828,13 @@ class ColregsGuidance:
                     psi_j = math.remainder(
                         ref + (APPARENT_TURN_RAD + APPARENT_MARGIN_RAD), 2.0 * math.pi
                     )
+            if (
+                not enc.fast
+                and enc.situation in STARBOARD_TURN
+                and angle_diff(psi_j, psi) < -(math.pi - STARBOARD_WINDOW_RAD)
+            ):  # item 20: nearly behind, the starboard way round (the autopilot turns the
+                # shorter way)
+                psi_j = math.remainder(psi + math.pi - REVERSAL_MARGIN_RAD, 2.0 * math.pi)
             violations = 0
             unsafe = 0
             depth = 0.0
