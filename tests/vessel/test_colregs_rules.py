@@ -388,7 +388,9 @@ def test_passing_side_of_a_slow_ship_never_come_abeam_of_is_where_nearest_abeam(
     assert j.side_of_target == ("port" if to_east else "starboard")
 
 
-@pytest.mark.parametrize(("swing_s", "first_turn"), [(0.0, "starboard"), (4.0, "starboard"), (15.0, "port")])
+@pytest.mark.parametrize(
+    ("swing_s", "first_turn"), [(0.0, "starboard"), (4.0, "starboard"), (15.0, "port")]
+)
 def test_a_turn_in_progress_at_engagement_is_judged_from_where_it_stops(swing_s, first_turn):
     """A ship swinging to port when a head-on ship engages (turning for the path or another
     ship, seed 935 at 4 m/s and runs 42, 82, 823 of ``vessel-random-4mps``: 4.7 deg/s) checks

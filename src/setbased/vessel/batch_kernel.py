@@ -709,6 +709,12 @@ def _rule_bound(s: int) -> bool:
 
 
 @_jit
+def _starboard_turn(s: int) -> bool:
+    """``s in setbased.vessel.rules.STARBOARD_TURN``."""
+    return s in (HEAD_ON, CROSSING_FROM_RIGHT)
+
+
+@_jit
 def _stand_on(s: int) -> bool:
     """``s in setbased.vessel.rules.STAND_ON``."""
     return s in (CROSSING_FROM_LEFT, OVERTAKEN)
@@ -1272,9 +1278,8 @@ def rules_step(
             elif angle_diff(psi_j, ref) < _APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD:
                 # rule 16: apparent action
                 psi_j = remainder(ref + (_APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD), _TWO_PI)
-        if (sit_j == HEAD_ON or sit_j == CROSSING_FROM_RIGHT) and angle_diff(psi_j, psi) < -(
-            math.pi - _STARBOARD_WINDOW_RAD
-        ):  # rules item 20: nearly behind, the starboard way round
+        if _starboard_turn(sit_j) and angle_diff(psi_j, psi) < -(math.pi - _STARBOARD_WINDOW_RAD):
+            # rules item 20: nearly behind, the starboard way round
             psi_j = remainder(psi + math.pi - _REVERSAL_MARGIN_RAD, _TWO_PI)
         violations = 0
         unsafe = 0
