@@ -250,6 +250,7 @@ def _judge(
     *,
     psi: np.ndarray | None = None,
     mode_radius_m: float = 1500.0,
+    psi_des: np.ndarray | None = None,
 ):
     """judge_target of one target (R_s = R_S, R_act = R_m, own speed 4 m/s; heading north
     unless ``psi`` is given)."""
@@ -266,6 +267,7 @@ def _judge(
         safe_radius_m=R_S,
         mode_radius_m=mode_radius_m,
         action_radius_m=mode_radius_m,
+        psi_des_rad=psi_des,
     )
 
 
@@ -389,16 +391,25 @@ def test_passing_side_of_a_slow_ship_never_come_abeam_of_is_where_nearest_abeam(
 
 
 @pytest.mark.parametrize(
-    ("swing_s", "first_turn"), [(0.0, "starboard"), (4.0, "starboard"), (15.0, "port")]
+    ("swing_s", "countered", "first_turn"),
+    [
+        (0.0, True, "starboard"),
+        (4.0, True, "starboard"),
+        (4.0, None, "port"),
+        (4.0, False, "port"),
+        (15.0, True, "port"),
+    ],
 )
-def test_a_turn_in_progress_at_engagement_is_judged_from_where_it_stops(swing_s, first_turn):
+def test_a_countered_turn_in_progress_is_judged_from_where_it_stops(swing_s, countered, first_turn):
     """A ship swinging to port when a head-on ship engages (turning for the path or another
-    ship, seed 935 at 4 m/s and runs 42, 82, 823 of ``vessel-random-4mps``: 4.7 deg/s) checks
-    the swing and turns to starboard; the 8-11 deg the Gunnerus needs to stop were counted as
-    a first manoeuvre to port. The course changes are measured from where a turn in progress
-    stops, if it stops within TURN_SETTLE_S; a longer swing is a manoeuvre (a port turn), and
-    a ship not turning at engagement is judged from engagement (swing 0: it starts its
-    starboard turn at once)."""
+    ship, seed 935 at 4 m/s and runs 42, 823 of ``vessel-random-4mps``: 4.7 deg/s), whose
+    controller counters at once with a starboard command, was failed for the 8-11 deg the
+    Gunnerus needs to stop. The course changes are measured from where such a countered
+    swing stops, if it stops within TURN_SETTLE_S. It counts as a manoeuvre when the swing
+    is still commanded (``countered`` False: campaign run 259 swung on to the heading it was
+    turning to for another ship, then turned back to port), when there is no commanded
+    heading (None), or when it lasts longer; a ship not turning at engagement is judged from
+    engagement (swing 0)."""
     from setbased.vessel.evaluation import TURN_SETTLE_S
 
     t = np.arange(3000) * 0.5
@@ -410,13 +421,17 @@ def test_a_turn_in_progress_at_engagement_is_judged_from_where_it_stops(swing_s,
     rate = math.radians(4.7)
     psi = -rate * np.clip(t - start, 0.0, stop - start)  # the swing to port, then stopped
     psi = psi + math.radians(3.0) * np.clip(t - stop, 0.0, 30.0)  # then 90 deg to starboard
-    j = _judge(t, own, target, (-3.0, 0.0), psi=psi)
+    psi_des = None
+    if countered is not None:  # from engagement: 90 deg to starboard, or still to port
+        turn = math.radians(90.0 if countered else -30.0)
+        psi_des = np.where(t >= t_eng, turn, psi)
+    j = _judge(t, own, target, (-3.0, 0.0), psi=psi, psi_des=psi_des)
     assert j.encounter == "head-on"
     assert j.engaged_at_s == pytest.approx(t_eng)
     assert j.first_turn == first_turn
     swung_past = math.degrees(rate * (stop - t_eng)) > 5.0  # beyond DETECTABLE_DEG to port
-    assert swung_past is (swing_s > 0.0)  # the swing is a detectable port change in both cases
-    if swing_s and swing_s < TURN_SETTLE_S:
+    assert swung_past is (swing_s > 0.0)  # the swing is a detectable port change in each case
+    if swing_s and countered and swing_s < TURN_SETTLE_S:
         assert j.course_reference_s == pytest.approx(stop)
     else:
         assert j.course_reference_s == pytest.approx(t_eng)

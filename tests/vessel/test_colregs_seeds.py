@@ -514,3 +514,25 @@ def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round():
     assert m["safe_set_violations"] == 0
     ref = simulate(sc, backend="reference")
     np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+
+
+@pytest.mark.parametrize(
+    ("seed", "speed", "model"), [(0, 4.0, "gunnerus"), (494, 10.0, "kinematic")]
+)
+def test_leaving_avoidance_in_a_current_is_checked_at_the_drift_of_its_own_heading(
+    seed, speed, model
+):
+    """Item 21: under a current the controller decides twice per step, the second time with
+    the drift of the heading the first commanded. Leaving avoidance, that drift was the
+    avoidance heading's; path following then had another drift, another LOS heading, which
+    closed on a crosser, and the ship re-entered the next step (0.2 s stays: seed 0 of the
+    4 m/s current family at 444.4 s, seed 494 at 10 m/s). The exit is now checked once more
+    at the drift of the path-following heading it commands; both backends agree."""
+    sc = _in_current(seed, speed, model)
+    res = simulate(sc)
+    m = compute_metrics(res)
+    assert m["safe_set_violations"] == 0
+    assert m["shortest_dwell_s"] is None or m["shortest_dwell_s"] > sc.min_dwell_s
+    ref = simulate(sc, backend="reference")
+    np.testing.assert_array_equal(ref.mode, res.mode)
+    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)

@@ -240,6 +240,7 @@ def judge_colregs(result: VesselResult) -> list[TargetJudgement]:
                 mode_radius_m=r_m,
                 action_radius_m=min(r_m, act),
                 others_engaged=np.delete(engaged, j, axis=1).any(axis=1),
+                psi_des_rad=res.psi_des_rad,
             )
         )
     return out

@@ -711,7 +711,7 @@ def _rule_bound(s: int) -> bool:
 @_jit
 def _starboard_turn(s: int) -> bool:
     """``s in setbased.vessel.rules.STARBOARD_TURN``."""
-    return s in (HEAD_ON, CROSSING_FROM_RIGHT)
+    return s == HEAD_ON
 
 
 @_jit
@@ -1692,6 +1692,16 @@ def run_one(
                 x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
                 geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
             )  # fmt: skip
+            if rules and rmem_saved[R_MODE] == OBSTACLE_AVOIDANCE and out[1] != OBSTACLE_AVOIDANCE:
+                # leaving avoidance: once more at the drift of its own heading (rules item 21)
+                enc[:] = enc_saved
+                rmem[:] = rmem_saved
+                surge, sway = _ground_body_velocity(out[0], u_filt, v_filt, cn, ce)
+                psi_pf = los_heading(gamma, y_e, la_pf, sway, surge)
+                _guide(
+                    x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
+                    geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
+                )  # fmt: skip
         psi_des = out[0]
         if not rules:  # self.memory = out.memory
             mem[0], mem[1], mem[2], mem[3] = out[1], out[3], out[2], out[4]

@@ -12,14 +12,16 @@ pass/fail with reasons instead of a score. Per target ship (islands are not judg
   engaged: ``"not-engaged"``, passed.
 * **Course changes** are measured from the heading at engagement; a *manoeuvre* is the first
   change larger than :data:`DETECTABLE_DEG` (positive: to starboard); *apparent* means a
-  change of at least :data:`APPARENT_DEG` (Woerner's 30 deg). A turn already in progress at
-  engagement (heading rate at least :data:`TURNING_DEG_S`, for the path or another ship) is
-  not an action for this ship: its swing until the heading's rate first changes sign is the
-  ship's inertia, so the changes are measured from the heading there, if that comes within
-  :data:`TURN_SETTLE_S` (a turn that goes on longer is judged from engagement, as any other;
-  ``course_reference_s``). Since 2026-12-21; before, a Gunnerus swinging to port at
-  4.7 deg/s as a head-on ship engaged, which the controller countered at once, was failed
-  for the 8-11 deg it took the ship to stop.
+  change of at least :data:`APPARENT_DEG` (Woerner's 30 deg). A turn in progress at
+  engagement (heading rate at least :data:`TURNING_DEG_S`, for the path or another ship)
+  that the ship is already countering (its commanded heading, when the result has one, on
+  the other side of its heading) is not an action for this ship: the swing until the
+  heading's rate first changes sign is the ship's inertia, so the changes are measured from
+  the heading there, if that comes within :data:`TURN_SETTLE_S` (``course_reference_s``; a
+  turn still commanded, or one that goes on longer, is judged from engagement as any
+  other). Since 2026-12-21; before, a Gunnerus swinging to port at 4.7 deg/s as a head-on
+  ship engaged, which the controller countered at once, was failed for the 8-11 deg it
+  took the ship to stop.
 * **Safety** (every type): the range stays above ``R_s`` less :data:`RANGE_TOLERANCE_M`.
 * **Rule 14, head-on**: the first manoeuvre is to starboard (none needed if, at engagement, the
   two ships' straight lines already pass at least ``R_s`` apart: no risk of collision, to
@@ -85,9 +87,8 @@ RANGE_TOLERANCE_M = 1.0
 #: Heading rate at engagement from which a turn is in progress [deg/s] (an LOS correction
 #: turns more slowly).
 TURNING_DEG_S = 1.0
-#: Longest swing of a turn in progress that is not counted as a manoeuvre [s] (the Gunnerus
-#: checks its largest yaw rate, 4.7 deg/s, in about 5 s; a swing that goes on longer is the
-#: turn commanded for this ship, not inertia: seed 71 swung 80 deg to starboard in 22 s).
+#: Longest swing of a countered turn that is not counted as a manoeuvre [s] (the Gunnerus
+#: checks its largest yaw rate, 4.7 deg/s, in about 5 s).
 TURN_SETTLE_S = 10.0
 
 
@@ -161,6 +162,7 @@ def judge_target(
     mode_radius_m: float,
     action_radius_m: float,
     others_engaged: np.ndarray | None = None,
+    psi_des_rad: np.ndarray | None = None,
 ) -> TargetJudgement:
     """Judge one target over a run (module docstring).
 
@@ -176,6 +178,8 @@ def judge_target(
         action_radius_m: ``R_act`` [m] for the stand-on rule.
         others_engaged: Per step, whether another target was inside its ``R_m``, shape (T,)
             (None: none was).
+        psi_des_rad: The commanded heading, shape (T,) [rad], to tell a turn in progress
+            that the ship is countering (module docstring; None: every turn counts).
     """
     rel = own_xy_m - target_xy_m
     rng = np.hypot(rel[:, 0], rel[:, 1])
@@ -201,7 +205,7 @@ def judge_target(
         obstacle=obstacle,
     )
     i_cpa = i0 + int(np.argmin(rng[i0:]))
-    i_ref = _turn_stopped(t_s, psi_rad, i0, i_cpa)
+    i_ref = _turn_stopped(t_s, psi_rad, psi_des_rad, i0, i_cpa)
     dpsi = _wrap_deg(psi_rad[i_ref : i_cpa + 1] - psi_rad[i_ref])
     turned = np.flatnonzero(np.abs(dpsi) > DETECTABLE_DEG)
     first = int(turned[0]) if len(turned) else None
@@ -274,17 +278,21 @@ def judge_target(
     )
 
 
-def _turn_stopped(t_s: np.ndarray, psi_rad: np.ndarray, i0: int, i_end: int) -> int:
+def _turn_stopped(
+    t_s: np.ndarray, psi_rad: np.ndarray, psi_des_rad: np.ndarray | None, i0: int, i_end: int
+) -> int:
     """The step the course changes are measured from: ``i0``, or, when the own ship was
-    turning at ``i0`` (heading rate over the step before it at least :data:`TURNING_DEG_S`),
-    the first step after it where the heading's rate changes sign, if that comes within
+    turning at ``i0`` (heading rate over the step before it at least :data:`TURNING_DEG_S`)
+    and the heading commanded at ``i0`` is on the other side of its heading, the first step
+    after it where the heading's rate changes sign, if that comes within
     :data:`TURN_SETTLE_S` and by ``i_end``."""
-    if i0 < 1 or i_end <= i0:
+    if psi_des_rad is None or i0 < 1 or i_end <= i0:
         return i0
     rate = float(_wrap_deg(psi_rad[i0 : i0 + 1] - psi_rad[i0 - 1 : i0])[0]) / float(
         t_s[i0] - t_s[i0 - 1]
     )
-    if abs(rate) < TURNING_DEG_S:
+    command = float(_wrap_deg(psi_des_rad[i0 : i0 + 1] - psi_rad[i0 : i0 + 1])[0])
+    if abs(rate) < TURNING_DEG_S or not command * rate < 0.0:  # not turning, or not countered
         return i0
     last = min(i_end, int(np.searchsorted(t_s, t_s[i0] + TURN_SETTLE_S, side="right")) - 1)
     step = _wrap_deg(psi_rad[i0 + 1 : last + 1] - psi_rad[i0:last]) * math.copysign(1.0, rate)

@@ -154,13 +154,20 @@ rules extension"):
     conflicts. Before, only the first was a candidate: seed 239 at 10 m/s passed a ship it
     overtook on the less sharp side and then crossed 1421 m ahead of a give-way crosser;
     seed 569 of the current family went 23.3 m inside ``R_s`` among three ships.
-20. **The starboard way round** (``docs/vessel.md`` item 25): a head-on or give-way
-    candidate heading more than ``pi -`` :data:`STARBOARD_WINDOW_RAD` to port of the present
-    heading (nearly behind: the hold-distance law running from a fast head-on ship) is
-    replaced by ``psi + pi -`` :data:`REVERSAL_MARGIN_RAD`, a starboard turn, until the ship
-    has turned far enough that the heading is the shorter way to starboard. Before, the
-    heading autopilot took the shorter way, to port: a Gunnerus at 4 m/s turned 110 deg to
-    port as a head-on ship engaged (run 82 of ``vessel-random-4mps``, rule 14).
+20. **The starboard way round** (``docs/vessel.md`` item 25): a head-on candidate heading
+    more than ``pi -`` :data:`STARBOARD_WINDOW_RAD` to port of the present heading (nearly
+    behind: the hold-distance law running from a fast head-on ship) is replaced by
+    ``psi + pi -`` :data:`REVERSAL_MARGIN_RAD`, a starboard turn, until the ship has turned
+    far enough that the heading is the shorter way to starboard. Before, the heading
+    autopilot took the shorter way, to port: a Gunnerus at 4 m/s turned 110 deg to port as a
+    head-on ship engaged (run 82 of ``vessel-random-4mps``, rule 14). Not for give-way ships
+    (run 503 then crossed ahead of a crosser that became active again, rule 15).
+21. **Leaving avoidance at the drift of its own heading** (``docs/vessel.md`` item 26; in
+    :class:`~setbased.vessel.controller.VesselGuidanceController`): under a current, when the
+    second decision of a step (at the drift of the first one's heading, item 18) leaves
+    avoidance, the decision is made once more at the drift of the path-following heading it
+    commands. Before, the next step left at the avoidance heading's drift and came back at
+    the path heading's (0.2 s stays).
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
@@ -246,9 +253,9 @@ DEFAULT_HORIZON_S = 60.0
 
 #: Situations whose direction binds every candidate heading (lambda = -1, starboard).
 RULE_BOUND = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT, Situation.CROSSING_FROM_LEFT)
-#: Situations whose avoidance turns to starboard and that no other clamp keeps from a port
-#: turn (item 20; the stand-on clamp of items 3 and 10 covers the others).
-STARBOARD_TURN = (Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT)
+#: Situations whose avoidance must turn to starboard (item 20: rule 14; the stand-on clamp
+#: of items 3 and 10 covers the stand-on ships).
+STARBOARD_TURN = (Situation.HEAD_ON,)
 #: Rule 14(c): a crossing with both bearings within this is taken as head-on [rad].
 DOUBT_HEAD_ON_RAD = math.radians(22.5)
 #: Situations in which the own ship stands on.
