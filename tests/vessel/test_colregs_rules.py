@@ -436,3 +436,47 @@ def test_a_countered_turn_in_progress_is_judged_from_where_it_stops(swing_s, cou
     else:
         assert j.course_reference_s == pytest.approx(t_eng)
     assert ("14: first manoeuvre port, not to starboard" in j.reasons) is (first_turn == "port")
+
+
+def test_the_course_reference_moves_only_for_a_countered_swing_and_only_to_where_it_stops():
+    """Random heading traces (a swing of random rate and length through engagement, then a
+    random turn) against ``_turn_stopped``: the reference is the engagement unless the ship
+    was turning at least TURNING_DEG_S, the command was on the other side and the swing
+    stopped (the heading's rate changed sign) within TURN_SETTLE_S; then it is that step.
+    The draws reach every branch (counted)."""
+    from setbased.vessel.evaluation import TURN_SETTLE_S, TURNING_DEG_S, _turn_stopped
+
+    rng = np.random.default_rng(2026)
+    t = np.arange(400) * 0.5
+    i0 = 100
+    seen = {"moved": 0, "not turning": 0, "not countered": 0, "too long": 0, "goes on": 0}
+    for _ in range(400):
+        rate = math.radians(rng.uniform(-5.0, 5.0))
+        swing = rng.uniform(0.0, 20.0)
+        stop = t[i0] + swing
+        psi = rate * np.clip(t - (t[i0] - 5.0), 0.0, stop - (t[i0] - 5.0))
+        after = math.radians(rng.uniform(-3.0, 3.0))  # the turn after the swing
+        psi = psi + after * np.clip(t - stop, 0.0, None)
+        goes_on = after * rate > 0.0  # the same way: the heading's rate never changes sign
+        countered = bool(rng.integers(2))
+        side = -math.copysign(1.0, rate) if countered else math.copysign(1.0, rate)
+        psi_des = psi + side * math.radians(rng.uniform(1.0, 90.0))
+        k = _turn_stopped(t, psi, psi_des, i0, len(t) - 1)
+        assert _turn_stopped(t, psi, None, i0, len(t) - 1) == i0
+        if abs(math.degrees(rate)) < TURNING_DEG_S:
+            seen["not turning"] += 1
+            assert k == i0
+        elif not countered:
+            seen["not countered"] += 1
+            assert k == i0
+        elif swing > TURN_SETTLE_S + 0.5 or goes_on:
+            seen["too long" if not goes_on else "goes on"] += 1
+            assert k == i0
+        elif swing < TURN_SETTLE_S - 0.5:
+            seen["moved"] += 1
+            # the step at the stop: the last sample before it, or the first after it when the
+            # step across the stop still moves in the swing's direction
+            before = t[i0] + math.floor(swing / 0.5) * 0.5
+            assert t[k] == pytest.approx(before) or t[k] == pytest.approx(before + 0.5)
+            assert t[k] - t[i0] <= TURN_SETTLE_S
+    assert min(seen.values()) >= 10, seen
