@@ -517,7 +517,8 @@ def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round():
 
 
 @pytest.mark.parametrize(
-    ("seed", "speed", "model"), [(0, 4.0, "gunnerus"), (494, 10.0, "kinematic")]
+    ("seed", "speed", "model"),
+    [(0, 4.0, "gunnerus"), (494, 10.0, "kinematic"), (12, 10.0, "kinematic")],
 )
 def test_leaving_avoidance_in_a_current_is_checked_at_the_drift_of_its_own_heading(
     seed, speed, model
@@ -527,7 +528,9 @@ def test_leaving_avoidance_in_a_current_is_checked_at_the_drift_of_its_own_headi
     avoidance heading's; path following then had another drift, another LOS heading, which
     closed on a crosser, and the ship re-entered the next step (0.2 s stays: seed 0 of the
     4 m/s current family at 444.4 s, seed 494 at 10 m/s). The exit is now checked once more
-    at the drift of the path-following heading it commands; both backends agree."""
+    at the drift of the path-following heading it commands; both backends agree (seed 12 at
+    10 m/s: the reference's third pass ran on the encounters the second had changed, until
+    ``restore`` copied them; the two backends then differed from 1436 s on)."""
     sc = _in_current(seed, speed, model)
     res = simulate(sc)
     m = compute_metrics(res)

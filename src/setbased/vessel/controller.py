@@ -19,7 +19,9 @@ Guidance works in the ground frame, like the targets' velocities in ``V_o``: wit
 ``U = hypot(u_g, v_g)`` in (38), (42) and Algorithm 5, where ``(u_g, v_g)`` is the body-frame
 velocity over ground: the low-pass filtered water-relative ``(u_r, v_r)`` plus the current
 seen at the commanded heading (one fixed-point step: the current's share of ``beta`` depends
-on the heading). With ``side_slip = "off"``: ``u_des`` and ``v = 0``. See ``docs/vessel.md``.
+on the heading; with the COLREGs extension, a step that leaves avoidance is decided once
+more at the drift of the path-following heading it commands, rules item 21). With
+``side_slip = "off"``: ``u_des`` and ``v = 0``. See ``docs/vessel.md``.
 """
 
 from __future__ import annotations

@@ -239,8 +239,8 @@ PRE_HOLD_LAGS = 2.0
 #: exactly opposite, the heading autopilot's error ``remainder(psi_des - psi)`` flips between
 #: +pi and -pi with rounding and the ship does not turn [rad].
 REVERSAL_MARGIN_RAD = math.radians(1.0)
-#: A head-on or give-way candidate heading more than ``pi`` less this to port of the
-#: present heading is reached by a starboard turn (item 20) [rad].
+#: A head-on candidate heading more than ``pi`` less this to port of the present heading is
+#: reached by a starboard turn (item 20) [rad].
 STARBOARD_WINDOW_RAD = math.radians(30.0)
 #: Grid of the evasion heading of a faster ship (item 13) [rad].
 EVASION_STEP_RAD = math.radians(1.0)
@@ -371,15 +371,10 @@ class ColregsGuidance:
         return enc, self.mode, self.active, self.dwell_s, self.active_s, self.escaping
 
     def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float, float, bool]) -> None:
-        """Put back a :meth:`snapshot`."""
-        (
-            self.encounters,
-            self.mode,
-            self.active,
-            self.dwell_s,
-            self.active_s,
-            self.escaping,
-        ) = saved
+        """Put back a :meth:`snapshot` (copies of its encounters: a snapshot can be restored
+        more than once, as the controller does leaving avoidance in a current, item 21)."""
+        encounters, self.mode, self.active, self.dwell_s, self.active_s, self.escaping = saved
+        self.encounters = {i: dataclasses.replace(e) for i, e in encounters.items()}
 
     def _update_encounters(
         self,
