@@ -480,3 +480,29 @@ def test_the_course_reference_moves_only_for_a_countered_swing_and_only_to_where
             assert t[k] == pytest.approx(before) or t[k] == pytest.approx(before + 0.5)
             assert t[k] - t[i0] <= TURN_SETTLE_S
     assert min(seen.values()) >= 10, seen
+
+
+def test_judge_refuses_commanded_headings_of_another_length_and_survives_repeated_times():
+    """``judge_target`` is public: a ``psi_des_rad`` not of the shape of ``t_s`` is refused
+    with the field named (it indexed past the end before), and a repeated time stamp at
+    engagement (no heading rate) no longer divides by zero: the changes count from
+    engagement."""
+    from setbased.errors import InvalidParameterError
+    from setbased.vessel.evaluation import judge_target
+
+    t = np.arange(3000) * 0.5
+    own = np.column_stack([4.0 * t, np.zeros_like(t)])
+    target = np.column_stack([3000.0 - 3.0 * t, np.zeros_like(t)])
+    args = dict(
+        name="t", own_xy_m=own, speed_mps=np.full_like(t, 4.0), target_xy_m=target,
+        target_velocity_ne_mps=(-3.0, 0.0), safe_radius_m=R_S, mode_radius_m=1500.0,
+        action_radius_m=1500.0,
+    )  # fmt: skip
+    psi = -0.08 * np.clip(t - 212.5, 0.0, 4.0)  # a swing to port through engagement (214.5 s)
+    with pytest.raises(InvalidParameterError, match="psi_des_rad"):
+        judge_target(t_s=t, psi_rad=psi, psi_des_rad=np.zeros(10), **args)
+    repeated = t.copy()
+    repeated[429] = repeated[428]  # engagement is step 429
+    j = judge_target(t_s=repeated, psi_rad=psi, psi_des_rad=np.ones_like(t), **args)
+    assert j.engaged_at_s == pytest.approx(214.0)
+    assert j.course_reference_s == j.engaged_at_s

@@ -63,6 +63,7 @@ from typing import Any
 
 import numpy as np
 
+from setbased.errors import InvalidParameterError
 from setbased.mobile.avoidance import ObstacleState
 from setbased.mobile.colregs import Situation
 from setbased.vessel.rules import encounter_type
@@ -180,7 +181,14 @@ def judge_target(
             (None: none was).
         psi_des_rad: The commanded heading, shape (T,) [rad], to tell a turn in progress
             that the ship is countering (module docstring; None: every turn counts).
+
+    Raises:
+        InvalidParameterError: ``psi_des_rad`` is not of the shape of ``t_s``.
     """
+    if psi_des_rad is not None and np.shape(psi_des_rad) != np.shape(t_s):
+        raise InvalidParameterError(
+            "psi_des_rad", np.shape(psi_des_rad), f"must have the shape of t_s, {np.shape(t_s)}"
+        )
     rel = own_xy_m - target_xy_m
     rng = np.hypot(rel[:, 0], rel[:, 1])
     inside = np.flatnonzero(rng <= mode_radius_m)
@@ -286,7 +294,7 @@ def _turn_stopped(
     and the heading commanded at ``i0`` is on the other side of its heading, the first step
     after it where the heading's rate changes sign, if that comes within
     :data:`TURN_SETTLE_S` and by ``i_end``."""
-    if psi_des_rad is None or i0 < 1 or i_end <= i0:
+    if psi_des_rad is None or i0 < 1 or i_end <= i0 or not t_s[i0] > t_s[i0 - 1]:
         return i0
     rate = float(_wrap_deg(psi_rad[i0 : i0 + 1] - psi_rad[i0 - 1 : i0])[0]) / float(
         t_s[i0] - t_s[i0 - 1]
