@@ -403,11 +403,15 @@ class VesselGuidanceController:
                 gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
             )
             out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory, current)
-            if saved is not None and saved[1] is _AVOIDING and out.mode is not _AVOIDING:
-                # leaving avoidance: the exit tests once more at the drift of the path-following
+            if (
+                rules is not None
+                and saved is not None
+                and saved[1] is _AVOIDING
+                and out.mode is not _AVOIDING
+            ):  # leaving avoidance: the exit tests once more at the drift of the path-following
                 # heading they would command (rules item 21; else the next step's first pass
                 # left and its second, at that drift, came back: 0.2 s stays)
-                rules.restore(saved)  # type: ignore[union-attr]
+                rules.restore(saved)
                 surge, sway = _ground_body_velocity(
                     out.psi_des_rad, self._u_filt, self._v_filt, cur_n, cur_e
                 )
