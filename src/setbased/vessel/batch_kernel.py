@@ -1682,7 +1682,8 @@ def run_one(
             x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
             geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
         )  # fmt: skip
-        if trial:
+        # at the heading just commanded; leaving avoidance, once more (rules item 21)
+        for again in range(2 if trial else 0):
             if rules:  # rules.restore(saved)
                 enc[:] = enc_saved
                 rmem[:] = rmem_saved
@@ -1692,16 +1693,11 @@ def run_one(
                 x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
                 geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
             )  # fmt: skip
-            if rules and rmem_saved[R_MODE] == OBSTACLE_AVOIDANCE and out[1] != OBSTACLE_AVOIDANCE:
-                # leaving avoidance: once more at the drift of its own heading (rules item 21)
-                enc[:] = enc_saved
-                rmem[:] = rmem_saved
-                surge, sway = _ground_body_velocity(out[0], u_filt, v_filt, cn, ce)
-                psi_pf = los_heading(gamma, y_e, la_pf, sway, surge)
-                _guide(
-                    x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
-                    geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
-                )  # fmt: skip
+            leaving = (
+                rules and rmem_saved[R_MODE] == OBSTACLE_AVOIDANCE and out[1] != OBSTACLE_AVOIDANCE
+            )
+            if again == 1 or not leaving:
+                break
         psi_des = out[0]
         if not rules:  # self.memory = out.memory
             mem[0], mem[1], mem[2], mem[3] = out[1], out[3], out[2], out[4]

@@ -391,11 +391,13 @@ class VesselGuidanceController:
         saved = rules.snapshot() if rules is not None and trial else None
         current = (cur_n, cur_e)
         out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory, current)
-        if trial:
+        # the current's share of beta depends on the heading: evaluate it at the heading just
+        # commanded (one fixed-point step); a step that leaves avoidance takes one more, at
+        # the drift of the path-following heading it would command (rules item 21; else the
+        # next step's first pass left and its second, at that drift, came back: 0.2 s stays)
+        for again in (False, True) if trial else ():
             if rules is not None and saved is not None:
                 rules.restore(saved)
-            # the current's share of beta depends on the heading: evaluate it at the heading
-            # just commanded (one fixed-point step)
             surge, sway = _ground_body_velocity(
                 out.psi_des_rad, self._u_filt, self._v_filt, cur_n, cur_e
             )
@@ -403,22 +405,9 @@ class VesselGuidanceController:
                 gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
             )
             out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory, current)
-            if (
-                rules is not None
-                and saved is not None
-                and saved[1] is _AVOIDING
-                and out.mode is not _AVOIDING
-            ):  # leaving avoidance: the exit tests once more at the drift of the path-following
-                # heading they would command (rules item 21; else the next step's first pass
-                # left and its second, at that drift, came back: 0.2 s stays)
-                rules.restore(saved)
-                surge, sway = _ground_body_velocity(
-                    out.psi_des_rad, self._u_filt, self._v_filt, cur_n, cur_e
-                )
-                psi_pf = los_heading(
-                    gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
-                )
-                out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory, current)
+            leaving = saved is not None and saved[1] is _AVOIDING and out.mode is not _AVOIDING
+            if again or not leaving:
+                break
         active = out.active
         vx = vy = vr = _NAN
         if merged is not None:
