@@ -179,7 +179,6 @@ shallower).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -320,6 +319,17 @@ class Encounter:
     fast: bool = False
 
 
+def _copied(encounters: dict[int, Encounter]) -> dict[int, Encounter]:
+    """Copies of the encounter records (their fields are plain values; about a third of the time
+    of ``dataclasses.replace``, which the controller paid at every step under a current)."""
+    out: dict[int, Encounter] = {}
+    for i, e in encounters.items():
+        c = object.__new__(Encounter)
+        c.__dict__.update(e.__dict__)
+        out[i] = c
+    return out
+
+
 class ColregsGuidance:
     """The extension's decision logic (module docstring); one object per own ship.
 
@@ -367,14 +377,14 @@ class ColregsGuidance:
 
     def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float, float, bool]:
         """The memory, to :meth:`restore` after a trial :meth:`step`."""
-        enc = {i: dataclasses.replace(e) for i, e in self.encounters.items()}
+        enc = _copied(self.encounters)
         return enc, self.mode, self.active, self.dwell_s, self.active_s, self.escaping
 
     def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float, float, bool]) -> None:
         """Put back a :meth:`snapshot` (copies of its encounters: a snapshot can be restored
         more than once, as the controller does leaving avoidance in a current, item 21)."""
         encounters, self.mode, self.active, self.dwell_s, self.active_s, self.escaping = saved
-        self.encounters = {i: dataclasses.replace(e) for i, e in encounters.items()}
+        self.encounters = _copied(encounters)
 
     def _update_encounters(
         self,
