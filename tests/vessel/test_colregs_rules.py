@@ -482,11 +482,11 @@ def test_the_course_reference_moves_only_for_a_countered_swing_and_only_to_where
     assert min(seen.values()) >= 10, seen
 
 
-def test_judge_refuses_commanded_headings_of_another_length_and_survives_repeated_times():
+def test_judge_refuses_commanded_headings_of_another_length_and_repeated_times():
     """``judge_target`` is public: a ``psi_des_rad`` not of the shape of ``t_s`` is refused
-    with the field named (it indexed past the end before), and a repeated time stamp at
-    engagement (no heading rate) no longer divides by zero: the changes count from
-    engagement."""
+    with the field named (it indexed past the end before), and so are time stamps that do
+    not increase (a repeated one divided by zero in the heading rate and the straight-line
+    CPA)."""
     from setbased.errors import InvalidParameterError
     from setbased.vessel.evaluation import judge_target
 
@@ -503,6 +503,7 @@ def test_judge_refuses_commanded_headings_of_another_length_and_survives_repeate
         judge_target(t_s=t, psi_rad=psi, psi_des_rad=np.zeros(10), **args)
     repeated = t.copy()
     repeated[429] = repeated[428]  # engagement is step 429
-    j = judge_target(t_s=repeated, psi_rad=psi, psi_des_rad=np.ones_like(t), **args)
-    assert j.engaged_at_s == pytest.approx(214.0)
-    assert j.course_reference_s == j.engaged_at_s
+    with pytest.raises(InvalidParameterError, match="t_s"):
+        judge_target(t_s=repeated, psi_rad=psi, psi_des_rad=np.ones_like(t), **args)
+    j = judge_target(t_s=t, psi_rad=psi, psi_des_rad=np.ones_like(t), **args)
+    assert j.engaged_at_s == pytest.approx(214.5)

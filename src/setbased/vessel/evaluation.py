@@ -183,8 +183,11 @@ def judge_target(
             that the ship is countering (module docstring; None: every turn counts).
 
     Raises:
-        InvalidParameterError: ``psi_des_rad`` is not of the shape of ``t_s``.
+        InvalidParameterError: ``t_s`` is not increasing, or ``psi_des_rad`` is not of its
+            shape.
     """
+    if not bool(np.all(np.diff(t_s) > 0.0)):
+        raise InvalidParameterError("t_s", "not increasing", "the time stamps must increase")
     if psi_des_rad is not None and np.shape(psi_des_rad) != np.shape(t_s):
         raise InvalidParameterError(
             "psi_des_rad", np.shape(psi_des_rad), f"must have the shape of t_s, {np.shape(t_s)}"
@@ -294,7 +297,7 @@ def _turn_stopped(
     and the heading commanded at ``i0`` is on the other side of its heading, the first step
     after it where the heading's rate changes sign, if that comes within
     :data:`TURN_SETTLE_S` and by ``i_end``."""
-    if psi_des_rad is None or i0 < 1 or i_end <= i0 or not t_s[i0] > t_s[i0 - 1]:
+    if psi_des_rad is None or i0 < 1 or i_end <= i0:
         return i0
     rate = float(_wrap_deg(psi_rad[i0 : i0 + 1] - psi_rad[i0 - 1 : i0])[0]) / float(
         t_s[i0] - t_s[i0 - 1]
