@@ -169,6 +169,16 @@ rules extension"):
     commands. Before, the next step left at the avoidance heading's drift and came back at
     the path heading's (0.2 s stays).
 
+22. **Ships about to engage count in the choice** (``docs/vessel.md`` item 27): a moving
+    ship not yet in an encounter that could engage within :data:`PRE_HOLD_LAGS` lags (the
+    band of item 9) and would be rule-bound if it engaged now (:meth:`ColregsGuidance._coming`)
+    is a COLREGs conflict of item 2 for a candidate that closes on it while circling it
+    against lambda = -1. Before, only engaged ships counted: a slow ship overtaken on the
+    starboard bow was passed on the less sharp side, to port, while a ship head-on at the
+    present heading was 30-140 m outside its ``R_m``; it engaged 40 deg on the starboard bow
+    after the port swing, as a give-way crossing, and the starboard turn crossed its bow
+    (rule 15 at 601 m and 695 m, seeds 898 and 215 at 4 m/s).
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
 every engaged ship, the one with the fewest safety conflicts wins, then the shallowest, then
@@ -475,6 +485,32 @@ class ColregsGuidance:
             if sit in STAND_ON:
                 return True
         return False
+
+    def _coming(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        obstacles: Sequence[ObstacleState],
+        geos: Sequence[ObstacleGeometry],
+    ) -> list[int]:
+        """Moving ships not yet in an encounter that could engage within
+        :data:`PRE_HOLD_LAGS` lags (the band of item 9) and would be rule-bound if they
+        engaged now (item 22)."""
+        if self.turning is None:
+            return []
+        lead_s = PRE_HOLD_LAGS * self.turning.lag_s
+        out: list[int] = []
+        for i, (o, g) in enumerate(zip(obstacles, geos)):
+            if i in self.encounters or (o.vx_mps == 0.0 and o.vy_mps == 0.0):
+                continue
+            if g.distance_m - (speed + g.speed_mps) * lead_s > o.mode_radius_m:
+                continue
+            sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
+            if sit in RULE_BOUND:
+                out.append(i)
+        return out
 
     def _slowest_mps(self) -> float:
         """The own worst-case ground speed that ``evade_above_mps`` is 95 % of (the speed the
@@ -805,6 +841,7 @@ class ColregsGuidance:
             horizon = DEFAULT_HORIZON_S
         incumbent = self.active if self.active in acting else -1
         margin = SWITCH_COST_FRACTION * self.params.k2 * speed
+        coming = self._coming(x, y, psi, speed, obstacles, geos)
         best: tuple[tuple[int, float, int, int, float], int, float, float, bool, int] | None = None
         for j, lam_j, other_side in self._candidates(acting, x, y, psi, speed, beta, obstacles):
             enc = self.encounters[j]
@@ -873,6 +910,14 @@ class ColregsGuidance:
                     and rate < 0.0
                     and enc_i.lam * _circling(x, y, psi_j, rel.speed, rel.beta, rel.obstacles[i])
                     < 0.0
+                ):
+                    violations += 1
+            for i in coming:  # item 22: a rule-bound ship about to engage (lambda -1)
+                g = rel.geos[i]
+                rate = rel.speed * math.cos(g.phi_rad - psi_j - rel.beta) - g.radial_speed_mps
+                if (
+                    rate < 0.0
+                    and _circling(x, y, psi_j, rel.speed, rel.beta, rel.obstacles[i]) > 0.0
                 ):
                     violations += 1
             rank = (unsafe, depth, violations, 0, cost)
