@@ -637,3 +637,34 @@ def test_ships_about_to_engage_are_the_rule_bound_ones_within_two_lags():
         turning=None,
     )
     assert no_turning._coming(0.0, 0.0, 0.0, 10.0, obstacles, geos) == []
+
+
+def test_a_give_way_ship_that_passed_astern_does_not_come_round_ahead():
+    """Item 23: 4 m/s, a slow crosser from starboard (0.64 m/s) passed astern; path
+    following kept pointing at it, so avoidance was never left and the hold-distance circle
+    (lambda -1) carried the own ship on round it, past abeam, and across its bow 693 m ahead
+    (rule 15, seed 496). Once astern on its starboard side, the heading for it is clamped to
+    its course while the ship is on that side less than R_m ahead."""
+    res, m = _run(496, 4.0, "gunnerus")
+    v = _verdicts(m)["t1"]
+    assert v["encounter"] == "crossing-from-right"
+    assert v["passed"], v["reasons"]
+    assert m["safe_set_violations"] == 0
+    assert m["extra_path_length_m"] < 2000.0  # 4809 m before
+    i = list(res.names).index("t1")
+    vx, vy = res.velocity_ne_mps[i]
+    course = math.atan2(vy, vx)
+    dx = res.x_m - res.obstacle_xy_m[:, i, 0]
+    dy = res.y_m - res.obstacle_xy_m[:, i, 1]
+    ahead = dx * math.cos(course) + dy * math.sin(course)
+    starboard = dy * math.cos(course) - dx * math.sin(course)
+    engaged = res.distance_m[:, i] <= res.mode_radius_m[i]
+    # it was astern on the starboard side, and never ahead of the crosser while engaged
+    assert bool(np.any(engaged & (ahead < 0.0) & (starboard > 0.0)))
+    assert not bool(np.any(engaged & (ahead > 0.0) & (starboard < 0.0)))
+    clamped = (res.active == i) & (
+        np.abs(np.remainder(res.psi_des_rad - course + np.pi, 2 * np.pi) - np.pi) < 1e-9
+    )
+    assert int(np.sum(clamped)) > 0  # the clamp acted
+    ref = simulate(res.scenario, backend="reference")
+    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)

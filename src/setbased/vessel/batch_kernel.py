@@ -740,6 +740,17 @@ def _opening(x: float, y: float, psi: float, speed: float, beta: float, o: np.nd
     return float((x - o[O_X]) * wx + (y - o[O_Y]) * wy)
 
 
+@_jit
+def _track_frame(x: float, y: float, o: np.ndarray) -> tuple[float, float]:
+    """``setbased.vessel.rules._track_frame``: ahead along the target's course, starboard."""
+    speed = hypot(o[O_VX], o[O_VY])
+    if speed == 0.0:
+        return 0.0, 0.0
+    cx, cy = o[O_VX] / speed, o[O_VY] / speed
+    dx, dy = x - o[O_X], y - o[O_Y]
+    return dx * cx + dy * cy, dy * cx - dx * cy
+
+
 # encounter columns (setbased.vessel.rules.Encounter), per obstacle
 E_ON = 0  # 1.0: an encounter is kept
 E_SIT = 1
@@ -751,7 +762,8 @@ E_IN_ACTION = 6  # 1.0: acting in the last avoidance step
 E_HOLD = 7  # stand-on: the heading kept until action (NaN: none)
 E_ORDER = 8  # insertion order of the dict entry (hold_heading_rad: the first one counts)
 E_APPARENT = 9  # 1.0: apparent_done (give-way turned APPARENT_TURN_RAD)
-N_E = 10
+E_ASTERN = 10  # 1.0: astern_starboard (give-way: has been astern on its starboard side)
+N_E = 11
 
 # ColregsGuidance memory (rmem)
 R_MODE = 0
@@ -814,6 +826,7 @@ def _update_encounters(
                 enc[i, E_IN_ACTION] = 0.0
                 enc[i, E_HOLD] = _NAN
                 enc[i, E_APPARENT] = 0.0
+                enc[i, E_ASTERN] = 0.0
                 enc[i, E_ORDER] = rmem[R_ORDER]
                 rmem[R_ORDER] += 1.0
                 if _stand_on(sit) and rmem[R_MODE] == PATH_FOLLOWING:
@@ -822,6 +835,10 @@ def _update_encounters(
         t = enc[i, E_TRACKED]
         t = g[0] if g[0] < t else t  # min(tracked, sigma)
         enc[i, E_TRACKED] = t if t > o[O_RS] else o[O_RS]  # max(R_s, ...)
+        if enc[i, E_SIT] == CROSSING_FROM_RIGHT and enc[i, E_ASTERN] == 0.0:
+            ahead, starboard = _track_frame(x, y, o)
+            if ahead < 0.0 and starboard > 0.0:
+                enc[i, E_ASTERN] = 1.0  # rules item 23
         if (
             g[0] > o[O_RM]
             and _opening(x, y, psi, wspeed, wbeta, pobs[i]) >= 0.0
@@ -1309,6 +1326,11 @@ def rules_step(
             elif angle_diff(psi_j, ref) < _APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD:
                 # rule 16: apparent action
                 psi_j = remainder(ref + (_APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD), _TWO_PI)
+        if enc[j, E_ASTERN] != 0.0:  # rules item 23: passed astern, not round ahead
+            course = math.atan2(obs[j, O_VY], obs[j, O_VX])
+            ahead, starboard = _track_frame(x, y, obs[j])
+            if starboard > 0.0 and ahead < obs[j, O_RM] and angle_diff(psi_j, course) < 0.0:
+                psi_j = course
         if _starboard_turn(sit_j) and angle_diff(psi_j, psi) < -(math.pi - _STARBOARD_WINDOW_RAD):
             # rules item 20: nearly behind, the starboard way round
             psi_j = remainder(psi + math.pi - _REVERSAL_MARGIN_RAD, _TWO_PI)

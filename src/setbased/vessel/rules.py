@@ -168,7 +168,6 @@ rules extension"):
     avoidance, the decision is made once more at the drift of the path-following heading it
     commands. Before, the next step left at the avoidance heading's drift and came back at
     the path heading's (0.2 s stays).
-
 22. **Ships about to engage count in the choice** (``docs/vessel.md`` item 27): a moving
     ship not yet in an encounter that could engage within :data:`PRE_HOLD_LAGS` lags (the
     band of item 9) and would be rule-bound if it engaged now (:meth:`ColregsGuidance._coming`)
@@ -178,6 +177,15 @@ rules extension"):
     present heading was 30-140 m outside its ``R_m``; it engaged 40 deg on the starboard bow
     after the port swing, as a give-way crossing, and the starboard turn crossed its bow
     (rule 15 at 601 m and 695 m, seeds 898 and 215 at 4 m/s).
+23. **Passed astern, not round ahead** (``docs/vessel.md`` item 28): once the own ship has
+    been astern of a give-way target on its starboard side (it has passed astern, rule 15),
+    that target's candidate heading is clamped to the target's course over ground while the
+    own ship is on its starboard side less than ``R_m`` ahead of it and the heading would
+    close on its track (port of its course). Before, the hold-distance circle carried the
+    ship on round the slow crosser and across its bow (seed 496 at 4 m/s: past abeam with
+    lambda -1, 693 m ahead of it, rule 15), as path following pointed at the crosser and
+    avoidance was never left. The clamp compares headings, not ground courses (under a
+    current the ship may still close on the track by its drift angle).
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
@@ -316,6 +324,8 @@ class Encounter:
         apparent_done: Give-way: the own heading has turned :data:`APPARENT_TURN_RAD` to
             starboard of ``heading_at_action_rad`` (rule 16, apparent action).
         fast: The target is evaded (item 13), not avoided by eq. (30).
+        astern_starboard: Give-way: the own ship has been astern of the target on its
+            starboard side, i.e. has passed astern (item 23).
     """
 
     situation: Situation
@@ -327,6 +337,7 @@ class Encounter:
     hold_heading_rad: float = math.nan
     apparent_done: bool = False
     fast: bool = False
+    astern_starboard: bool = False
 
 
 def _copied(encounters: dict[int, Encounter]) -> dict[int, Encounter]:
@@ -442,6 +453,9 @@ class ColregsGuidance:
                         enc.hold_heading_rad = psi  # rule 17: keep course until action
                 continue
             enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
+            if enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.astern_starboard:
+                ahead, starboard = _track_frame(x, y, o)
+                enc.astern_starboard = ahead < 0.0 and starboard > 0.0  # item 23
             if (
                 g.distance_m > o.mode_radius_m
                 and _opening(x, y, psi, rel.speed, rel.beta, rel.obstacles[i]) >= 0.0
@@ -877,6 +891,15 @@ class ColregsGuidance:
                     psi_j = math.remainder(
                         ref + (APPARENT_TURN_RAD + APPARENT_MARGIN_RAD), 2.0 * math.pi
                     )
+            if enc.astern_starboard and not enc.fast:  # item 23: passed astern, not round ahead
+                course = math.atan2(obstacles[j].vy_mps, obstacles[j].vx_mps)
+                ahead, starboard = _track_frame(x, y, obstacles[j])
+                if (
+                    starboard > 0.0
+                    and ahead < obstacles[j].mode_radius_m
+                    and angle_diff(psi_j, course) < 0.0
+                ):
+                    psi_j = course
             if (
                 not enc.fast
                 and enc.situation in STARBOARD_TURN
@@ -1136,6 +1159,17 @@ def _miss_distance(
     if rx * wx + ry * wy >= 0.0 or w2 == 0.0:
         return math.hypot(rx, ry)
     return abs(rx * wy - ry * wx) / math.sqrt(w2)
+
+
+def _track_frame(x: float, y: float, o: ObstacleState) -> tuple[float, float]:
+    """The own position in the target's track frame: distance ahead of it along its course
+    over ground and to its starboard side [m] (item 23)."""
+    speed = math.hypot(o.vx_mps, o.vy_mps)
+    if speed == 0.0:
+        return 0.0, 0.0
+    cx, cy = o.vx_mps / speed, o.vy_mps / speed
+    dx, dy = x - o.x_m, y - o.y_m
+    return dx * cx + dy * cy, dy * cx - dx * cy
 
 
 def _opening(x: float, y: float, psi: float, speed: float, beta: float, o: ObstacleState) -> float:
