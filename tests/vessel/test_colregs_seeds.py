@@ -666,5 +666,23 @@ def test_a_give_way_ship_that_passed_astern_does_not_come_round_ahead():
         np.abs(np.remainder(res.psi_des_rad - course + np.pi, 2 * np.pi) - np.pi) < 1e-9
     )
     assert int(np.sum(clamped)) > 0  # the clamp acted
+    assert bool(np.all(ahead[clamped] >= 0.0))
     ref = simulate(res.scenario, backend="reference")
     np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+
+
+def test_the_passed_astern_clamp_never_runs_alongside_from_astern():
+    """Item 23, found by the campaigns: the first version clamped also while the own ship
+    was still astern of the crosser on its starboard side; at the crosser's course the faster
+    own ship then ran up alongside it at the lateral distance it had, and run 763 of
+    vessel-random-10mps went 197 m inside R_s (run 669 of the current campaign 259 m). Only
+    abeam or ahead of the target does running on at its course open the range."""
+    from setbased.campaign import load_campaign
+    from setbased.campaign.execute import scenario_for
+
+    for name, run in (("vessel-random-10mps", 763), ("vessel-random-10mps-current", 669)):
+        res = simulate(scenario_for(load_campaign(name), run)[0])
+        m = compute_metrics(res)
+        assert m["safe_set_violations"] == 0, (name, run)
+        assert bool(np.all(res.distance_m >= res.safe_radius_m))
+        assert all(j["passed"] for j in m["colregs"]), m["colregs"]

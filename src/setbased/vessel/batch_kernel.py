@@ -1329,8 +1329,13 @@ def rules_step(
         if enc[j, E_ASTERN] != 0.0:  # rules item 23: passed astern, not round ahead
             course = math.atan2(obs[j, O_VY], obs[j, O_VX])
             ahead, starboard = _track_frame(x, y, obs[j])
-            if starboard > 0.0 and ahead < obs[j, O_RM] and angle_diff(psi_j, course) < 0.0:
-                psi_j = course
+            if (
+                starboard > 0.0
+                and 0.0 <= ahead < obs[j, O_RM]
+                and angle_diff(psi_j, course) < 0.0
+                and wspeed * math.cos(pgeos[j, 1] - course - wbeta) >= pgeos[j, 4]
+            ):
+                psi_j = course  # abeam or ahead of it, and its course opens the range
         if _starboard_turn(sit_j) and angle_diff(psi_j, psi) < -(math.pi - _STARBOARD_WINDOW_RAD):
             # rules item 20: nearly behind, the starboard way round
             psi_j = remainder(psi + math.pi - _REVERSAL_MARGIN_RAD, _TWO_PI)

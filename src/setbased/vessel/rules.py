@@ -184,8 +184,10 @@ rules extension"):
     close on its track (port of its course). Before, the hold-distance circle carried the
     ship on round the slow crosser and across its bow (seed 496 at 4 m/s: past abeam with
     lambda -1, 693 m ahead of it, rule 15), as path following pointed at the crosser and
-    avoidance was never left. The clamp compares headings, not ground courses (under a
-    current the ship may still close on the track by its drift angle).
+    avoidance was never left. The clamp compares headings, not ground courses, and is
+    applied only where the target's course opens the range (eq. (42) relative to the
+    water, item 16): abeam or ahead of it, with the drift of a current or of side slip the
+    ship could otherwise close on it at ``R_t``.
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
@@ -894,12 +896,14 @@ class ColregsGuidance:
             if enc.astern_starboard and not enc.fast:  # item 23: passed astern, not round ahead
                 course = math.atan2(obstacles[j].vy_mps, obstacles[j].vx_mps)
                 ahead, starboard = _track_frame(x, y, obstacles[j])
+                g = rel.geos[j]
                 if (
                     starboard > 0.0
-                    and ahead < obstacles[j].mode_radius_m
+                    and 0.0 <= ahead < obstacles[j].mode_radius_m
                     and angle_diff(psi_j, course) < 0.0
+                    and rel.speed * math.cos(g.phi_rad - course - rel.beta) >= g.radial_speed_mps
                 ):
-                    psi_j = course
+                    psi_j = course  # abeam or ahead of it, and its course opens the range
             if (
                 not enc.fast
                 and enc.situation in STARBOARD_TURN
