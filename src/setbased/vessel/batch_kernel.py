@@ -1747,8 +1747,7 @@ def run_one(
             rmem_saved[:] = rmem
         _guide(
             x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
-            geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
-                coming,
+            geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos, coming,
         )  # fmt: skip
         # at the heading just commanded; leaving avoidance, once more (rules item 21)
         for again in range(2 if trial else 0):

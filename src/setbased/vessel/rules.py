@@ -180,14 +180,16 @@ rules extension"):
 23. **Passed astern, not round ahead** (``docs/vessel.md`` item 28): once the own ship has
     been astern of a give-way target on its starboard side (it has passed astern, rule 15),
     that target's candidate heading is clamped to the target's course over ground while the
-    own ship is on its starboard side less than ``R_m`` ahead of it and the heading would
-    close on its track (port of its course). Before, the hold-distance circle carried the
-    ship on round the slow crosser and across its bow (seed 496 at 4 m/s: past abeam with
-    lambda -1, 693 m ahead of it, rule 15), as path following pointed at the crosser and
-    avoidance was never left. The clamp compares headings, not ground courses, and is
-    applied only where the target's course opens the range (eq. (42) relative to the
-    water, item 16): abeam or ahead of it, with the drift of a current or of side slip the
-    ship could otherwise close on it at ``R_t``.
+    own ship is on its starboard side, abeam of it or less than ``R_m`` ahead, and the
+    heading would close on its track (port of its course). Before, the hold-distance
+    circle carried the ship on round the slow crosser and across its bow (seed 496 at
+    4 m/s: past abeam with lambda -1, 693 m ahead of it, rule 15), as path following
+    pointed at the crosser and avoidance was never left. The clamp compares headings, not
+    ground courses, and is applied only where the target's course opens the range (eq. (42)
+    relative to the water, item 16): abeam or ahead of it, with the drift of a current or of
+    side slip the ship could otherwise close on it at ``R_t``. Astern of it the faster own
+    ship would run up alongside at the lateral distance it has (197 m inside ``R_s`` in a
+    first version, run 763 of ``vessel-random-10mps``).
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
