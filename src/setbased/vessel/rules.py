@@ -168,16 +168,7 @@ rules extension"):
     avoidance, the decision is made once more at the drift of the path-following heading it
     commands. Before, the next step left at the avoidance heading's drift and came back at
     the path heading's (0.2 s stays).
-22. **Ships about to engage count in the choice** (``docs/vessel.md`` item 27): a moving
-    ship not yet in an encounter that could engage within :data:`PRE_HOLD_LAGS` lags (the
-    band of item 9) and would be rule-bound if it engaged now (:meth:`ColregsGuidance._coming`)
-    is a COLREGs conflict of item 2 for a candidate that closes on it while circling it
-    against lambda = -1. Before, only engaged ships counted: a slow ship overtaken on the
-    starboard bow was passed on the less sharp side, to port, while a ship head-on at the
-    present heading was 30-140 m outside its ``R_m``; it engaged 40 deg on the starboard bow
-    after the port swing, as a give-way crossing, and the starboard turn crossed its bow
-    (rule 15 at 601 m and 695 m, seeds 898 and 215 at 4 m/s).
-23. **Passed astern, not round ahead** (``docs/vessel.md`` item 28): once the own ship has
+22. **Passed astern, not round ahead** (``docs/vessel.md`` item 28): once the own ship has
     been astern of a give-way target on its starboard side (it has passed astern, rule 15),
     that target's candidate heading is clamped to the target's course over ground while the
     own ship is on its starboard side, abeam of it or less than ``R_m`` ahead, and the
@@ -329,7 +320,7 @@ class Encounter:
             starboard of ``heading_at_action_rad`` (rule 16, apparent action).
         fast: The target is evaded (item 13), not avoided by eq. (30).
         astern_starboard: Give-way: the own ship has been astern of the target on its
-            starboard side, i.e. has passed astern (item 23).
+            starboard side, i.e. has passed astern (item 22).
     """
 
     situation: Situation
@@ -459,7 +450,7 @@ class ColregsGuidance:
             enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
             if enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.astern_starboard:
                 ahead, starboard = _track_frame(x, y, o)
-                enc.astern_starboard = ahead < 0.0 and starboard > 0.0  # item 23
+                enc.astern_starboard = ahead < 0.0 and starboard > 0.0  # item 22
             if (
                 g.distance_m > o.mode_radius_m
                 and _opening(x, y, psi, rel.speed, rel.beta, rel.obstacles[i]) >= 0.0
@@ -503,32 +494,6 @@ class ColregsGuidance:
             if sit in STAND_ON:
                 return True
         return False
-
-    def _coming(
-        self,
-        x: float,
-        y: float,
-        psi: float,
-        speed: float,
-        obstacles: Sequence[ObstacleState],
-        geos: Sequence[ObstacleGeometry],
-    ) -> list[int]:
-        """Moving ships not yet in an encounter that could engage within
-        :data:`PRE_HOLD_LAGS` lags (the band of item 9) and would be rule-bound if they
-        engaged now (item 22)."""
-        if self.turning is None:
-            return []
-        lead_s = PRE_HOLD_LAGS * self.turning.lag_s
-        out: list[int] = []
-        for i, (o, g) in enumerate(zip(obstacles, geos)):
-            if i in self.encounters or (o.vx_mps == 0.0 and o.vy_mps == 0.0):
-                continue
-            if g.distance_m - (speed + g.speed_mps) * lead_s > o.mode_radius_m:
-                continue
-            sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
-            if sit in RULE_BOUND:
-                out.append(i)
-        return out
 
     def _slowest_mps(self) -> float:
         """The own worst-case ground speed that ``evade_above_mps`` is 95 % of (the speed the
@@ -859,7 +824,6 @@ class ColregsGuidance:
             horizon = DEFAULT_HORIZON_S
         incumbent = self.active if self.active in acting else -1
         margin = SWITCH_COST_FRACTION * self.params.k2 * speed
-        coming = self._coming(x, y, psi, speed, obstacles, geos)
         best: tuple[tuple[int, float, int, int, float], int, float, float, bool, int] | None = None
         for j, lam_j, other_side in self._candidates(acting, x, y, psi, speed, beta, obstacles):
             enc = self.encounters[j]
@@ -895,7 +859,7 @@ class ColregsGuidance:
                     psi_j = math.remainder(
                         ref + (APPARENT_TURN_RAD + APPARENT_MARGIN_RAD), 2.0 * math.pi
                     )
-            if enc.astern_starboard and not enc.fast:  # item 23: passed astern, not round ahead
+            if enc.astern_starboard and not enc.fast:  # item 22: passed astern, not round ahead
                 course = math.atan2(obstacles[j].vy_mps, obstacles[j].vx_mps)
                 ahead, starboard = _track_frame(x, y, obstacles[j])
                 g = rel.geos[j]
@@ -939,14 +903,6 @@ class ColregsGuidance:
                     and rate < 0.0
                     and enc_i.lam * _circling(x, y, psi_j, rel.speed, rel.beta, rel.obstacles[i])
                     < 0.0
-                ):
-                    violations += 1
-            for i in coming:  # item 22: a rule-bound ship about to engage (lambda -1)
-                g = rel.geos[i]
-                rate = rel.speed * math.cos(g.phi_rad - psi_j - rel.beta) - g.radial_speed_mps
-                if (
-                    rate < 0.0
-                    and _circling(x, y, psi_j, rel.speed, rel.beta, rel.obstacles[i]) > 0.0
                 ):
                     violations += 1
             rank = (unsafe, depth, violations, 0, cost)
@@ -1169,7 +1125,7 @@ def _miss_distance(
 
 def _track_frame(x: float, y: float, o: ObstacleState) -> tuple[float, float]:
     """The own position in the target's track frame: distance ahead of it along its course
-    over ground and to its starboard side [m] (item 23)."""
+    over ground and to its starboard side [m] (item 22)."""
     speed = math.hypot(o.vx_mps, o.vy_mps)
     if speed == 0.0:
         return 0.0, 0.0
