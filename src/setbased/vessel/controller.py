@@ -405,7 +405,7 @@ class VesselGuidanceController:
                 gamma, y_e, lookahead_m=p.lookahead_pf_m, sway_mps=sway, surge_des_mps=surge
             )
             out = self._guide(x, y, psi, psi_pf, sway, surge, considered, memory, current)
-            leaving = saved is not None and saved[1] is _AVOIDING and out.mode is not _AVOIDING
+            leaving = saved is not None and saved.mode is _AVOIDING and out.mode is not _AVOIDING
             if again or not leaving:
                 break
         active = out.active

@@ -64,6 +64,7 @@ from typing import Any
 import numpy as np
 
 from setbased.errors import InvalidParameterError
+from setbased.mobile.angles import angle_diff
 from setbased.mobile.avoidance import ObstacleState
 from setbased.mobile.colregs import Situation
 from setbased.vessel.rules import encounter_type
@@ -299,10 +300,8 @@ def _turn_stopped(
     :data:`TURN_SETTLE_S` and by ``i_end``."""
     if psi_des_rad is None or i0 < 1 or i_end <= i0:
         return i0
-    rate = float(_wrap_deg(psi_rad[i0 : i0 + 1] - psi_rad[i0 - 1 : i0])[0]) / float(
-        t_s[i0] - t_s[i0 - 1]
-    )
-    command = float(_wrap_deg(psi_des_rad[i0 : i0 + 1] - psi_rad[i0 : i0 + 1])[0])
+    rate = math.degrees(angle_diff(psi_rad[i0], psi_rad[i0 - 1])) / float(t_s[i0] - t_s[i0 - 1])
+    command = math.degrees(angle_diff(psi_des_rad[i0], psi_rad[i0]))
     if abs(rate) < TURNING_DEG_S or not command * rate < 0.0:  # not turning, or not countered
         return i0
     last = min(i_end, int(np.searchsorted(t_s, t_s[i0] + TURN_SETTLE_S, side="right")) - 1)

@@ -346,6 +346,17 @@ def _copied(encounters: dict[int, Encounter]) -> dict[int, Encounter]:
     return out
 
 
+class GuidanceSnapshot(NamedTuple):
+    """The memory of :class:`ColregsGuidance` (:meth:`~ColregsGuidance.snapshot`)."""
+
+    encounters: dict[int, Encounter]
+    mode: Mode
+    active: int
+    dwell_s: float
+    active_s: float
+    escaping: bool
+
+
 class ColregsGuidance:
     """The extension's decision logic (module docstring); one object per own ship.
 
@@ -391,12 +402,18 @@ class ColregsGuidance:
         self.active_s = 0.0
         self.escaping = False
 
-    def snapshot(self) -> tuple[dict[int, Encounter], Mode, int, float, float, bool]:
+    def snapshot(self) -> GuidanceSnapshot:
         """The memory, to :meth:`restore` after a trial :meth:`step`."""
-        enc = _copied(self.encounters)
-        return enc, self.mode, self.active, self.dwell_s, self.active_s, self.escaping
+        return GuidanceSnapshot(
+            _copied(self.encounters),
+            self.mode,
+            self.active,
+            self.dwell_s,
+            self.active_s,
+            self.escaping,
+        )
 
-    def restore(self, saved: tuple[dict[int, Encounter], Mode, int, float, float, bool]) -> None:
+    def restore(self, saved: GuidanceSnapshot) -> None:
         """Put back a :meth:`snapshot` (copies of its encounters: a snapshot can be restored
         more than once, as the controller does leaving avoidance in a current, item 21)."""
         encounters, self.mode, self.active, self.dwell_s, self.active_s, self.escaping = saved
