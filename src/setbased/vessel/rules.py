@@ -216,7 +216,14 @@ from setbased.vessel.derived import (
     min_mode_margin_m,
 )
 
-__all__ = ["RULE_BOUND", "STAND_ON", "ColregsGuidance", "Encounter", "encounter_type"]
+__all__ = [
+    "RULE_BOUND",
+    "STAND_ON",
+    "ColregsGuidance",
+    "Encounter",
+    "GuidanceSnapshot",
+    "encounter_type",
+]
 
 _INF = math.inf
 #: Leaving avoidance needs a path-following opening rate of this fraction of ``U``.
