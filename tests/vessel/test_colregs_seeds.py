@@ -463,10 +463,15 @@ def test_either_side_targets_offer_both_sides_to_algorithm_5():
     rule-bound target keeps its one lambda. Reproducers: seed 239 at 10 m/s passed the ship
     it overtook on the less sharp side and then crossed 1421 m ahead of a give-way crosser
     (rule 15); seed 569 of the current family (0.77 m/s, three ships) went 23.3 m inside
-    R_s."""
+    R_s. Since item 23 the crosser of seed 239 does not engage at all: the side for the
+    overtaken ships is chosen with it in view while it is about to engage."""
     res, m = _run(239, 10.0, "kinematic")
     verdicts = _verdicts(m)
-    assert {j["encounter"] for j in verdicts.values()} >= {"overtaking", "crossing-from-right"}
+    assert sorted(j["encounter"] for j in verdicts.values()) == [
+        "not-engaged",
+        "overtaking",
+        "overtaking",
+    ]
     assert all(j["passed"] for j in verdicts.values()), m["colregs"]
     assert m["safe_set_violations"] == 0
     sc = _in_current(569, 4.0, "gunnerus")
@@ -491,29 +496,59 @@ def test_either_side_targets_offer_both_sides_to_algorithm_5():
     assert cands[2][1] == -1
 
 
-def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round():
-    """Item 20: as a fast head-on ship engaged, the hold-distance heading was 184 deg to
+def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round(monkeypatch):
+    """Item 20: as a head-on ship engaged, the hold-distance heading was 184 deg to
     starboard of the own heading, and the heading autopilot took the shorter way, 176 deg to
     port: the Gunnerus swung 110 deg to port (run 82 of vessel-random-4mps, rule 14 failed on
-    that port turn). It now turns to starboard; both backends take the same turn."""
+    that port turn). The step at that engagement (the state recorded from run 82 before
+    item 23, which since changed the run: t2 now engages as a crossing from port) commands
+    179 deg to starboard, and without item 20 the shorter way to port; in run 667 of the
+    same campaign item 20 acts, and both backends take the same turn."""
     from setbased.campaign import load_campaign
     from setbased.campaign.execute import scenario_for
+    from setbased.vessel import rules
 
-    sc, _ = scenario_for(load_campaign("vessel-random-4mps"), 82)
-    res = simulate(sc)
+    def engage() -> float:
+        g = ColregsGuidance(
+            GuidanceParams(lookahead_oa_m=139.7, surge_des_mps=4.0),
+            approach="hold-distance",
+            min_dwell_s=10.0,
+            dt_s=0.2,
+            turning=TurningAbility(math.radians(3.0), 10.0),
+        )
+        psi = math.radians(-40.161252874130085)
+        u, v = 4.000147925266485, -0.3752850790451075
+        out = g.step(
+            x_m=739.1666271887807, y_m=-510.9560903134658, psi_rad=psi, psi_pf_rad=psi,
+            speed_mps=math.hypot(u, v), beta_rad=math.atan2(v, u),
+            obstacles=[ObstacleState(1375.9087850467379, -5.7193801008698415,
+                                     -0.7364267493014313, -0.31820985685437075, 500.0, 813.0)],
+        )  # fmt: skip
+        assert g.encounters[0].situation is Situation.HEAD_ON
+        return math.degrees(math.remainder(out.psi_des_rad - psi, 2.0 * math.pi))
+
+    # the substitute: just short of a reversal to starboard
+    assert engage() == pytest.approx(179.0, abs=1e-9)
+    monkeypatch.setattr(rules, "STARBOARD_TURN", ())
+    assert engage() == pytest.approx(-174.93, abs=0.01)  # eq. (30): the shorter way, to port
+    monkeypatch.undo()
+
+    camp = load_campaign("vessel-random-4mps")
+    res = simulate(scenario_for(camp, 667)[0])
     m = compute_metrics(res)
-    j = _verdicts(m)["t2"]
+    j = _verdicts(m)["t1"]
     assert j["encounter"] == "head-on"
     assert j["passed"], j["reasons"]
-    assert j["first_turn"] == "starboard"
-    i0 = int(np.searchsorted(res.t_s, j["engaged_at_s"]))
-    commanded = float(np.remainder(res.psi_des_rad[i0] - res.psi_rad[i0], 2.0 * np.pi))
-    # the substitute: just short of a reversal to starboard (the heading of eq. (30) itself,
-    # 184 deg to starboard, was 176 deg to port the shorter way)
-    assert math.degrees(commanded) == pytest.approx(179.0, abs=0.5)
+    commanded = np.degrees(np.remainder(res.psi_des_rad - res.psi_rad, 2.0 * np.pi))
+    substituted = (np.abs(commanded - 179.0) < 1e-6) & (res.situation == 1) & (res.mode == 1)
+    assert int(np.sum(substituted)) > 0
     assert m["safe_set_violations"] == 0
-    ref = simulate(sc, backend="reference")
+    ref = simulate(res.scenario, backend="reference")
     np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+    res82 = simulate(scenario_for(camp, 82)[0])
+    m82 = compute_metrics(res82)
+    assert all(j["passed"] for j in m82["colregs"]), m82["colregs"]
+    assert m82["safe_set_violations"] == 0
 
 
 @pytest.mark.parametrize(
@@ -539,6 +574,69 @@ def test_leaving_avoidance_in_a_current_is_checked_at_the_drift_of_its_own_headi
     ref = simulate(sc, backend="reference")
     np.testing.assert_array_equal(ref.mode, res.mode)
     np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+
+
+@pytest.mark.parametrize(("seed", "ship"), [(898, "t1"), (215, "t1")])
+def test_a_side_chosen_for_an_overtaken_ship_respects_a_head_on_ship_about_to_engage(
+    seed: int, ship: str
+):
+    """Item 23: 4 m/s, a slow ship overtaken on the starboard bow engages first, and a
+    second ship, head-on at the present heading, is just outside its ``R_m``. The overtaken
+    ship may be passed on either side; the less sharp side (a port turn) was taken, the
+    head-on ship then engaged 40 deg on the starboard bow as a give-way crossing, and the
+    starboard turn crossed its bow (rule 15 at 601 m, seed 898; 695 m, seed 215). The side is
+    now chosen with the ship about to engage counted as a COLREGs conflict: starboard."""
+    res, m = _run(seed, 4.0, "gunnerus")
+    v = _verdicts(m)
+    assert v[ship]["passed"], v[ship]["reasons"]
+    assert m["safe_set_violations"] == 0
+    # the step before the second ship engages: avoiding the overtaken one on its other side
+    # (lambda -1, a starboard turn; the less sharp side, kept before, was +1, to port)
+    k = int(np.searchsorted(res.t_s, v[ship]["engaged_at_s"])) - 1
+    assert res.mode[k] == 1
+    assert v[res.names[int(res.active[k])]]["encounter"] == "overtaking"
+    assert res.lam[k] == -1
+    assert angle_diff_deg(res.psi_des_rad[k], res.psi_rad[k]) > 0.0
+    ref = simulate(res.scenario, backend="reference")
+    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+
+
+def angle_diff_deg(a: float, b: float) -> float:
+    return math.degrees(math.remainder(a - b, 2.0 * math.pi))
+
+
+def test_ships_about_to_engage_are_the_rule_bound_ones_within_two_lags():
+    g = _guidance()  # 10 m/s, lag 10 s: the band is R_m + (10 + 2) * 20 = R_m + 240 m
+
+    def ship(north: float, east: float, course_deg: float, speed: float = 2.0) -> ObstacleState:
+        c = math.radians(course_deg)
+        return ObstacleState(north, east, speed * math.cos(c), speed * math.sin(c), 500.0, 1500.0)
+
+    obstacles = [
+        ship(1700.0, 0.0, 180.0),  # head-on, 200 m outside R_m: within the band
+        ship(1800.0, 0.0, 180.0),  # head-on, 300 m outside: beyond it
+        ship(0.0, 1700.0, 270.0),  # crossing from starboard, 200 m outside: within
+        ship(1700.0, 0.0, 0.0, 1.0),  # ahead on the same course (overtaking): either side
+        ship(0.0, 1700.0, 0.0, 0.0),  # still: an island-like target, not rule-bound
+        ship(1200.0, 0.0, 180.0),  # head-on inside R_m: engaged, not "about to"
+    ]
+    geos = [obstacle_geometry(0.0, 0.0, o) for o in obstacles]
+    got = g._coming(0.0, 0.0, 0.0, 10.0, obstacles, geos)
+    assert got == [0, 2, 5]  # no encounter yet for any of them: the engaged one counts too
+    g.step(
+        x_m=0.0, y_m=0.0, psi_rad=0.0, psi_pf_rad=0.0, speed_mps=10.0, beta_rad=0.0,
+        obstacles=obstacles,
+    )  # fmt: skip
+    assert 5 in g.encounters
+    assert g._coming(0.0, 0.0, 0.0, 10.0, obstacles, geos) == [0, 2]
+    no_turning = ColregsGuidance(
+        GuidanceParams(lookahead_oa_m=582.0, surge_des_mps=10.0),
+        approach="hold-distance",
+        min_dwell_s=10.0,
+        dt_s=0.2,
+        turning=None,
+    )
+    assert no_turning._coming(0.0, 0.0, 0.0, 10.0, obstacles, geos) == []
 
 
 def test_a_give_way_ship_that_passed_astern_does_not_come_round_ahead():
@@ -590,11 +688,15 @@ def test_the_passed_astern_clamp_never_runs_alongside_from_astern():
         assert all(j["passed"] for j in m["colregs"]), m["colregs"]
 
 
-def test_an_island_and_a_head_on_ship_keep_r_s():
-    """Found in review (2026-12-21) against a rule tried and not kept (``docs/vessel.md``
+def test_an_island_and_a_head_on_ship_keep_r_s(monkeypatch):
+    """Item 23, found in review (2026-12-21) against its first version (``docs/vessel.md``
     item 27): counting a head-on ship about to engage as a COLREGs conflict flipped the side
     of an island the own ship was passing (lambda +1, a heading 162 deg from its own), and the
-    reversal swept over the island, 313.6 m inside its ``R_s``. Kinematic, 10 m/s."""
+    reversal swept over the island, 313.6 m inside its ``R_s``. The other side is now also
+    predicted for its own obstacle on the turn to it, and that reversal is unsafe. The head-on
+    ship is counted while the island is avoided (checked). Kinematic, 10 m/s."""
+    from setbased.vessel import rules
+
     sc = parse_scenario(
         {
             "platform": "vessel",
@@ -618,5 +720,15 @@ def test_an_island_and_a_head_on_ship_keep_r_s():
     m = compute_metrics(res)
     assert m["safe_set_violations"] == 0
     assert bool(np.all(res.distance_m >= res.safe_radius_m))
+    counted: list[bool] = []
+    coming = rules.ColregsGuidance._coming
+
+    def recording(self: ColregsGuidance, *args: object) -> list[int]:
+        got = coming(self, *args)  # type: ignore[arg-type]
+        counted.append(bool(got) and self.active == 0)
+        return got
+
+    monkeypatch.setattr(rules.ColregsGuidance, "_coming", recording)
     ref = simulate(sc, backend="reference")
+    assert any(counted), "the head-on ship was never counted while the island was avoided"
     np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)

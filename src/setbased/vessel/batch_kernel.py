@@ -889,6 +889,34 @@ def _pre_hold(
 
 
 @_jit
+def _coming(
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    enc: np.ndarray,
+    turning: int,
+    lag: float,
+    coming: np.ndarray,
+) -> None:
+    """``ColregsGuidance._coming`` into ``coming``: moving ships not in an encounter that
+    could engage within two lags and would be rule-bound now (rules item 23)."""
+    lead_s = _PRE_HOLD_LAGS * lag
+    for i in range(n):
+        o = obs[i]
+        coming[i] = (
+            turning == 1
+            and enc[i, E_ON] == 0.0
+            and not (o[O_VX] == 0.0 and o[O_VY] == 0.0)
+            and geos[i, 0] - (speed + geos[i, 2]) * lead_s <= o[O_RM]
+            and _rule_bound(encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY]))
+        )
+
+
+@_jit
 def _acting_radius(enc: np.ndarray, i: int, safe_radius: float) -> float:
     """``setbased.vessel.rules._acting_radius``: ``R_act``, widened while in action."""
     if enc[i, E_IN_ACTION] != 0.0:
@@ -1105,12 +1133,14 @@ def rules_step(
     water_v: float,
     moved: np.ndarray,
     moved_geos: np.ndarray,
+    coming: np.ndarray,
 ) -> None:
     """:meth:`setbased.vessel.rules.ColregsGuidance.step`.
 
     ``rmem``: the memory (``R_*``); ``enc``: the encounters (``E_*`` columns);
     ``out`` as in :func:`algorithm4`; ``water_u``, ``water_v``: the water-relative surge and
-    sway, ``moved``, ``moved_geos``: scratch for the obstacles relative to the water (item 16).
+    sway, ``moved``, ``moved_geos``: scratch for the obstacles relative to the water (item 16),
+    ``coming``: scratch for the ships about to engage (item 23).
     """
     la = fp[F_LA_OA]
     turning, lag, max_yaw = ip[I_TURNING], fp[F_LAG], fp[F_MAX_YAW]
@@ -1250,6 +1280,7 @@ def rules_step(
     if rmem[R_ACTIVE] >= 0.0 and acting[int(rmem[R_ACTIVE])]:
         incumbent = int(rmem[R_ACTIVE])
     margin = _SWITCH_COST_FRACTION * k2 * speed
+    _coming(x, y, psi, speed, obs, n, geos, enc, turning, lag, coming)
     have = False
     b_unsafe, b_depth, b_viol, b_tier, b_cost = 0, 0.0, 0, 0, 0.0
     b_j, b_psi, b_k, b_feas, b_lam = -1, 0.0, 0.0, True, -1
@@ -1340,6 +1371,20 @@ def rules_step(
                 and enc[i, E_LAM] * _circling(x, y, psi_j, wspeed, wbeta, pobs[i]) < 0.0
             ):
                 violations += 1
+        for i in range(n):  # rules item 23: a rule-bound ship about to engage (lambda -1)
+            if not coming[i]:
+                continue
+            g = pgeos[i]
+            rate = wspeed * math.cos(g[1] - psi_j - wbeta) - g[4]
+            if rate < 0.0 and _circling(x, y, psi_j, wspeed, wbeta, pobs[i]) > 0.0:
+                violations += 1
+        if other_side:  # rules item 23: also safe for its own obstacle on the turn to it
+            g = pgeos[j]
+            rate = wspeed * math.cos(g[1] - psi_j - wbeta) - g[4]
+            own = _predicted_range(g, psi, turn, rate, wspeed, wbeta, t_turn, t_turn)
+            if own < obs[j, O_RS]:
+                unsafe += 1
+                depth += obs[j, O_RS] - own
         tier = 0
         if other_side:  # rules item 19: the other side only for fewer conflicts
             tier = 2
@@ -1450,6 +1495,7 @@ def _guide(
     v_filt: float,
     moved: np.ndarray,
     moved_geos: np.ndarray,
+    coming: np.ndarray,
 ) -> None:
     """``VesselGuidanceController._guide``: Algorithm 4 or the COLREGs rules extension."""
     u = surge if ip[I_SLIP] == 1 else fp[F_U_DES]
@@ -1458,7 +1504,7 @@ def _guide(
         w_u, w_v = (u_filt, v_filt) if ip[I_SLIP] == 1 else (u, 0.0)
         rules_step(
             x, y, psi, psi_pf, speed, beta, obs, n, enc, rmem, ip, fp,
-            geos, rates, engaged, acting, geo_j, out, w_u, w_v, moved, moved_geos,
+            geos, rates, engaged, acting, geo_j, out, w_u, w_v, moved, moved_geos, coming,
         )  # fmt: skip
         return
     algorithm4(
@@ -1654,6 +1700,7 @@ def run_one(
     rates = np.empty(max(n, 1))
     engaged = np.zeros(max(n, 1), dtype=np.bool_)
     acting = np.zeros(max(n, 1), dtype=np.bool_)
+    coming = np.zeros(max(n, 1), dtype=np.bool_)  # rules item 23
     geo_j = np.empty(6)
     moved = np.empty((max(n, 1), obs0.shape[1]))  # item 16: obstacles relative to the water
     moved_geos = np.empty((max(n, 1), 6))
@@ -1707,7 +1754,7 @@ def run_one(
             rmem_saved[:] = rmem
         _guide(
             x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
-            geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
+            geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos, coming,
         )  # fmt: skip
         # at the heading just commanded; leaving avoidance, once more (rules item 21)
         for again in range(2 if trial else 0):
@@ -1719,6 +1766,7 @@ def run_one(
             _guide(
                 x, y, psi, psi_pf, sway, surge, obs, n, ip, fp, mem, enc, rmem,
                 geos, rates, engaged, acting, geo_j, out, u_filt, v_filt, moved, moved_geos,
+                coming,
             )  # fmt: skip
             leaving = (
                 rules and rmem_saved[R_MODE] == OBSTACLE_AVOIDANCE and out[1] != OBSTACLE_AVOIDANCE

@@ -181,6 +181,20 @@ rules extension"):
     side slip the ship could otherwise close on it at ``R_t``. Astern of it the faster own
     ship would run up alongside at the lateral distance it has (197 m inside ``R_s`` in a
     first version, run 763 of ``vessel-random-10mps``).
+23. **Ships about to engage count in the choice, and the other side is checked for its own
+    obstacle** (``docs/vessel.md`` item 27): a moving ship not yet in an encounter that
+    could engage within :data:`PRE_HOLD_LAGS` lags (the band of item 9) and would be
+    rule-bound if it engaged now (:meth:`ColregsGuidance._coming`) is a COLREGs conflict of
+    item 2 for a candidate that closes on it while circling it against lambda = -1; and the
+    other side of item 19 is predicted for its own obstacle on the turn to it (as the
+    escape is left, item 14), so a reversal that sweeps into that obstacle's ``R_s`` is an
+    unsafe candidate. Before, only engaged ships counted: a slow ship overtaken on the
+    starboard bow was passed on the less sharp side, to port, while a ship head-on at the
+    present heading was 30-140 m outside its ``R_m``; it engaged 40 deg on the starboard bow
+    after the port swing, as a give-way crossing, and the starboard turn crossed its bow
+    (rule 15 at 601 m and 695 m, seeds 898 and 215 at 4 m/s). A first version without the
+    check flipped the side of an island for a ship still km away and swept over the island
+    (313.6 m inside its ``R_s``).
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
@@ -519,6 +533,32 @@ class ColregsGuidance:
                 return True
         return False
 
+    def _coming(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        obstacles: Sequence[ObstacleState],
+        geos: Sequence[ObstacleGeometry],
+    ) -> list[int]:
+        """Moving ships not yet in an encounter that could engage within
+        :data:`PRE_HOLD_LAGS` lags (the band of item 9) and would be rule-bound if they
+        engaged now (item 23)."""
+        if self.turning is None:
+            return []
+        lead_s = PRE_HOLD_LAGS * self.turning.lag_s
+        out: list[int] = []
+        for i, (o, g) in enumerate(zip(obstacles, geos)):
+            if i in self.encounters or (o.vx_mps == 0.0 and o.vy_mps == 0.0):
+                continue
+            if g.distance_m - (speed + g.speed_mps) * lead_s > o.mode_radius_m:
+                continue
+            sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
+            if sit in RULE_BOUND:
+                out.append(i)
+        return out
+
     def _slowest_mps(self) -> float:
         """The own worst-case ground speed that ``evade_above_mps`` is 95 % of (the speed the
         scenario checked ``R_m`` with, and the evaluator judges rule 17 with)."""
@@ -848,6 +888,7 @@ class ColregsGuidance:
             horizon = DEFAULT_HORIZON_S
         incumbent = self.active if self.active in acting else -1
         margin = SWITCH_COST_FRACTION * self.params.k2 * speed
+        coming = self._coming(x, y, psi, speed, obstacles, geos)
         best: tuple[tuple[int, float, int, int, float], int, float, float, bool, int] | None = None
         for j, lam_j, other_side in self._candidates(acting, x, y, psi, speed, beta, obstacles):
             enc = self.encounters[j]
@@ -929,6 +970,22 @@ class ColregsGuidance:
                     < 0.0
                 ):
                     violations += 1
+            for i in coming:  # item 23: a rule-bound ship about to engage (lambda -1)
+                g = rel.geos[i]
+                rate = rel.speed * math.cos(g.phi_rad - psi_j - rel.beta) - g.radial_speed_mps
+                if (
+                    rate < 0.0
+                    and _circling(x, y, psi_j, rel.speed, rel.beta, rel.obstacles[i]) > 0.0
+                ):
+                    violations += 1
+            if other_side:  # item 23: the other side is also safe for its own obstacle on the
+                # turn to it (eq. (30) keeps R_t once on its heading, not on the way)
+                g = rel.geos[j]
+                rate = rel.speed * math.cos(g.phi_rad - psi_j - rel.beta) - g.radial_speed_mps
+                own = _predicted_range(g, psi, turn, rate, rel.speed, rel.beta, t_turn, t_turn)
+                if own < obstacles[j].safe_radius_m:
+                    unsafe += 1
+                    depth += obstacles[j].safe_radius_m - own
             rank = (unsafe, depth, violations, 0, cost)
             if other_side:  # item 19: the other side only for fewer conflicts
                 rank = (unsafe, depth, violations, 2, cost)
