@@ -692,9 +692,10 @@ def test_an_island_and_a_head_on_ship_keep_r_s(monkeypatch):
     """Item 23, found in review (2026-12-21) against its first version (``docs/vessel.md``
     item 27): counting a head-on ship about to engage as a COLREGs conflict flipped the side
     of an island the own ship was passing (lambda +1, a heading 162 deg from its own), and the
-    reversal swept over the island, 313.6 m inside its ``R_s``. The other side is now also
-    predicted for its own obstacle on the turn to it, and that reversal is unsafe. The head-on
-    ship is counted while the island is avoided (checked). Kinematic, 10 m/s."""
+    reversal swept over the island, 313.6 m inside its ``R_s``. Now the ship about to engage
+    counts only for candidates that avoid a moving ship, and the other side is also
+    predicted for its own obstacle on the turn to it. The head-on ship is about to engage
+    while the island is avoided (checked). Kinematic, 10 m/s."""
     from setbased.vessel import rules
 
     sc = parse_scenario(
@@ -730,5 +731,39 @@ def test_an_island_and_a_head_on_ship_keep_r_s(monkeypatch):
 
     monkeypatch.setattr(rules.ColregsGuidance, "_coming", recording)
     ref = simulate(sc, backend="reference")
-    assert any(counted), "the head-on ship was never counted while the island was avoided"
+    assert any(counted), "the head-on ship was never about to engage while the island was avoided"
     np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+
+
+def test_a_crosser_about_to_engage_does_not_squeeze_the_own_ship_against_a_cape():
+    """Item 23, found by a helper's stress families (2026-12-21) against its second version,
+    which counted a ship about to engage for every candidate: avoiding a cape (a land
+    polygon) with a crosser from starboard about to engage, the count took the cape's other
+    side and the own ship went 21.1 m inside the cape's ``R_s`` (267.4 m clear before). The
+    count now applies only to candidates that avoid a moving ship. Gunnerus at 7.25 m/s in
+    a 0.64 m/s current."""
+    sc = parse_scenario(
+        {
+            "platform": "vessel", "name": "cape-and-crosser", "vessel_model": "gunnerus",
+            "speed_mps": 7.250263453542681, "dt_s": 0.2, "duration_s": 4097.0,
+            "rules": "colregs", "approach": "hold-distance", "min_dwell_s": 10.0,
+            "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [18566.283849804797, 0.0]},
+            "current": {"speed_mps": 0.6433151573702222, "direction_deg": 50.47679332221822},
+            "targets": [
+                {"name": "b0", "safe_radius_m": 500.0, "mode_radius_m": 1307.0,
+                 "position_m": [4278.6691021911665, 2916.975747378165],
+                 "course_deg": 313.3557841254808, "speed_mps": 3.61715792032007}
+            ],
+            "land": [
+                {"name": "cape", "safe_radius_m": 380.0659238346019,
+                 "mode_radius_m": 1063.065923834602,
+                 "polygon_m": [[4935.112570573666, -6000.0],
+                               [5878.322806105106, -567.0366282722379],
+                               [6821.533041636546, -6000.0]]}
+            ],
+        }
+    )  # fmt: skip
+    res = simulate(sc)
+    m = compute_metrics(res)
+    assert m["safe_set_violations"] == 0
+    assert float(np.min(res.distance_m - res.safe_radius_m)) > 200.0

@@ -1371,8 +1371,10 @@ def rules_step(
                 and enc[i, E_LAM] * _circling(x, y, psi_j, wspeed, wbeta, pobs[i]) < 0.0
             ):
                 violations += 1
-        for i in range(n):  # rules item 23: a rule-bound ship about to engage (lambda -1)
-            if not coming[i]:
+        moving_j = not (obs[j, O_VX] == 0.0 and obs[j, O_VY] == 0.0)
+        for i in range(n):  # rules item 23: a rule-bound ship about to engage (lambda -1),
+            # for a candidate that avoids a moving ship
+            if not moving_j or not coming[i]:
                 continue
             g = pgeos[i]
             rate = wspeed * math.cos(g[1] - psi_j - wbeta) - g[4]

@@ -185,16 +185,17 @@ rules extension"):
     obstacle** (``docs/vessel.md`` item 27): a moving ship not yet in an encounter that
     could engage within :data:`PRE_HOLD_LAGS` lags (the band of item 9) and would be
     rule-bound if it engaged now (:meth:`ColregsGuidance._coming`) is a COLREGs conflict of
-    item 2 for a candidate that closes on it while circling it against lambda = -1; and the
-    other side of item 19 is predicted for its own obstacle on the turn to it (as the
-    escape is left, item 14), so a reversal that sweeps into that obstacle's ``R_s`` is an
-    unsafe candidate. Before, only engaged ships counted: a slow ship overtaken on the
-    starboard bow was passed on the less sharp side, to port, while a ship head-on at the
-    present heading was 30-140 m outside its ``R_m``; it engaged 40 deg on the starboard bow
-    after the port swing, as a give-way crossing, and the starboard turn crossed its bow
-    (rule 15 at 601 m and 695 m, seeds 898 and 215 at 4 m/s). A first version without the
-    check flipped the side of an island for a ship still km away and swept over the island
-    (313.6 m inside its ``R_s``).
+    item 2 for a candidate avoiding a moving ship that closes on it while circling it
+    against lambda = -1 (not for a candidate avoiding an island or a still target: there it
+    squeezed the own ship against the island in stress tests); and the other side of item
+    19 is predicted for its own obstacle on the turn to it (as the escape is left, item 14),
+    so a reversal that sweeps into that obstacle's ``R_s`` is an unsafe candidate. Before,
+    only engaged ships counted: a slow ship overtaken on the starboard bow was passed on the
+    less sharp side, to port, while a ship head-on at the present heading was 30-140 m
+    outside its ``R_m``; it engaged 40 deg on the starboard bow after the port swing, as a
+    give-way crossing, and the starboard turn crossed its bow (rule 15 at 601 m and 695 m,
+    seeds 898 and 215 at 4 m/s). A first version without the check flipped the side of an
+    island for a ship still km away and swept over the island (313.6 m inside its ``R_s``).
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
@@ -970,7 +971,9 @@ class ColregsGuidance:
                     < 0.0
                 ):
                     violations += 1
-            for i in coming:  # item 23: a rule-bound ship about to engage (lambda -1)
+            moving_j = not (obstacles[j].vx_mps == 0.0 and obstacles[j].vy_mps == 0.0)
+            for i in coming if moving_j else []:  # item 23: a rule-bound ship about to
+                # engage (lambda -1), for a candidate that avoids a moving ship
                 g = rel.geos[i]
                 rate = rel.speed * math.cos(g.phi_rad - psi_j - rel.beta) - g.radial_speed_mps
                 if (
