@@ -42,6 +42,26 @@ def test_bench_core_times_both_stacks_and_both_backends(capsys):
         assert figures[prefix.replace("reference_", "") + "stack_warm_median_us"] > 0.0
     for prefix in ("", "eight_"):
         assert 0.0 < figures[prefix + "kernel_median_us"] <= figures[prefix + "kernel_p99_us"]
+        assert figures[prefix + "floor_median_us"] > 0.0  # made exactly the recorded calls
+        assert figures[prefix + "floor_warm_median_us"] > 0.0
+        assert math.isfinite(figures[prefix + "floor_net_median_us"])
+        assert figures[prefix + "empty_call_median_us"] > 0.0
+        assert figures[prefix + "empty_call_warm_median_us"] > 0.0
     assert figures["tasks"] == 2
     assert figures["eight_tasks"] == 8
     assert figures["eight_user_calls_per_step"] > figures["user_calls_per_step"]
+
+
+def test_bench_core_floor_checks_it_made_exactly_the_recorded_calls():
+    """The floor figure is the same calls as the recorded step: an output left over is an
+    error, not a faster floor."""
+    import pytest
+
+    from setbased.bench.core import _exhausted, _Feed
+
+    feed = _Feed()
+    feed.next = iter([0.5]).__next__
+    with pytest.raises(RuntimeError, match="fewer calls"):
+        _exhausted(feed)
+    feed.next = iter(()).__next__
+    _exhausted(feed)

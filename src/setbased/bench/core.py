@@ -29,6 +29,14 @@ recorded in an untimed pass, and fed the recorded predicted values at its yields
 the same interleaved loop right after the stub step: what the step costs without the Python
 that moves the tasks' outputs into the workspace and builds the record;
 ``kernel_warm_median_us`` the same calls back to back.
+``floor_median_us``: the least a step of this contract costs in Python, timed in the same
+interleaved loop: the same calls into the stubs in the same order, each output stored into
+a preallocated array, nothing else (no checks, no mode selection, no record; checked to make
+exactly the recorded calls); ``floor_net_median_us`` without the stubs' calls,
+``floor_warm_median_us`` back to back. The stack's own time cannot go below it while the
+tasks are Python objects returning arrays. ``empty_call_median_us``: an empty numba call
+on the two workspaces right after the user's step (a pass of its own), the least any
+compiled kernel adds; ``empty_call_warm_median_us`` back to back.
 The default (compiled, numba) backend is timed and the numpy reference (``backend="numpy"``)
 on the same configurations in the same run (``reference_*`` keys; the 8-task stack's keys
 start with ``eight_``).
@@ -42,6 +50,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
+import numba
 import numpy as np
 
 from setbased._validation import FloatArray
@@ -262,6 +271,19 @@ def _time_stack(
             raise RuntimeError("the replayed kernel differs from the recorded step")
         return t1 - t0
 
+    floor_step = _floor(replayed, replay_predictor, scenario.dt_s, chain.n)
+    predictions = [sum(isinstance(o, ArmState) for o in c) for c in recorded["compiled"]]
+    floor = np.empty(steps)
+
+    def replay_floor(k: int) -> int:
+        """Time [ns] of step k's floor (the recorded calls, checked, and the stores)."""
+        feed.next = iter(recorded["compiled"][k]).__next__
+        t0 = CLOCK()
+        floor_step(states[k], predictions[k])
+        t1 = CLOCK()
+        _exhausted(feed)
+        return t1 - t0
+
     total = {b: np.empty(steps) for b in backends}
     own = {b: np.empty(steps) for b in backends}
     clock = CLOCK
@@ -288,6 +310,28 @@ def _time_stack(
             elapsed = replay_kernel(k)
             if k >= WARMUP:
                 kernel[k - WARMUP] = elapsed
+            # the floor: the same calls into the stubs, their outputs stored, nothing else
+            elapsed = replay_floor(k)
+            if k >= WARMUP:
+                floor[k - WARMUP] = elapsed
+        # entering compiled code at all: an empty numba call on the workspaces, right after
+        # the user's step (its state and tasks), and back to back
+        probe_fw, probe_iw = kernel_inputs[0][0], kernel_inputs[0][1]
+        empty_call = np.empty(steps)
+        for k, q in enumerate(sequence):
+            real["compiled"].step(compute(chain, q))
+            t0 = clock()
+            _empty(probe_fw, probe_iw)
+            t1 = clock()
+            if k >= WARMUP:
+                empty_call[k - WARMUP] = t1 - t0
+        empty_warm = np.empty(steps)
+        for k in range(len(sequence)):
+            t0 = clock()
+            _empty(probe_fw, probe_iw)
+            t1 = clock()
+            if k >= WARMUP:
+                empty_warm[k - WARMUP] = t1 - t0
         # the same stub steps back to back (warm caches: no user code between them)
         warm = np.empty(steps)
         stub = stubs["compiled"]
@@ -301,12 +345,17 @@ def _time_stack(
                 raise RuntimeError("the warm replay differs from the recorded step")
             if k >= WARMUP:
                 warm[k - WARMUP] = t1 - t0
-        # and the kernel alone back to back
+        # and the kernel alone back to back, and the floor
         kernel_warm = np.empty(steps)
         for k in range(len(kernel_inputs)):
             elapsed = replay_kernel(k)
             if k >= WARMUP:
                 kernel_warm[k - WARMUP] = elapsed
+        floor_warm = np.empty(steps)
+        for k in range(len(sequence)):
+            elapsed = replay_floor(k)
+            if k >= WARMUP:
+                floor_warm[k - WARMUP] = elapsed
     finally:
         if was_enabled:
             gc.enable()
@@ -341,9 +390,62 @@ def _time_stack(
     figures["kernel_median_us"] = float(np.median(kernel / 1000.0))
     figures["kernel_p99_us"] = float(np.percentile(kernel / 1000.0, 99))
     figures["kernel_warm_median_us"] = float(np.median(kernel_warm / 1000.0))
+    figures["floor_median_us"] = float(np.median(floor / 1000.0))
+    figures["floor_net_median_us"] = figures["floor_median_us"] - (
+        figures["user_calls_per_step"] * stub_call_us
+    )
+    figures["floor_warm_median_us"] = float(np.median(floor_warm / 1000.0))
+    figures["empty_call_median_us"] = float(np.median(empty_call / 1000.0))
+    figures["empty_call_warm_median_us"] = float(np.median(empty_warm / 1000.0))
     figures["frozen_steps"] = int(sum(m != 1 for m in modes["compiled"][WARMUP:]))
     figures["tasks"] = len(levels)
     return figures
+
+
+@numba.njit(cache=True, nogil=True)
+def _empty(fw: FloatArray, iw: Any) -> int:  # pragma: no cover - compiled
+    """An empty compiled call on the two workspaces (``empty_call_*``)."""
+    return 0
+
+
+def _exhausted(feed: _Feed) -> None:
+    """The floor step made exactly the recorded calls (every output handed out, no more)."""
+    try:
+        feed.next()
+    except StopIteration:
+        return
+    raise RuntimeError("the floor step made fewer calls than the recorded step")
+
+
+def _floor(
+    tasks: Sequence[EqualityTask[ArmState] | SetBasedTask[ArmState]],
+    predictor: Callable[[ArmState, FloatArray, float], ArmState],
+    dt_s: float,
+    n: int,
+) -> Callable[[ArmState, int], None]:
+    """The least Python a step of this contract costs (``floor_*``): the calls into the
+    tasks and the predictor in the compiled step's order, each output stored into a
+    preallocated array (set-based Jacobian rows and values, equality Jacobians and errors,
+    predicted values), and nothing else: no shape checks, no mode selection, no record."""
+    sets = [t for t in tasks if isinstance(t, SetBasedTask)]
+    equality = [t for t in tasks if isinstance(t, EqualityTask)]
+    block, values, nxt = np.zeros((len(sets), n)), np.zeros(len(sets)), np.zeros(len(sets))
+    eq_out = [(t, np.zeros((t.dim, n)), np.zeros(t.dim)) for t in equality]
+    at = np.zeros(n)
+
+    def step(state: ArmState, n_predictions: int) -> None:
+        for k, task in enumerate(sets):
+            block[k] = task.jacobian(state)
+            values[k] = task.value(state)
+        for eq, rows, err in eq_out:
+            err[...] = eq.error(state)
+            rows[...] = eq.jacobian(state)
+        for _ in range(n_predictions):
+            ahead = predictor(state, at, dt_s)
+            for k, task in enumerate(sets):
+                nxt[k] = task.value(ahead)
+
+    return step
 
 
 def _next_region(fw: FloatArray, iw: Any) -> FloatArray:
