@@ -284,6 +284,23 @@ def _time_stack(
         _exhausted(feed)
         return t1 - t0
 
+    probe_fw, probe_iw = kernel_inputs[0][0], kernel_inputs[0][1]
+
+    def replay_empty(k: int) -> int:
+        """Time [ns] of an empty compiled call on the workspaces (step ``k`` unused)."""
+        t0 = CLOCK()
+        _empty(probe_fw, probe_iw)
+        return CLOCK() - t0
+
+    def back_to_back(replay: Callable[[int], int]) -> FloatArray:
+        """``replay`` of every step in a row, the timed steps' times [ns]."""
+        out = np.empty(steps)
+        for k in range(len(sequence)):
+            elapsed = replay(k)
+            if k >= WARMUP:
+                out[k - WARMUP] = elapsed
+        return out
+
     total = {b: np.empty(steps) for b in backends}
     own = {b: np.empty(steps) for b in backends}
     clock = CLOCK
@@ -316,22 +333,13 @@ def _time_stack(
                 floor[k - WARMUP] = elapsed
         # entering compiled code at all: an empty numba call on the workspaces, right after
         # the user's step (its state and tasks), and back to back
-        probe_fw, probe_iw = kernel_inputs[0][0], kernel_inputs[0][1]
         empty_call = np.empty(steps)
         for k, q in enumerate(sequence):
             real["compiled"].step(compute(chain, q))
-            t0 = clock()
-            _empty(probe_fw, probe_iw)
-            t1 = clock()
+            elapsed = replay_empty(k)
             if k >= WARMUP:
-                empty_call[k - WARMUP] = t1 - t0
-        empty_warm = np.empty(steps)
-        for k in range(len(sequence)):
-            t0 = clock()
-            _empty(probe_fw, probe_iw)
-            t1 = clock()
-            if k >= WARMUP:
-                empty_warm[k - WARMUP] = t1 - t0
+                empty_call[k - WARMUP] = elapsed
+        empty_warm = back_to_back(replay_empty)
         # the same stub steps back to back (warm caches: no user code between them)
         warm = np.empty(steps)
         stub = stubs["compiled"]
@@ -346,16 +354,8 @@ def _time_stack(
             if k >= WARMUP:
                 warm[k - WARMUP] = t1 - t0
         # and the kernel alone back to back, and the floor
-        kernel_warm = np.empty(steps)
-        for k in range(len(kernel_inputs)):
-            elapsed = replay_kernel(k)
-            if k >= WARMUP:
-                kernel_warm[k - WARMUP] = elapsed
-        floor_warm = np.empty(steps)
-        for k in range(len(sequence)):
-            elapsed = replay_floor(k)
-            if k >= WARMUP:
-                floor_warm[k - WARMUP] = elapsed
+        kernel_warm = back_to_back(replay_kernel)
+        floor_warm = back_to_back(replay_floor)
     finally:
         if was_enabled:
             gc.enable()

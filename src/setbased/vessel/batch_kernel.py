@@ -985,6 +985,23 @@ def _predicted_range(
 
 
 @_jit
+def _depth_on_turn(
+    g: np.ndarray,
+    psi: float,
+    psi_to: float,
+    turn: float,
+    t_turn: float,
+    speed: float,
+    beta: float,
+    safe_radius: float,
+) -> float:
+    """``setbased.vessel.rules._depth_on_turn`` (``g``: the obstacle's geometry row)."""
+    rate = speed * math.cos(g[1] - psi_to - beta) - g[4]
+    ahead = _predicted_range(g, psi, turn, rate, speed, beta, t_turn, t_turn)
+    return safe_radius - ahead if ahead < safe_radius else 0.0
+
+
+@_jit
 def _escape_clearance(
     x: float,
     y: float,
@@ -1381,12 +1398,10 @@ def rules_step(
             if rate < 0.0 and _circling(x, y, psi_j, wspeed, wbeta, pobs[i]) > 0.0:
                 violations += 1
         if other_side:  # rules item 23: also safe for its own obstacle on the turn to it
-            g = pgeos[j]
-            rate = wspeed * math.cos(g[1] - psi_j - wbeta) - g[4]
-            own = _predicted_range(g, psi, turn, rate, wspeed, wbeta, t_turn, t_turn)
-            if own < obs[j, O_RS]:
+            own = _depth_on_turn(pgeos[j], psi, psi_j, turn, t_turn, wspeed, wbeta, obs[j, O_RS])
+            if own > 0.0:
                 unsafe += 1
-                depth += obs[j, O_RS] - own
+                depth += own
         tier = 0
         if other_side:  # rules item 19: the other side only for fewer conflicts
             tier = 2
@@ -1415,14 +1430,12 @@ def rules_step(
     if rmem[R_ESCAPING] != 0.0:
         # the escape is left only for a candidate that is also safe for its own obstacle on
         # the turn to it
-        g = pgeos[b_j]
         turn = angle_diff(b_psi, psi)
         t_turn = _turn_time(turn, turning, lag, max_yaw, horizon, 0.0)
-        rate = wspeed * math.cos(g[1] - b_psi - wbeta) - g[4]
-        ahead = _predicted_range(g, psi, turn, rate, wspeed, wbeta, t_turn, t_turn)
-        if ahead < obs[b_j, O_RS]:
+        own = _depth_on_turn(pgeos[b_j], psi, b_psi, turn, t_turn, wspeed, wbeta, obs[b_j, O_RS])
+        if own > 0.0:
             unsafe += 1
-            depth += obs[b_j, O_RS] - ahead
+            depth += own
     rmem[R_ESCAPING] = 0.0
     if unsafe > 0:  # every candidate is predicted unsafe: the escape heading (item 14)
         e_psi, e_unsafe, e_depth = _escape_heading(

@@ -983,12 +983,10 @@ class ColregsGuidance:
                     violations += 1
             if other_side:  # item 23: the other side is also safe for its own obstacle on the
                 # turn to it (eq. (30) keeps R_t once on its heading, not on the way)
-                g = rel.geos[j]
-                rate = rel.speed * math.cos(g.phi_rad - psi_j - rel.beta) - g.radial_speed_mps
-                own = _predicted_range(g, psi, turn, rate, rel.speed, rel.beta, t_turn, t_turn)
-                if own < obstacles[j].safe_radius_m:
+                own = _depth_on_turn(rel, j, psi, psi_j, turn, t_turn, obstacles[j].safe_radius_m)
+                if own > 0.0:
                     unsafe += 1
-                    depth += obstacles[j].safe_radius_m - own
+                    depth += own
             rank = (unsafe, depth, violations, 0, cost)
             if other_side:  # item 19: the other side only for fewer conflicts
                 rank = (unsafe, depth, violations, 2, cost)
@@ -1005,14 +1003,12 @@ class ColregsGuidance:
         if self.escaping:
             # the escape is left only for a candidate that is also safe for its own obstacle
             # on the turn to it (eq. (30) keeps R_t once on its heading, not on the way)
-            g = rel.geos[j]
             turn = angle_diff(psi_des, psi)
             t_turn = self._turn_time(turn, horizon, 0.0)
-            rate = rel.speed * math.cos(g.phi_rad - psi_des - rel.beta) - g.radial_speed_mps
-            ahead = _predicted_range(g, psi, turn, rate, rel.speed, rel.beta, t_turn, t_turn)
-            if ahead < obstacles[j].safe_radius_m:
+            own = _depth_on_turn(rel, j, psi, psi_des, turn, t_turn, obstacles[j].safe_radius_m)
+            if own > 0.0:
                 unsafe += 1
-                depth += obstacles[j].safe_radius_m - ahead
+                depth += own
         self.escaping = False
         if unsafe > 0:  # every candidate is predicted unsafe: the escape heading (item 14)
             esc = self._escape_heading(
@@ -1167,6 +1163,24 @@ def _predicted_range(
         now = speed * math.cos(g.phi_rad - psi - beta) - g.radial_speed_mps
         least = min(now, rate)
     return g.distance_m + least * t_turn + rate * (horizon - t_turn)
+
+
+def _depth_on_turn(
+    rel: _Relative,
+    j: int,
+    psi: float,
+    psi_to: float,
+    turn: float,
+    t_turn: float,
+    safe_radius_m: float,
+) -> float:
+    """How far obstacle ``j``'s range falls inside ``safe_radius_m`` on the turn from ``psi``
+    to ``psi_to`` (``turn``, taking ``t_turn``), predicted as in item 6 over the turn alone;
+    0 if it stays outside."""
+    g = rel.geos[j]
+    rate = rel.speed * math.cos(g.phi_rad - psi_to - rel.beta) - g.radial_speed_mps
+    ahead = _predicted_range(g, psi, turn, rate, rel.speed, rel.beta, t_turn, t_turn)
+    return safe_radius_m - ahead if ahead < safe_radius_m else 0.0
 
 
 def _acting_radius(enc: Encounter, safe_radius_m: float) -> float:
