@@ -767,3 +767,148 @@ def test_a_crosser_about_to_engage_does_not_squeeze_the_own_ship_against_a_cape(
     m = compute_metrics(res)
     assert m["safe_set_violations"] == 0
     assert float(np.min(res.distance_m - res.safe_radius_m)) > 200.0
+
+
+def _give_way_track_frame(res: Any, i: int) -> tuple[np.ndarray, np.ndarray]:
+    vx, vy = res.velocity_ne_mps[i]
+    course = math.atan2(vy, vx)
+    dx = res.x_m - res.obstacle_xy_m[:, i, 0]
+    dy = res.y_m - res.obstacle_xy_m[:, i, 1]
+    ahead = dx * math.cos(course) + dy * math.sin(course)
+    starboard = dy * math.cos(course) - dx * math.sin(course)
+    return ahead, starboard
+
+
+def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_side():
+    """Item 24: 4 m/s, a slow crosser 23 deg on the starboard bow heading 3 deg off straight
+    at the own ship, whose track passes 58 m astern of it at engagement (the own ship is on
+    its starboard side, ahead: across its bow already); the two other ships are overtaken.
+    The starboard turn (lambda -1) crossed its bow again, 650 m ahead of it (rule 15, seed
+    464); it is now passed on the own starboard side (lambda +1, a port turn, apparent)."""
+    res, m = _run(464, 4.0, "gunnerus")
+    v = _verdicts(m)
+    assert v["t0"]["encounter"] == "crossing-from-right"
+    assert v["t0"]["passed"], v["t0"]["reasons"]
+    assert all(j["passed"] for j in m["colregs"])
+    assert m["safe_set_violations"] == 0
+    i = list(res.names).index("t0")
+    ahead, starboard = _give_way_track_frame(res, i)
+    engaged = np.flatnonzero(res.distance_m[:, i] <= res.mode_radius_m[i])
+    k0 = int(engaged[0])
+    assert ahead[k0] > 0.0
+    assert 0.0 < starboard[k0] < 100.0
+    assert bool(np.all(starboard[engaged] > 0.0))  # never across its bow again
+    active = res.active == i
+    assert int(np.sum(active)) > 0
+    assert bool(np.all(res.lam[active] == 1))
+    assert v["t0"]["first_turn"] == "port"
+    assert v["t0"]["max_course_change_deg"] <= -35.0  # rule 16: apparent, to port
+    ref = simulate(res.scenario, backend="reference")
+    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+
+
+_CAPE_330 = {
+    "platform": "vessel", "name": "item24-cape", "vessel_model": "gunnerus", "speed_mps": 4.0,
+    "dt_s": 0.2, "duration_s": 5364.0, "rules": "colregs", "approach": "hold-distance",
+    "min_dwell_s": 10.0,
+    "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [8581.769179817567, 0.0]},
+    "targets": [
+        {"name": "x", "position_m": [4030.987813592059, 683.7039404756143],
+         "course_deg": 207.26219925457863, "speed_mps": 0.7041263440053481,
+         "safe_radius_m": 500.0, "mode_radius_m": 810.0},
+    ],
+    "land": [
+        {"name": "cape", "polygon_m": [[1626.4152937042527, -6000.0],
+         [3695.154978931917, -30.966198574415305], [5763.894664159581, -6000.0]],
+         "safe_radius_m": 205.71123044409947, "mode_radius_m": 495.71123044409944},
+    ],
+}  # fmt: skip
+_HEAD_ON_107 = {
+    "platform": "vessel", "name": "item24-head-on", "vessel_model": "gunnerus",
+    "speed_mps": 4.0, "dt_s": 0.2, "duration_s": 5507.0, "rules": "colregs",
+    "approach": "hold-distance", "min_dwell_s": 10.0,
+    "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [8811.50002203332, 0.0]},
+    "targets": [
+        {"name": "x", "position_m": [4313.455515990123, 1151.8953832548282],
+         "course_deg": 221.43670088647485, "speed_mps": 1.0621797928656465,
+         "safe_radius_m": 500.0, "mode_radius_m": 820.0},
+        {"name": "l0", "position_m": [5569.735260021856, -724.2766198987028],
+         "course_deg": 176.1798096853426, "speed_mps": 1.8128232258168802,
+         "safe_radius_m": 500.0, "mode_radius_m": 842.0},
+    ],
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("case", "forced_depth_m"), [(_CAPE_330, 10.0), (_HEAD_ON_107, 10.0)], ids=["cape", "head-on"]
+)
+def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
+    case: dict[str, Any], forced_depth_m: float, monkeypatch: pytest.MonkeyPatch
+):
+    """Item 24 applies only with no island, land or other rule-bound ship within 3 R_m (of
+    its own). From a helper's stress families (4 m/s, Gunnerus): a slow crosser whose track
+    passes astern of the own ship engages with a cape 800 m off the port bow (or a head-on
+    ship 3 km ahead); passed on the own starboard side, the port turn runs into the cape's
+    R_s (20.7 m inside) or meets the head-on ship (24.5 m inside). Both keep lambda -1."""
+    from setbased.vessel import rules
+
+    sc = VesselScenario.model_validate(case)
+    res = simulate(sc)
+    assert bool(np.all(res.distance_m >= res.safe_radius_m[None, :] - 1.0))
+    i = list(res.names).index("x")
+    ahead, starboard = _give_way_track_frame(res, i)
+    k0 = int(np.flatnonzero(res.distance_m[:, i] <= res.mode_radius_m[i])[0])
+    assert _verdicts(compute_metrics(res))["x"]["encounter"] == "crossing-from-right"
+    assert ahead[k0] > 0.0
+    assert starboard[k0] > 0.0
+    active = res.active == i
+    assert int(np.sum(active)) > 0
+    assert bool(np.all(res.lam[active] == -1))
+    # without the check (item 24 everywhere) the run goes inside R_s
+    monkeypatch.setattr(rules.ColregsGuidance, "_not_alone", lambda self, *args: False)
+    forced = simulate(sc, backend="reference")
+    clearance = forced.distance_m - forced.safe_radius_m[None, :]
+    assert float(np.min(clearance)) < -forced_depth_m
+    assert bool(np.any(forced.lam[forced.active == i] == 1))
+
+
+def test_bound_lambda_is_plus_one_only_across_a_give_way_ships_bow():
+    from setbased.vessel.rules import _bound_lambda
+
+    def ship(north: float, east: float, course_deg: float) -> ObstacleState:
+        c = math.radians(course_deg)
+        return ObstacleState(north, east, 2.0 * math.cos(c), 2.0 * math.sin(c), 500.0, 850.0)
+
+    right = Situation.CROSSING_FROM_RIGHT
+    # 800 m on the starboard bow, heading 10 deg east of straight at the own ship: its track
+    # crosses the own track 614 m astern, the own ship is on its starboard side, ahead of it
+    behind = ship(800.0 * math.cos(0.4), 800.0 * math.sin(0.4), math.degrees(0.4) + 170.0)
+    ahead_of = ship(800.0 * math.cos(0.4), 800.0 * math.sin(0.4), math.degrees(0.4) + 190.0)
+    assert _bound_lambda(right, 0.0, 0.0, behind, False) == 1
+    assert _bound_lambda(right, 0.0, 0.0, ahead_of, False) == -1  # usual: track ahead of us
+    assert _bound_lambda(right, 0.0, 0.0, behind, True) == -1  # a faster ship is evaded
+    for sit in (Situation.HEAD_ON, Situation.CROSSING_FROM_LEFT):
+        assert _bound_lambda(sit, 0.0, 0.0, behind, False) == -1
+    # astern of it on its starboard side (it passed): not across its bow
+    passed = ship(800.0 * math.cos(0.4), 800.0 * math.sin(0.4), math.degrees(0.4) + 10.0)
+    assert _bound_lambda(right, 0.0, 0.0, passed, False) == -1
+
+
+def test_the_evasion_heading_to_port_is_the_nearest_port_heading_that_clears():
+    """Item 24's heading: of headings not starboard of the heading at action, the one nearest
+    the present heading whose straight-line closest approach is 1.1 R_s."""
+    from setbased.vessel.rules import _miss_distance
+
+    g = _guidance()
+    c = math.radians(200.0)  # a slow ship 800 m on the starboard bow, heading at the own ship
+    o = ObstacleState(750.0, 280.0, 2.0 * math.cos(c), 2.0 * math.sin(c), 500.0, 850.0)
+    water, still = (10.0, 0.0), (0.0, 0.0)
+    port, ok = g._evasion_heading(0.0, 0.0, 0.0, water, still, o, 0.0, -1)
+    assert ok
+    assert math.remainder(port, 2.0 * math.pi) < 0.0
+    assert _miss_distance(0.0, 0.0, port, water, still, o) >= 550.0
+    nearer = port + math.radians(1.0)  # one grid step less of a turn: not clear
+    assert _miss_distance(0.0, 0.0, nearer, water, still, o) < 550.0
+    starboard, ok = g._evasion_heading(0.0, 0.0, 0.0, water, still, o, 0.0)
+    assert ok
+    assert math.remainder(starboard, 2.0 * math.pi) > 0.0

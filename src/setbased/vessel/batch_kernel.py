@@ -46,6 +46,9 @@ _INFEASIBLE_RATIO = 0.99
 _EXIT_RATE_FRACTION = 0.05
 _ACTION_BAND_FRACTION = 0.1
 _FORGET_RANGE_FACTOR = 2.0
+_ALONE_RANGE_FACTOR = 3.0
+_EVASION_MARGIN_FRACTION = 0.1
+_EVASION_STEP_RAD = math.radians(1.0)
 _SWITCH_COST_FRACTION = 0.05
 _APPARENT_TURN_RAD = math.radians(35.0)
 _APPARENT_MARGIN_RAD = math.radians(1.0)
@@ -776,6 +779,95 @@ N_R = 6
 
 
 @_jit
+def _miss_distance(
+    x: float, y: float, psi: float, wu: float, wv: float, cn: float, ce: float, o: np.ndarray
+) -> float:
+    """``setbased.vessel.rules._miss_distance``: the straight-line closest approach at
+    ``psi`` (water-relative surge and sway ``wu``, ``wv``, current ``cn``, ``ce``)."""
+    c, s = math.cos(psi), math.sin(psi)
+    wx = wu * c - wv * s + cn - o[O_VX]
+    wy = wu * s + wv * c + ce - o[O_VY]
+    rx, ry = x - o[O_X], y - o[O_Y]
+    w2 = wx * wx + wy * wy
+    if rx * wx + ry * wy >= 0.0 or w2 == 0.0:
+        return hypot(rx, ry)
+    return float(abs(rx * wy - ry * wx) / math.sqrt(w2))
+
+
+@_jit
+def _evasion_port(
+    x: float,
+    y: float,
+    psi: float,
+    wu: float,
+    wv: float,
+    cn: float,
+    ce: float,
+    o: np.ndarray,
+    ref: float,
+) -> tuple[float, bool]:
+    """``ColregsGuidance._evasion_heading`` with ``side = -1`` (rules item 24): the heading
+    nearest ``psi``, not starboard of ``ref``, whose closest approach is ``(1 + m_e) R_s``,
+    first of those not closing on the target's track."""
+    keep = (1.0 + _EVASION_MARGIN_FRACTION) * o[O_RS]
+    m = round(_TWO_PI / _EVASION_STEP_RAD)
+    best_turn, best_miss, best_psi = _INF, -_INF, psi
+    first = _NAN
+    for k in range(m):
+        step = (k + 1) // 2 * (1 if k % 2 else -1)  # 0, +1, -1, +2, ... grid steps
+        cand = remainder(
+            psi + step * _EVASION_STEP_RAD - (_REVERSAL_MARGIN_RAD if 2 * step == m else 0.0),
+            _TWO_PI,
+        )
+        if -angle_diff(cand, ref) < 0.0:
+            continue
+        miss = _miss_distance(x, y, cand, wu, wv, cn, ce, o)
+        if miss >= keep:
+            c, s = math.cos(cand), math.sin(cand)
+            g_n = wu * c - wv * s + cn
+            g_e = wu * s + wv * c + ce
+            if g_e * o[O_VX] - g_n * o[O_VY] >= 0.0:
+                return cand, True  # clear, and not towards its track
+            if first != first:
+                first = cand
+            continue
+        if miss > best_miss or (miss == best_miss and abs(step) < best_turn):
+            best_turn, best_miss, best_psi = abs(step), miss, cand
+    if first == first:
+        return first, True  # clear, though towards its track
+    return best_psi, False
+
+
+@_jit
+def _not_alone(
+    i: int,
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    enc: np.ndarray,
+) -> bool:
+    """``ColregsGuidance._not_alone``: an obstacle other than ``i`` within three of its own
+    ``R_m`` that is still or a rule-bound ship (rules item 24)."""
+    for k in range(n):
+        o = obs[k]
+        if k == i or geos[k, 0] > _ALONE_RANGE_FACTOR * o[O_RM]:
+            continue
+        if o[O_VX] == 0.0 and o[O_VY] == 0.0:
+            return True
+        if enc[k, E_ON] != 0.0:
+            sit = int(enc[k, E_SIT])
+        else:
+            sit = encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])
+        if _rule_bound(sit):
+            return True
+    return False
+
+
+@_jit
 def _update_encounters(
     x: float,
     y: float,
@@ -807,6 +899,14 @@ def _update_encounters(
                 sit = encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])
                 if _rule_bound(sit):
                     lam = -1
+                    if sit == CROSSING_FROM_RIGHT:
+                        ahead, starboard = _track_frame(x, y, o)
+                        if (
+                            ahead > 0.0
+                            and starboard > 0.0
+                            and not _not_alone(i, x, y, psi, speed, obs, n, geos, enc)
+                        ):
+                            lam = 1  # rules item 24: across its bow, alone
                 else:
                     cw = oa_heading(g, g[5], 1, speed, beta, la)[0]
                     ccw = oa_heading(g, g[5], -1, speed, beta, la)[0]
@@ -835,7 +935,7 @@ def _update_encounters(
         t = enc[i, E_TRACKED]
         t = g[0] if g[0] < t else t  # min(tracked, sigma)
         enc[i, E_TRACKED] = t if t > o[O_RS] else o[O_RS]  # max(R_s, ...)
-        if enc[i, E_SIT] == CROSSING_FROM_RIGHT and enc[i, E_ASTERN] == 0.0:
+        if enc[i, E_SIT] == CROSSING_FROM_RIGHT and enc[i, E_LAM] < 0 and enc[i, E_ASTERN] == 0.0:
             ahead, starboard = _track_frame(x, y, o)
             if ahead < 0.0 and starboard > 0.0:
                 enc[i, E_ASTERN] = 1.0  # rules item 22
@@ -1100,10 +1200,11 @@ def _escape_heading(
             if not engaged[i] or enc[i, E_ON] == 0.0 or not _rule_bound(int(enc[i, E_SIT])):
                 continue
             rate = speed * math.cos(geos[i, 1] - cand - beta) - geos[i, 4]
-            if step < 0 or (
+            if step * enc[i, E_LAM] > 0.0 or (
                 rate < 0.0 and enc[i, E_LAM] * _circling(x, y, cand, speed, beta, obs[i]) < 0.0
             ):
-                violations += 1  # a turn to port, or closing against lambda
+                violations += 1  # a turn to port (to starboard for lambda +1), or closing
+                # against lambda
         a_step = abs(step)
         better = not have
         if have:  # rank = (unsafe, depth, violations, closer, closer_depth, |step|) < best
@@ -1329,6 +1430,13 @@ def rules_step(
             psi_j, k_j, feas = oa_heading(
                 geo_j, geo_j[5], lam_j, hypot(u_j, v_j), math.atan2(v_j, u_j), la
             )
+        if sit_j == CROSSING_FROM_RIGHT and enc[j, E_LAM] > 0.0:
+            # rules item 24: across its bow, the evasion heading to port, not eq. (30)
+            ref = enc[j, E_HEADING]
+            psi_j, feas = _evasion_port(
+                x, y, psi, water_u, water_v, cn, ce, obs[j], psi if ref != ref else ref
+            )
+            k_j = 0.0
         if _stand_on(sit_j):
             ref = enc[j, E_HEADING]
             ref = psi if ref != ref else ref
@@ -1338,11 +1446,12 @@ def rules_step(
         elif sit_j == CROSSING_FROM_RIGHT and enc[j, E_APPARENT] == 0.0:
             ref = enc[j, E_HEADING]
             ref = psi if ref != ref else ref
-            if angle_diff(psi, ref) >= _APPARENT_TURN_RAD:
+            way = -enc[j, E_LAM]  # 1.0: to starboard; to port across its bow (item 24)
+            if way * angle_diff(psi, ref) >= _APPARENT_TURN_RAD:
                 enc[j, E_APPARENT] = 1.0
-            elif angle_diff(psi_j, ref) < _APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD:
+            elif way * angle_diff(psi_j, ref) < _APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD:
                 # rule 16: apparent action
-                psi_j = remainder(ref + (_APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD), _TWO_PI)
+                psi_j = remainder(ref + way * (_APPARENT_TURN_RAD + _APPARENT_MARGIN_RAD), _TWO_PI)
         if enc[j, E_ASTERN] != 0.0:  # rules item 22: passed astern, not round ahead
             course = math.atan2(obs[j, O_VY], obs[j, O_VX])
             ahead, starboard = _track_frame(x, y, obs[j])

@@ -11,9 +11,10 @@ rules extension"):
    passed and the ship is clear (outside ``R_m``, opening at the present heading and under
    path following, or beyond ``FORGET_RANGE_FACTOR R_m``), then forgotten. Head-on,
    give-way and stand-on crossings bind lambda = -1 (starboard, pass it on the own port side)
-   for the whole encounter; for the others (overtaking, islands), where COLREGs allow either
-   side, lambda is the less sharp turn chosen when the target becomes the active one, kept
-   while it stays active, unless the other side has fewer conflicts (item 19).
+   for the whole encounter (+1 for a give-way ship already crossed ahead of, item 24); for
+   the others (overtaking, islands), where COLREGs allow either side, lambda is the less sharp
+   turn chosen when the target becomes the active one, kept while it stays active, unless the
+   other side has fewer conflicts (item 19).
 2. **COLREGs as constraints on Algorithm 5's choice.** A candidate (active target j,
    lambda_j) violates another engaged rule-bound target i if, under the candidate heading,
    the own ship closes on i while circling it against lambda_i (sign of the relative angular
@@ -45,9 +46,9 @@ rules extension"):
    the predicted depth inside ``R_s``: Algorithm 5 follows one obstacle, and its cost alone
    let a second one close in.
 7. **Give-way action is apparent** (rule 16): at least :data:`APPARENT_TURN_RAD` to starboard
-   of the heading when action started, and avoidance is not left before the ship has turned
-   that far (the turn commanded is :data:`APPARENT_MARGIN_RAD` larger, so that a
-   first-order heading response reaches it).
+   (to port with lambda +1, item 24) of the heading when action started, and avoidance is
+   not left before the ship has turned that far (the turn commanded is
+   :data:`APPARENT_MARGIN_RAD` larger, so that a first-order heading response reaches it).
 8. **In doubt, head-on** (rule 14(c)): :func:`encounter_type`.
 9. **No turn under way when a stand-on ship engages**: while a moving ship not yet in an
    encounter, that would be a stand-on encounter if it engaged now, is within
@@ -197,6 +198,27 @@ rules extension"):
     seeds 898 and 215 at 4 m/s). A first version without the check flipped the side of an
     island for a ship still km away and swept over the island (313.6 m inside its ``R_s``).
 
+24. **Already across its bow** (``docs/vessel.md`` item 29): a give-way crossing whose ship
+    the own ship is, at first engagement, already on the starboard side of and ahead of (its
+    track passes astern of the own ship: the own ship crossed ahead of it before the
+    encounter began) binds lambda = +1 and is passed on the own starboard side without
+    crossing its track again, unless an island, land or another rule-bound ship is within
+    :data:`ALONE_RANGE_FACTOR` of its own ``R_m`` (:meth:`ColregsGuidance._not_alone`;
+    lambda -1 then, as before). Its candidate heading is not eq. (30) but the evasion heading
+    of item 13 on the port side (of headings not starboard of the heading at action whose
+    straight-line closest approach is ``(1 + m_e) R_s``, the one nearest the present heading
+    that does not close on the target's track, else the nearest); item 7's
+    apparent turn is then to port, the escape of item 14 counts a turn to starboard, not to
+    port, as its COLREGs conflict, and item 22 (passed astern) does not apply. Before, the
+    starboard turn crossed the target's bow within ``R_m`` (rule 15 at 650 m, seed 464 at
+    4 m/s; 637 m, run 16 of ``vessel-random-4mps``: a slow ship 23-25 deg on the starboard
+    bow heading 3 deg off straight at the own ship). A first version with eq. (30) of the
+    hold-distance law (a port turn of about 100 deg, to keep the range) and only ships
+    counted as near was attacked by a helper: next to a cape on the port side it ran into
+    the land's ``R_s`` (23 of 111 Gunnerus runs, up to 30 m), and with a ship 1.4-1.6 km
+    away seed 893 went 2.8 m inside ``R_s``; the nearest clear heading alone ran from the
+    target along its course and across its track (8 runs with an overtaken ship to port).
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
 every engaged ship, the one with the fewest safety conflicts wins, then the shallowest, then
@@ -252,6 +274,11 @@ ACTION_BAND_FRACTION = 0.1
 #: opening under path following or farther than this many ``R_m`` (before, only the first two:
 #: a ship hovering about ``R_m`` forgot a give-way crosser, re-classified it and passed ahead).
 FORGET_RANGE_FACTOR = 2.0
+#: A give-way ship the own ship is already across the bow of is passed on the own starboard
+#: side (item 24) only if no island, land or other rule-bound ship is within this many of
+#: its own ``R_m`` (2 let a head-on ship at 2.6 R_m engage later, in a helper's stress
+#: families: 4 runs newly inside ``R_s`` of 4800 instead of 1).
+ALONE_RANGE_FACTOR = 3.0
 #: Switching the active obstacle for cost alone needs ``min_dwell_s`` with the present one
 #: and a cost lower by this fraction of ``k2 U`` (hysteresis: two overtaken ships of nearly
 #: equal cost took turns every 5 s, 24 switches in one run).
@@ -458,9 +485,14 @@ class ColregsGuidance:
             if enc is None:
                 if g.distance_m <= o.mode_radius_m:
                     sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
-                    lam = -1 if sit in RULE_BOUND else self._less_sharp(g, psi, speed, beta)
-                    act = o.mode_radius_m
                     fast = self._is_fast(o)
+                    if sit in RULE_BOUND:
+                        lam = _bound_lambda(sit, x, y, o, fast)
+                        if lam > 0 and self._not_alone(i, x, y, psi, speed, obstacles, geos):
+                            lam = -1  # another duty or land near: starboard (item 24)
+                    else:
+                        lam = self._less_sharp(g, psi, speed, beta)
+                    act = o.mode_radius_m
                     if fast and self.turning is not None:
                         act = min(
                             act,
@@ -487,7 +519,11 @@ class ColregsGuidance:
                         enc.hold_heading_rad = psi  # rule 17: keep course until action
                 continue
             enc.tracked_radius_m = max(o.safe_radius_m, min(enc.tracked_radius_m, g.distance_m))
-            if enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.astern_starboard:
+            if (
+                enc.situation is Situation.CROSSING_FROM_RIGHT
+                and enc.lam < 0
+                and not enc.astern_starboard
+            ):  # (not across its bow, item 24: there the target passes astern)
                 ahead, starboard = _track_frame(x, y, o)
                 enc.astern_starboard = ahead < 0.0 and starboard > 0.0  # item 22
             if (
@@ -499,6 +535,33 @@ class ColregsGuidance:
                 )
             ):
                 del self.encounters[i]  # CPA passed and clear, also once back on the path
+
+    def _not_alone(
+        self,
+        i: int,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        obstacles: Sequence[ObstacleState],
+        geos: Sequence[ObstacleGeometry],
+    ) -> bool:
+        """Whether an obstacle other than ``i`` is within :data:`ALONE_RANGE_FACTOR` of its own
+        ``R_m`` and is still (an island, land) or a rule-bound ship (its encounter's type, or
+        the type it would have now): item 24."""
+        for k, (o, g) in enumerate(zip(obstacles, geos)):
+            if k == i or g.distance_m > ALONE_RANGE_FACTOR * o.mode_radius_m:
+                continue
+            if o.vx_mps == 0.0 and o.vy_mps == 0.0:
+                return True
+            enc = self.encounters.get(k)
+            if enc is not None:
+                sit = enc.situation
+            else:
+                sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
+            if sit in RULE_BOUND:
+                return True
+        return False
 
     def _pre_hold(
         self,
@@ -580,25 +643,41 @@ class ColregsGuidance:
         current: tuple[float, float],
         o: ObstacleState,
         ref: float | None,
+        side: int = 1,
     ) -> tuple[float, bool]:
         """The evasion heading of item 13 and whether it reaches ``(1 + m_e) R_s``.
 
         ``water``, ``current``: as in :func:`_miss_distance` (under a current the ground
         velocity, not only its direction, depends on the heading); ``ref``: only headings
-        starboard of it (None: any side)."""
+        starboard of it (None: any side). ``side`` -1 (item 24): only headings port of
+        ``ref``, and of those that reach ``(1 + m_e) R_s`` first the nearest whose velocity
+        over ground does not close on the target's track line (the own ship stays on its
+        starboard side), then the nearest."""
         keep = (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
         n = round(2.0 * math.pi / EVASION_STEP_RAD)
         best_turn, best_miss, best_psi = _INF, -_INF, psi
+        first = math.nan
         for k in range(n):
             # turns 0, +1, -1, +2, -2, ... grid steps: the first admissible is the nearest
             step, cand = _grid_heading(psi, k, n, EVASION_STEP_RAD)
-            if ref is not None and angle_diff(cand, ref) < 0.0:
+            if ref is not None and side * angle_diff(cand, ref) < 0.0:
                 continue
             miss = _miss_distance(x, y, cand, water, current, o)
+            if side < 0 and miss >= keep:
+                c, s = math.cos(cand), math.sin(cand)
+                g_n = water[0] * c - water[1] * s + current[0]
+                g_e = water[0] * s + water[1] * c + current[1]
+                if g_e * o.vx_mps - g_n * o.vy_mps >= 0.0:
+                    return cand, True  # clear, and not towards its track
+                if first != first:
+                    first = cand
+                continue
             if miss >= keep:
                 return cand, True
             if miss > best_miss or (miss == best_miss and abs(step) < best_turn):
                 best_turn, best_miss, best_psi = abs(step), miss, cand
+        if first == first:
+            return first, True  # clear, though towards its track
         return best_psi, False
 
     def _escape_heading(
@@ -653,11 +732,12 @@ class ColregsGuidance:
                     continue
                 g = geos[i]
                 rate = speed * math.cos(g.phi_rad - cand - beta) - g.radial_speed_mps
-                if step < 0 or (
+                if step * enc_i.lam > 0 or (
                     rate < 0.0
                     and enc_i.lam * _circling(x, y, cand, speed, beta, obstacles[i]) < 0.0
                 ):
-                    violations += 1  # a turn to port, or closing against lambda (item 2)
+                    violations += 1  # a turn to port (lambda -1; to starboard for +1, item
+                    # 24), or closing against lambda (item 2)
             rank = (unsafe, depth, violations, closer, closer_depth, abs(step))
             if best is None or rank < best:
                 best, best_psi = rank, cand
@@ -898,6 +978,13 @@ class ColregsGuidance:
             if drift_at_heading:  # item 18: eq. (30) at its own heading's U and beta
                 u_j, beta_j = _ground_speed_beta(psi_j, water, current_ne_mps)
                 psi_j, k_j, feas = oa_heading(geo_j, lam_j, u_j, beta_j, self.params)
+            if enc.lam > 0 and enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.fast:
+                # item 24: across its bow, the evasion heading to port, not eq. (30)
+                ref = enc.heading_at_action_rad
+                psi_j, feas = self._evasion_heading(
+                    x, y, psi, water, current_ne_mps, obstacles[j], psi if ref != ref else ref, -1
+                )
+                k_j = 0.0
             if enc.fast:  # item 13: the evasion heading, not eq. (30)
                 ref = enc.heading_at_action_rad
                 side = (psi if ref != ref else ref) if enc.situation in RULE_BOUND else None
@@ -918,12 +1005,13 @@ class ColregsGuidance:
             elif enc.situation is Situation.CROSSING_FROM_RIGHT and not enc.apparent_done:
                 ref = enc.heading_at_action_rad
                 ref = psi if ref != ref else ref
-                if angle_diff(psi, ref) >= APPARENT_TURN_RAD:
+                way = -enc.lam  # +1: to starboard; to port across its bow (item 24)
+                if way * angle_diff(psi, ref) >= APPARENT_TURN_RAD:
                     enc.apparent_done = True
-                elif angle_diff(psi_j, ref) < APPARENT_TURN_RAD + APPARENT_MARGIN_RAD:
+                elif way * angle_diff(psi_j, ref) < APPARENT_TURN_RAD + APPARENT_MARGIN_RAD:
                     # rule 16: apparent action
                     psi_j = math.remainder(
-                        ref + (APPARENT_TURN_RAD + APPARENT_MARGIN_RAD), 2.0 * math.pi
+                        ref + way * (APPARENT_TURN_RAD + APPARENT_MARGIN_RAD), 2.0 * math.pi
                     )
             if enc.astern_starboard and not enc.fast:  # item 22: passed astern, not round ahead
                 course = math.atan2(obstacles[j].vy_mps, obstacles[j].vx_mps)
@@ -1219,6 +1307,17 @@ def _miss_distance(
     if rx * wx + ry * wy >= 0.0 or w2 == 0.0:
         return math.hypot(rx, ry)
     return abs(rx * wy - ry * wx) / math.sqrt(w2)
+
+
+def _bound_lambda(sit: Situation, x: float, y: float, o: ObstacleState, fast: bool) -> int:
+    """The lambda a rule-bound encounter binds: -1 (starboard, pass the ship on the own port
+    side), or +1 for a give-way crossing whose ship the own ship is already across the bow of
+    (on its starboard side, ahead of it: its track passes astern of the own ship; item 24)."""
+    if sit is Situation.CROSSING_FROM_RIGHT and not fast:
+        ahead, starboard = _track_frame(x, y, o)
+        if ahead > 0.0 and starboard > 0.0:
+            return 1
+    return -1
 
 
 def _track_frame(x: float, y: float, o: ObstacleState) -> tuple[float, float]:
