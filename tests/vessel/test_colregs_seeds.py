@@ -840,7 +840,7 @@ _HEAD_ON_107 = {
 
 
 @pytest.mark.parametrize(
-    ("case", "forced_depth_m"), [(_CAPE_330, 10.0), (_HEAD_ON_107, 10.0)], ids=["cape", "head-on"]
+    ("case", "forced_depth_m"), [(_CAPE_330, 100.0), (_HEAD_ON_107, 40.0)], ids=["cape", "head-on"]
 )
 def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
     case: dict[str, Any], forced_depth_m: float, monkeypatch: pytest.MonkeyPatch
@@ -849,7 +849,7 @@ def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
     its own). From a helper's stress families (4 m/s, Gunnerus): a slow crosser whose track
     passes astern of the own ship engages with a cape 800 m off the port bow (or a head-on
     ship 3 km ahead); passed on the own starboard side, the port turn runs into the cape's
-    R_s (20.7 m inside) or meets the head-on ship (24.5 m inside). Both keep lambda -1."""
+    R_s (122 m inside) or meets the head-on ship (53 m inside). Both keep lambda -1."""
     from setbased.vessel import rules
 
     sc = VesselScenario.model_validate(case)
@@ -872,6 +872,46 @@ def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
     assert bool(np.any(forced.lam[forced.active == i] == 1))
 
 
+_NEAR_STILL_6348 = {
+    "platform": "vessel", "name": "item24-near-still", "vessel_model": "gunnerus",
+    "speed_mps": 3.0267368554122682, "dt_s": 0.2, "duration_s": 7053.0, "rules": "colregs",
+    "approach": "hold-distance", "min_dwell_s": 10.0,
+    "path": {"kind": "polyline", "waypoints_m": [[0.0, 0.0], [2859.7914813822417, 0.0],
+             [1457.2740395917901, 4799.2650297179425]]},
+    "current": {"speed_mps": 0.18979350713175466, "direction_deg": 241.55363358822905},
+    "targets": [
+        {"name": "z0", "safe_radius_m": 500.0, "mode_radius_m": 793.0,
+         "position_m": [2342.801547055322, -193.6748693812974],
+         "course_deg": 204.8447974996892, "speed_mps": 1.957220451046007e-09},
+        {"name": "r1", "safe_radius_m": 500.0, "mode_radius_m": 857.0,
+         "position_m": [651.872817458117, 295.96906374958866],
+         "course_deg": 347.89280076719234, "speed_mps": 1.752821692573779},
+    ],
+}  # fmt: skip
+
+
+def test_a_near_still_ship_has_no_track_to_keep_off(monkeypatch: pytest.MonkeyPatch):
+    """Item 24 is not applied to a ship slower than 5 % of the own speed: a helper's stress
+    run has a target at 2e-9 m/s, classified as a crossing from starboard with the own ship
+    "across its bow"; passed on the own starboard side, the own ship circled it for the rest
+    of the run (8817 deg of turning, the path's end never reached)."""
+    from setbased.vessel import rules
+
+    sc = VesselScenario.model_validate(_NEAR_STILL_6348)
+    res = simulate(sc)
+    m = compute_metrics(res)
+    assert m["safe_set_violations"] == 0
+    assert all(j["passed"] for j in m["colregs"])
+    end = np.array(sc.path.waypoints_m[-1])
+    assert float(np.hypot(res.x_m[-1] - end[0], res.y_m[-1] - end[1])) < 50.0
+    turning = float(np.degrees(np.sum(np.abs(np.diff(np.unwrap(res.psi_rad))))))
+    assert turning < 2000.0
+    monkeypatch.setattr(rules, "TRACK_SPEED_FRACTION", 0.0)
+    forced = simulate(sc, backend="reference")
+    assert bool(np.all(forced.lam[forced.active == 0] == 1))
+    assert float(np.degrees(np.sum(np.abs(np.diff(np.unwrap(forced.psi_rad)))))) > 5000.0
+
+
 def test_bound_lambda_is_plus_one_only_across_a_give_way_ships_bow():
     from setbased.vessel.rules import _bound_lambda
 
@@ -884,14 +924,14 @@ def test_bound_lambda_is_plus_one_only_across_a_give_way_ships_bow():
     # crosses the own track 614 m astern, the own ship is on its starboard side, ahead of it
     behind = ship(800.0 * math.cos(0.4), 800.0 * math.sin(0.4), math.degrees(0.4) + 170.0)
     ahead_of = ship(800.0 * math.cos(0.4), 800.0 * math.sin(0.4), math.degrees(0.4) + 190.0)
-    assert _bound_lambda(right, 0.0, 0.0, behind, False) == 1
-    assert _bound_lambda(right, 0.0, 0.0, ahead_of, False) == -1  # usual: track ahead of us
-    assert _bound_lambda(right, 0.0, 0.0, behind, True) == -1  # a faster ship is evaded
+    assert _bound_lambda(right, 0.0, 0.0, behind, True) == 1
+    assert _bound_lambda(right, 0.0, 0.0, ahead_of, True) == -1  # usual: track ahead of us
+    assert _bound_lambda(right, 0.0, 0.0, behind, False) == -1  # evaded, or near still
     for sit in (Situation.HEAD_ON, Situation.CROSSING_FROM_LEFT):
-        assert _bound_lambda(sit, 0.0, 0.0, behind, False) == -1
+        assert _bound_lambda(sit, 0.0, 0.0, behind, True) == -1
     # astern of it on its starboard side (it passed): not across its bow
     passed = ship(800.0 * math.cos(0.4), 800.0 * math.sin(0.4), math.degrees(0.4) + 10.0)
-    assert _bound_lambda(right, 0.0, 0.0, passed, False) == -1
+    assert _bound_lambda(right, 0.0, 0.0, passed, True) == -1
 
 
 def test_the_evasion_heading_to_port_is_the_nearest_port_heading_that_clears():

@@ -47,6 +47,7 @@ _EXIT_RATE_FRACTION = 0.05
 _ACTION_BAND_FRACTION = 0.1
 _FORGET_RANGE_FACTOR = 2.0
 _ALONE_RANGE_FACTOR = 3.0
+_TRACK_SPEED_FRACTION = 0.05
 _EVASION_MARGIN_FRACTION = 0.1
 _EVASION_STEP_RAD = math.radians(1.0)
 _SWITCH_COST_FRACTION = 0.05
@@ -807,12 +808,10 @@ def _evasion_port(
     ref: float,
 ) -> tuple[float, bool]:
     """``ColregsGuidance._evasion_heading`` with ``side = -1`` (rules item 24): the heading
-    nearest ``psi``, not starboard of ``ref``, whose closest approach is ``(1 + m_e) R_s``,
-    first of those not closing on the target's track."""
+    nearest ``psi``, not starboard of ``ref``, whose closest approach is ``(1 + m_e) R_s``."""
     keep = (1.0 + _EVASION_MARGIN_FRACTION) * o[O_RS]
     m = round(_TWO_PI / _EVASION_STEP_RAD)
     best_turn, best_miss, best_psi = _INF, -_INF, psi
-    first = _NAN
     for k in range(m):
         step = (k + 1) // 2 * (1 if k % 2 else -1)  # 0, +1, -1, +2, ... grid steps
         cand = remainder(
@@ -823,18 +822,9 @@ def _evasion_port(
             continue
         miss = _miss_distance(x, y, cand, wu, wv, cn, ce, o)
         if miss >= keep:
-            c, s = math.cos(cand), math.sin(cand)
-            g_n = wu * c - wv * s + cn
-            g_e = wu * s + wv * c + ce
-            if g_e * o[O_VX] - g_n * o[O_VY] >= 0.0:
-                return cand, True  # clear, and not towards its track
-            if first != first:
-                first = cand
-            continue
+            return cand, True
         if miss > best_miss or (miss == best_miss and abs(step) < best_turn):
             best_turn, best_miss, best_psi = abs(step), miss, cand
-    if first == first:
-        return first, True  # clear, though towards its track
     return best_psi, False
 
 
@@ -899,7 +889,7 @@ def _update_encounters(
                 sit = encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])
                 if _rule_bound(sit):
                     lam = -1
-                    if sit == CROSSING_FROM_RIGHT:
+                    if sit == CROSSING_FROM_RIGHT and g[2] >= _TRACK_SPEED_FRACTION * speed:
                         ahead, starboard = _track_frame(x, y, o)
                         if (
                             ahead > 0.0

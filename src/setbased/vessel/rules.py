@@ -205,9 +205,8 @@ rules extension"):
     crossing its track again, unless an island, land or another rule-bound ship is within
     :data:`ALONE_RANGE_FACTOR` of its own ``R_m`` (:meth:`ColregsGuidance._not_alone`;
     lambda -1 then, as before). Its candidate heading is not eq. (30) but the evasion heading
-    of item 13 on the port side (of headings not starboard of the heading at action whose
-    straight-line closest approach is ``(1 + m_e) R_s``, the one nearest the present heading
-    that does not close on the target's track, else the nearest); item 7's
+    of item 13 on the port side (the heading nearest the present one, not starboard of the
+    heading at action, whose straight-line closest approach is ``(1 + m_e) R_s``); item 7's
     apparent turn is then to port, the escape of item 14 counts a turn to starboard, not to
     port, as its COLREGs conflict, and item 22 (passed astern) does not apply. Before, the
     starboard turn crossed the target's bow within ``R_m`` (rule 15 at 650 m, seed 464 at
@@ -216,8 +215,9 @@ rules extension"):
     hold-distance law (a port turn of about 100 deg, to keep the range) and only ships
     counted as near was attacked by a helper: next to a cape on the port side it ran into
     the land's ``R_s`` (23 of 111 Gunnerus runs, up to 30 m), and with a ship 1.4-1.6 km
-    away seed 893 went 2.8 m inside ``R_s``; the nearest clear heading alone ran from the
-    target along its course and across its track (8 runs with an overtaken ship to port).
+    away seed 893 went 2.8 m inside ``R_s``. Preferring, of the clear headings, one that
+    does not close on the target's track (6 runs fewer crossed it) took a larger turn and
+    went 124 m inside ``R_s`` in a current (stress run oe_b-316); not kept.
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
@@ -279,6 +279,9 @@ FORGET_RANGE_FACTOR = 2.0
 #: its own ``R_m`` (2 let a head-on ship at 2.6 R_m engage later, in a helper's stress
 #: families: 4 runs newly inside ``R_s`` of 4800 instead of 1).
 ALONE_RANGE_FACTOR = 3.0
+#: Item 24 is not applied to a ship slower than this fraction of the own speed (a near-still
+#: ship's track means nothing: one at 2e-9 m/s was circled for the rest of a stress run).
+TRACK_SPEED_FRACTION = 0.05
 #: Switching the active obstacle for cost alone needs ``min_dwell_s`` with the present one
 #: and a cost lower by this fraction of ``k2 U`` (hysteresis: two overtaken ships of nearly
 #: equal cost took turns every 5 s, 24 switches in one run).
@@ -487,7 +490,8 @@ class ColregsGuidance:
                     sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
                     fast = self._is_fast(o)
                     if sit in RULE_BOUND:
-                        lam = _bound_lambda(sit, x, y, o, fast)
+                        has_track = not fast and g.speed_mps >= TRACK_SPEED_FRACTION * speed
+                        lam = _bound_lambda(sit, x, y, o, has_track)
                         if lam > 0 and self._not_alone(i, x, y, psi, speed, obstacles, geos):
                             lam = -1  # another duty or land near: starboard (item 24)
                     else:
@@ -649,35 +653,20 @@ class ColregsGuidance:
 
         ``water``, ``current``: as in :func:`_miss_distance` (under a current the ground
         velocity, not only its direction, depends on the heading); ``ref``: only headings
-        starboard of it (None: any side). ``side`` -1 (item 24): only headings port of
-        ``ref``, and of those that reach ``(1 + m_e) R_s`` first the nearest whose velocity
-        over ground does not close on the target's track line (the own ship stays on its
-        starboard side), then the nearest."""
+        starboard of it (``side`` -1: port of it, item 24; None: any side)."""
         keep = (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
         n = round(2.0 * math.pi / EVASION_STEP_RAD)
         best_turn, best_miss, best_psi = _INF, -_INF, psi
-        first = math.nan
         for k in range(n):
             # turns 0, +1, -1, +2, -2, ... grid steps: the first admissible is the nearest
             step, cand = _grid_heading(psi, k, n, EVASION_STEP_RAD)
             if ref is not None and side * angle_diff(cand, ref) < 0.0:
                 continue
             miss = _miss_distance(x, y, cand, water, current, o)
-            if side < 0 and miss >= keep:
-                c, s = math.cos(cand), math.sin(cand)
-                g_n = water[0] * c - water[1] * s + current[0]
-                g_e = water[0] * s + water[1] * c + current[1]
-                if g_e * o.vx_mps - g_n * o.vy_mps >= 0.0:
-                    return cand, True  # clear, and not towards its track
-                if first != first:
-                    first = cand
-                continue
             if miss >= keep:
                 return cand, True
             if miss > best_miss or (miss == best_miss and abs(step) < best_turn):
                 best_turn, best_miss, best_psi = abs(step), miss, cand
-        if first == first:
-            return first, True  # clear, though towards its track
         return best_psi, False
 
     def _escape_heading(
@@ -1309,11 +1298,13 @@ def _miss_distance(
     return abs(rx * wy - ry * wx) / math.sqrt(w2)
 
 
-def _bound_lambda(sit: Situation, x: float, y: float, o: ObstacleState, fast: bool) -> int:
+def _bound_lambda(sit: Situation, x: float, y: float, o: ObstacleState, has_track: bool) -> int:
     """The lambda a rule-bound encounter binds: -1 (starboard, pass the ship on the own port
     side), or +1 for a give-way crossing whose ship the own ship is already across the bow of
-    (on its starboard side, ahead of it: its track passes astern of the own ship; item 24)."""
-    if sit is Situation.CROSSING_FROM_RIGHT and not fast:
+    (on its starboard side, ahead of it: its track passes astern of the own ship; item 24),
+    if the ship ``has_track`` (not evaded as faster, not slower than
+    :data:`TRACK_SPEED_FRACTION` of the own speed)."""
+    if sit is Situation.CROSSING_FROM_RIGHT and has_track:
         ahead, starboard = _track_frame(x, y, o)
         if ahead > 0.0 and starboard > 0.0:
             return 1
