@@ -639,6 +639,18 @@ def test_ships_about_to_engage_are_the_rule_bound_ones_within_two_lags():
     assert no_turning._coming(0.0, 0.0, 0.0, 10.0, obstacles, geos) == []
 
 
+def _track_frame_of(res: Any, i: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """Target ``i``'s course over ground and the own ship's distance ahead of it along that
+    course and to its starboard side, per step."""
+    vx, vy = res.velocity_ne_mps[i]
+    course = math.atan2(vy, vx)
+    dx = res.x_m - res.obstacle_xy_m[:, i, 0]
+    dy = res.y_m - res.obstacle_xy_m[:, i, 1]
+    ahead = dx * math.cos(course) + dy * math.sin(course)
+    starboard = dy * math.cos(course) - dx * math.sin(course)
+    return course, ahead, starboard
+
+
 def test_a_give_way_ship_that_passed_astern_does_not_come_round_ahead():
     """Item 22: 4 m/s, a slow crosser from starboard (0.64 m/s) passed astern; path
     following kept pointing at it, so avoidance was never left and the hold-distance circle
@@ -652,12 +664,7 @@ def test_a_give_way_ship_that_passed_astern_does_not_come_round_ahead():
     assert m["safe_set_violations"] == 0
     assert m["extra_path_length_m"] < 2000.0  # 4809 m before
     i = list(res.names).index("t1")
-    vx, vy = res.velocity_ne_mps[i]
-    course = math.atan2(vy, vx)
-    dx = res.x_m - res.obstacle_xy_m[:, i, 0]
-    dy = res.y_m - res.obstacle_xy_m[:, i, 1]
-    ahead = dx * math.cos(course) + dy * math.sin(course)
-    starboard = dy * math.cos(course) - dx * math.sin(course)
+    course, ahead, starboard = _track_frame_of(res, i)
     engaged = res.distance_m[:, i] <= res.mode_radius_m[i]
     # it was astern on the starboard side, and never ahead of the crosser while engaged
     assert bool(np.any(engaged & (ahead < 0.0) & (starboard > 0.0)))
@@ -769,16 +776,6 @@ def test_a_crosser_about_to_engage_does_not_squeeze_the_own_ship_against_a_cape(
     assert float(np.min(res.distance_m - res.safe_radius_m)) > 200.0
 
 
-def _give_way_track_frame(res: Any, i: int) -> tuple[np.ndarray, np.ndarray]:
-    vx, vy = res.velocity_ne_mps[i]
-    course = math.atan2(vy, vx)
-    dx = res.x_m - res.obstacle_xy_m[:, i, 0]
-    dy = res.y_m - res.obstacle_xy_m[:, i, 1]
-    ahead = dx * math.cos(course) + dy * math.sin(course)
-    starboard = dy * math.cos(course) - dx * math.sin(course)
-    return ahead, starboard
-
-
 def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_side():
     """Item 24: 4 m/s, a slow crosser 23 deg on the starboard bow heading 3 deg off straight
     at the own ship, whose track passes 58 m astern of it at engagement (the own ship is on
@@ -792,7 +789,7 @@ def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_s
     assert all(j["passed"] for j in m["colregs"])
     assert m["safe_set_violations"] == 0
     i = list(res.names).index("t0")
-    ahead, starboard = _give_way_track_frame(res, i)
+    _, ahead, starboard = _track_frame_of(res, i)
     engaged = np.flatnonzero(res.distance_m[:, i] <= res.mode_radius_m[i])
     k0 = int(engaged[0])
     assert ahead[k0] > 0.0
@@ -856,7 +853,7 @@ def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
     res = simulate(sc)
     assert bool(np.all(res.distance_m >= res.safe_radius_m[None, :] - 1.0))
     i = list(res.names).index("x")
-    ahead, starboard = _give_way_track_frame(res, i)
+    _, ahead, starboard = _track_frame_of(res, i)
     k0 = int(np.flatnonzero(res.distance_m[:, i] <= res.mode_radius_m[i])[0])
     assert _verdicts(compute_metrics(res))["x"]["encounter"] == "crossing-from-right"
     assert ahead[k0] > 0.0
