@@ -837,16 +837,19 @@ _HEAD_ON_107 = {
 
 
 @pytest.mark.parametrize(
-    ("case", "forced_depth_m"), [(_CAPE_330, 100.0), (_HEAD_ON_107, 40.0)], ids=["cape", "head-on"]
+    ("case", "forced_depth_m"),
+    [(_CAPE_330, (0.0, 100.0)), (_HEAD_ON_107, (40.0, 40.0))],
+    ids=["cape", "head-on"],
 )
 def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
-    case: dict[str, Any], forced_depth_m: float, monkeypatch: pytest.MonkeyPatch
+    case: dict[str, Any], forced_depth_m: tuple[float, float], monkeypatch: pytest.MonkeyPatch
 ):
     """Item 24 applies only with no island, land or other rule-bound ship within 3 R_m (of
     its own). From a helper's stress families (4 m/s, Gunnerus): a slow crosser whose track
     passes astern of the own ship engages with a cape 800 m off the port bow (or a head-on
     ship 3 km ahead); passed on the own starboard side, the port turn runs into the cape's
-    R_s (122 m inside) or meets the head-on ship (53 m inside). Both keep lambda -1."""
+    R_s (122 m inside; 1.5 m with item 25's path-heading clamp) or meets the head-on ship
+    (53 m inside, with or without the clamp). Both keep lambda -1."""
     from setbased.vessel import rules
 
     sc = VesselScenario.model_validate(case)
@@ -861,12 +864,17 @@ def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
     active = res.active == i
     assert int(np.sum(active)) > 0
     assert bool(np.all(res.lam[active] == -1))
-    # without the check (item 24 everywhere) the run goes inside R_s
+    # without the check (item 24 everywhere) the run goes inside R_s; by more without the
+    # path-heading clamp of item 25 as well (the depths of item 24)
     monkeypatch.setattr(rules.ColregsGuidance, "_not_alone", lambda self, *args: False)
     forced = simulate(sc, backend="reference")
     clearance = forced.distance_m - forced.safe_radius_m[None, :]
-    assert float(np.min(clearance)) < -forced_depth_m
+    assert float(np.min(clearance)) < -forced_depth_m[0]
     assert bool(np.any(forced.lam[forced.active == i] == 1))
+    monkeypatch.setattr(rules, "_off_the_bow", lambda x, y, psi_pf, *args: psi_pf)
+    forced = simulate(sc, backend="reference")
+    clearance = forced.distance_m - forced.safe_radius_m[None, :]
+    assert float(np.min(clearance)) < -forced_depth_m[1]
 
 
 _NEAR_STILL_6348 = {
@@ -907,6 +915,145 @@ def test_a_near_still_ship_has_no_track_to_keep_off(monkeypatch: pytest.MonkeyPa
     forced = simulate(sc, backend="reference")
     assert bool(np.all(forced.lam[forced.active == 0] == 1))
     assert float(np.degrees(np.sum(np.abs(np.diff(np.unwrap(forced.psi_rad)))))) > 5000.0
+
+
+@pytest.mark.parametrize(
+    ("seed", "current", "name", "ahead_m"),
+    [(893, False, "t2", 646.0), (506, True, "t1", 658.0), (713, True, "t1", 623.0)],
+    ids=["893", "506-current", "713-current"],
+)
+def test_across_the_bow_with_other_ships_near_that_the_port_turn_passes_clear(
+    seed: int, current: bool, name: str, ahead_m: float, monkeypatch: pytest.MonkeyPatch
+):
+    """Item 25: 4 m/s, Gunnerus, 2-3 ships (with ``current``: the current family of the
+    script); the own ship is already across a give-way crosser's bow at engagement, with
+    another rule-bound ship 1.2-1.6 km away (seed 893: one then head-on and another crosser
+    from starboard). Item 24 kept the starboard side there and crossed the bow 623-658 m
+    ahead of it (rule 15). The port evasion heading is a turn that passes the other ships
+    clear, so it is taken; on the way back to the path the own ship stays off the
+    crosser's track until it has passed (seed 893 crossed its bow again, 655 m ahead of it,
+    without that)."""
+    from setbased.vessel import rules
+
+    if current:
+        res = simulate(_in_current(seed, 4.0, "gunnerus"))
+        m = compute_metrics(res)
+    else:
+        res, m = _run(seed, 4.0, "gunnerus")
+    assert m["safe_set_violations"] == 0
+    assert all(j["passed"] for j in m["colregs"]), m["colregs"]
+    i = list(res.names).index(name)
+    assert _verdicts(m)[name]["encounter"] == "crossing-from-right"
+    _, ahead, starboard = _track_frame_of(res, i)
+    k0 = int(np.flatnonzero(res.distance_m[:, i] <= res.mode_radius_m[i])[0])
+    assert ahead[k0] > 0.0
+    assert starboard[k0] > 0.0
+    assert int(np.sum(res.active == i)) > 0
+    assert bool(np.all(res.lam[res.active == i] == 1))
+    # the case the rule is for: another ship within 3 R_m, which blocked item 24 before
+    near = [
+        k
+        for k in range(len(res.names))
+        if k != i and res.distance_m[k0, k] <= 3.0 * res.mode_radius_m[k]
+    ]
+    assert near
+    ref = simulate(res.scenario, backend="reference")
+    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+    with monkeypatch.context() as patch:  # every rule-bound ship near counts: across the bow
+        patch.setattr(rules.ColregsGuidance, "_not_alone", lambda self, *args: True)
+        forced = compute_metrics(simulate(res.scenario, backend="reference"))
+    assert f"15: crossed {ahead_m:.0f} m ahead of the target" in _verdicts(forced)[name]["reasons"]
+    if seed == 893:  # without the path-heading clamp: back across its bow
+        monkeypatch.setattr(rules, "_off_the_bow", lambda x, y, psi_pf, *args: psi_pf)
+        forced = compute_metrics(simulate(res.scenario, backend="reference"))
+        assert any(r.startswith("15: crossed") for r in _verdicts(forced)[name]["reasons"])
+
+
+def test_not_alone_counts_a_ship_near_unless_the_port_turn_passes_it_clear():
+    """Item 25: a rule-bound ship within 3 R_m blocks item 24 unless the port evasion heading
+    is a turn whose straight-line closest approach to that ship is at least 1.1 R_s, not
+    smaller than at the present heading, and (head-on, give-way) not moved from the own port
+    side to the starboard side; land and islands always block."""
+    from setbased.vessel.rules import _signed_miss
+
+    g = _guidance()
+    water, still = (4.0, 0.0), (0.0, 0.0)
+
+    def ship(north: float, east: float, course_deg: float) -> ObstacleState:
+        c = math.radians(course_deg)
+        return ObstacleState(north, east, 2.0 * math.cos(c), 2.0 * math.sin(c), 500.0, 850.0)
+
+    x = ship(750.0, 280.0, 200.0)  # the crosser: 800 m on the starboard bow, across its bow
+    port = g._evasion_heading(0.0, 0.0, 0.0, water, still, x, 0.0, -1)[0]
+    assert math.degrees(port) == pytest.approx(-43.0)
+
+    def alone(*others: ObstacleState, crosser: ObstacleState = x) -> bool:
+        obs = [crosser, *others]
+        geos = [obstacle_geometry(0.0, 0.0, o) for o in obs]
+        return not g._not_alone(0, 0.0, 0.0, 0.0, 4.0, obs, geos, water, still)
+
+    def misses(o: ObstacleState) -> tuple[float, float]:
+        return _signed_miss(0.0, 0.0, 0.0, water, still, o), _signed_miss(
+            0.0, 0.0, port, water, still, o
+        )
+
+    assert alone()
+    # head-on 1.5 km ahead, 300 m to starboard: the port turn passes it 989 m off, same side
+    clear = ObstacleState(1500.0, 300.0, -2.0, 0.0, 500.0, 850.0)
+    now, then = misses(clear)
+    assert 0.0 < now < 550.0 <= then
+    assert alone(clear)
+    # each condition alone blocks: not clear (a crosser from port, 383 m) ...
+    near = ship(700.0, -800.0, 45.0)
+    now, then = misses(near)
+    assert abs(now) <= abs(then) < 550.0
+    assert not alone(near)
+    # ... closer (from 2500 m to 2376 m) ...
+    closer = ship(-2000.0, -1500.0, 0.0)
+    now, then = misses(closer)
+    assert 550.0 <= abs(then) < abs(now)
+    assert not alone(closer)
+    # ... and a give-way crosser passing to port at 17 m, to starboard at 858 m after the turn
+    flipped = ship(900.0, 500.0, 300.0)
+    now, then = misses(flipped)
+    assert now < 0.0 < then
+    assert then >= 550.0
+    assert abs(now) <= abs(then)
+    assert not alone(flipped)
+    # no turn (the crosser already clears at the present heading): every such ship counts
+    clears = ship(750.0, 1200.0, 200.0)
+    assert g._evasion_heading(0.0, 0.0, 0.0, water, still, clears, 0.0, -1)[0] == 0.0
+    assert alone(crosser=clears)
+    assert not alone(clear, crosser=clears)
+    assert not alone(ObstacleState(1000.0, 300.0, 0.0, 0.0, 200.0, 500.0))  # an island
+    assert alone(ship(9000.0, -300.0, 180.0))  # beyond 3 R_m
+
+
+def test_off_the_bow_clamps_the_path_heading_to_the_crossers_reciprocal():
+    """Item 25: while the own ship is ahead of a crosser passed on the own starboard side
+    (lambda +1), on its starboard side and 1.1 R_s off its track, a path heading that closes
+    on its track is replaced by the reciprocal of its course; one that does not is kept."""
+    from setbased.vessel.rules import Encounter, _off_the_bow
+
+    c = math.radians(198.0)  # course 198 deg, the own ship 900 m ahead and 600 m to starboard
+    o = ObstacleState(0.0, 0.0, 2.0 * math.cos(c), 2.0 * math.sin(c), 500.0, 850.0)
+    ahead, starboard = 900.0, 600.0
+    px = ahead * math.cos(c) - starboard * math.sin(c)
+    py = ahead * math.sin(c) + starboard * math.cos(c)
+    enc = {0: Encounter(Situation.CROSSING_FROM_RIGHT, 1, 900.0, 850.0)}
+    recip = math.radians(18.0)
+    for closing in (math.radians(105.0), math.radians(150.0), math.radians(30.0)):
+        assert _off_the_bow(px, py, closing, enc, [o]) == pytest.approx(recip)
+    for opening in (math.radians(-60.0), math.radians(-160.0), math.radians(-120.0)):
+        assert _off_the_bow(px, py, opening, enc, [o]) == opening
+    enc[0].lam = -1
+    assert _off_the_bow(px, py, math.radians(105.0), enc, [o]) == math.radians(105.0)
+    enc[0].lam = 1
+    near = (ahead * math.cos(c) - 500.0 * math.sin(c), ahead * math.sin(c) + 500.0 * math.cos(c))
+    assert _off_the_bow(*near, math.radians(105.0), enc, [o]) == math.radians(105.0)
+    behind = (-ahead * math.cos(c) - starboard * math.sin(c), -ahead * math.sin(c))
+    behind = (behind[0], behind[1] + starboard * math.cos(c))  # astern of it: crossing is fine
+    assert _off_the_bow(*behind, math.radians(105.0), enc, [o]) == math.radians(105.0)
 
 
 def test_bound_lambda_is_plus_one_only_across_a_give_way_ships_bow():

@@ -785,14 +785,23 @@ def _miss_distance(
 ) -> float:
     """``setbased.vessel.rules._miss_distance``: the straight-line closest approach at
     ``psi`` (water-relative surge and sway ``wu``, ``wv``, current ``cn``, ``ce``)."""
+    return abs(_signed_miss(x, y, psi, wu, wv, cn, ce, o))
+
+
+@_jit
+def _signed_miss(
+    x: float, y: float, psi: float, wu: float, wv: float, cn: float, ce: float, o: np.ndarray
+) -> float:
+    """``setbased.vessel.rules._signed_miss``: positive if ``o`` passes to starboard."""
     c, s = math.cos(psi), math.sin(psi)
     wx = wu * c - wv * s + cn - o[O_VX]
     wy = wu * s + wv * c + ce - o[O_VY]
     rx, ry = x - o[O_X], y - o[O_Y]
     w2 = wx * wx + wy * wy
+    cross = rx * wy - ry * wx
     if rx * wx + ry * wy >= 0.0 or w2 == 0.0:
-        return hypot(rx, ry)
-    return float(abs(rx * wy - ry * wx) / math.sqrt(w2))
+        return float(math.copysign(hypot(rx, ry), cross))
+    return float(cross / math.sqrt(w2))
 
 
 @_jit
@@ -839,9 +848,15 @@ def _not_alone(
     n: int,
     geos: np.ndarray,
     enc: np.ndarray,
+    wu: float,
+    wv: float,
+    cn: float,
+    ce: float,
 ) -> bool:
     """``ColregsGuidance._not_alone``: an obstacle other than ``i`` within three of its own
-    ``R_m`` that is still or a rule-bound ship (rules item 24)."""
+    ``R_m`` that is still, or a rule-bound ship the port evasion heading for ``i`` is no turn
+    for or does not pass clear (rules items 24 and 25)."""
+    cand = _NAN
     for k in range(n):
         o = obs[k]
         if k == i or geos[k, 0] > _ALONE_RANGE_FACTOR * o[O_RM]:
@@ -852,8 +867,20 @@ def _not_alone(
             sit = int(enc[k, E_SIT])
         else:
             sit = encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])
-        if _rule_bound(sit):
-            return True
+        if not _rule_bound(sit):
+            continue
+        if cand != cand:
+            cand = _evasion_port(x, y, psi, wu, wv, cn, ce, obs[i], psi)[0]
+        if abs(angle_diff(cand, psi)) < 0.5 * _EVASION_STEP_RAD:
+            return True  # no turn yet: every such ship counts
+        now = _signed_miss(x, y, psi, wu, wv, cn, ce, o)
+        then = _signed_miss(x, y, cand, wu, wv, cn, ce, o)
+        if (
+            abs(then) < (1.0 + _EVASION_MARGIN_FRACTION) * o[O_RS]
+            or abs(then) < abs(now)
+            or (sit != CROSSING_FROM_LEFT and now < 0.0 < then)
+        ):
+            return True  # not clear of it, closer, or head-on/give-way from port to starboard
     return False
 
 
@@ -878,9 +905,14 @@ def _update_encounters(
     wspeed: float,
     wbeta: float,
     pobs: np.ndarray,
+    wu: float,
+    wv: float,
+    cn: float,
+    ce: float,
 ) -> None:
     """``ColregsGuidance._update_encounters`` (``wspeed``, ``wbeta``, ``pobs``: the relative
-    motion of item 16, :func:`setbased.vessel.rules._relative_motion`)."""
+    motion of item 16, :func:`setbased.vessel.rules._relative_motion`; ``wu``, ``wv``, ``cn``,
+    ``ce``: the water-relative surge and sway and the current, for item 25)."""
     for i in range(n):
         o = obs[i]
         g = geos[i]
@@ -894,7 +926,9 @@ def _update_encounters(
                         if (
                             ahead > 0.0
                             and starboard > 0.0
-                            and not _not_alone(i, x, y, psi, speed, obs, n, geos, enc)
+                            and not _not_alone(
+                                i, x, y, psi, speed, obs, n, geos, enc, wu, wv, cn, ce
+                            )
                         ):
                             lam = 1  # rules item 24: across its bow, alone
                 else:
@@ -1289,6 +1323,10 @@ def rules_step(
         wspeed,
         wbeta,
         pobs,
+        water_u,
+        water_v,
+        cn,
+        ce,
     )
     if rmem[R_MODE] == PATH_FOLLOWING:
         first = -1.0
@@ -1319,6 +1357,19 @@ def rules_step(
             and angle_diff(psi_pf, psi) < 0.0
         ):
             psi_pf = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
+    for i in range(n):  # not back across its bow (rules item 25)
+        if (
+            enc[i, E_ON] != 0.0 and enc[i, E_SIT] == CROSSING_FROM_RIGHT and enc[i, E_LAM] > 0
+        ):  # (no faster ship here: fast_unsupported)
+            o = obs[i]
+            ahead, starboard = _track_frame(x, y, o)
+            course = math.atan2(o[O_VY], o[O_VX])
+            if (
+                ahead > 0.0
+                and starboard >= (1.0 + _EVASION_MARGIN_FRACTION) * o[O_RS]
+                and angle_diff(psi_pf, course) < 0.0
+            ):
+                psi_pf = remainder(course + math.pi, _TWO_PI)
     n_acting = 0
     for i in range(n):
         g = geos[i]

@@ -219,6 +219,26 @@ rules extension"):
     does not close on the target's track (6 runs fewer crossed it) took a larger turn and
     went 124 m inside ``R_s`` in a current (stress run oe_b-316); not kept.
 
+25. **Across its bow with other ships near** (``docs/vessel.md`` item 30; 2026-12-21): a
+    rule-bound ship within :data:`ALONE_RANGE_FACTOR` of its ``R_m`` no longer keeps item 24
+    from applying if the port evasion heading is a turn that passes it clear: a straight-line
+    closest approach (:func:`_signed_miss`) of at least ``(1 + m_e) R_s``, not smaller than
+    at the present heading, and for a head-on or give-way ship not moved from the own port
+    side to the starboard side. With no turn (the present heading already clears the
+    crosser) every such ship counts, as before. Islands and land always count. And while the
+    own ship is still ahead of a crosser so passed, on its starboard side and at least
+    ``(1 + m_e) R_s`` off its track, a path heading that would close on its track becomes
+    the reciprocal of its course (:func:`_off_the_bow`), until the crosser has passed.
+    Before, seed 893 at 4 m/s (and 506 and 713 of the current family) kept lambda -1 for
+    such a crosser, with another ship 1.2-1.6 km away, and crossed its bow 623-658 m ahead
+    (rule 15); applied there without the clamp, seed 893 left avoidance and went back to the
+    path across the bow 655 m ahead. A first version that asked only for a closest
+    approach not smaller and not on the other side also passed seed 506 (no current), but
+    put 7 runs of a helper's stress families (4800 runs aimed at item 24) inside ``R_s``;
+    with the ``(1 + m_e) R_s`` test 1 remained (183 m: a kinematic run at 7.5 m/s that
+    needed no turn at engagement and later reversed onto a second ship), hence the no-turn
+    case.
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
 every engaged ship, the one with the fewest safety conflicts wins, then the shallowest, then
@@ -482,6 +502,8 @@ class ColregsGuidance:
         beta: float,
         psi_pf: float,
         rel: _Relative,
+        water: tuple[float, float],
+        current: tuple[float, float],
     ) -> None:
         for i, (o, g) in enumerate(zip(obstacles, geos)):
             enc = self.encounters.get(i)
@@ -492,7 +514,9 @@ class ColregsGuidance:
                     if sit in RULE_BOUND:
                         has_track = not fast and g.speed_mps >= TRACK_SPEED_FRACTION * speed
                         lam = _bound_lambda(sit, x, y, o, has_track)
-                        if lam > 0 and self._not_alone(i, x, y, psi, speed, obstacles, geos):
+                        if lam > 0 and self._not_alone(
+                            i, x, y, psi, speed, obstacles, geos, water, current
+                        ):
                             lam = -1  # another duty or land near: starboard (item 24)
                     else:
                         lam = self._less_sharp(g, psi, speed, beta)
@@ -549,10 +573,18 @@ class ColregsGuidance:
         speed: float,
         obstacles: Sequence[ObstacleState],
         geos: Sequence[ObstacleGeometry],
+        water: tuple[float, float],
+        current: tuple[float, float],
     ) -> bool:
         """Whether an obstacle other than ``i`` is within :data:`ALONE_RANGE_FACTOR` of its own
-        ``R_m`` and is still (an island, land) or a rule-bound ship (its encounter's type, or
-        the type it would have now): item 24."""
+        ``R_m`` and is still (an island, land), or is a rule-bound ship (its encounter's type,
+        or the type it would have now), unless the port evasion heading for ``i`` is a turn
+        that passes that ship clear: its straight-line closest approach
+        (:func:`_signed_miss`) at least ``(1 + m_e) R_s``, not smaller than at the present
+        heading and, head-on or give-way, not moved from the own port side to the starboard
+        side (item 25; before it every rule-bound ship there counted, as it still does when
+        the evasion heading is the present one)."""
+        cand = math.nan
         for k, (o, g) in enumerate(zip(obstacles, geos)):
             if k == i or g.distance_m > ALONE_RANGE_FACTOR * o.mode_radius_m:
                 continue
@@ -563,8 +595,21 @@ class ColregsGuidance:
                 sit = enc.situation
             else:
                 sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
-            if sit in RULE_BOUND:
-                return True
+            if sit not in RULE_BOUND:
+                continue
+            if cand != cand:
+                cand = self._evasion_heading(x, y, psi, water, current, obstacles[i], psi, -1)[0]
+            if abs(angle_diff(cand, psi)) < 0.5 * EVASION_STEP_RAD:
+                return True  # no turn yet: nothing predicted, every such ship counts
+            now = _signed_miss(x, y, psi, water, current, o)
+            then = _signed_miss(x, y, cand, water, current, o)
+            if (
+                abs(then) < (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
+                or abs(then) < abs(now)
+                or (sit is not Situation.CROSSING_FROM_LEFT and now < 0.0 < then)
+            ):
+                return True  # not clear of it, closer, or a head-on or give-way ship passing
+                # on the own port side would pass on the starboard side
         return False
 
     def _pre_hold(
@@ -850,7 +895,9 @@ class ColregsGuidance:
             water = (speed * math.cos(beta), speed * math.sin(beta))
         geos = [obstacle_geometry(x, y, o) for o in obstacles]
         rel = _relative_motion(x, y, speed, beta, water, current_ne_mps, obstacles, geos)
-        self._update_encounters(x, y, psi, speed, obstacles, geos, beta, psi_pf_rad, rel)
+        self._update_encounters(
+            x, y, psi, speed, obstacles, geos, beta, psi_pf_rad, rel, water, current_ne_mps
+        )
         held = False
         if self.mode is Mode.PATH_FOLLOWING:
             for e in self.encounters.values():
@@ -871,6 +918,7 @@ class ColregsGuidance:
                 and angle_diff(psi_pf_rad, psi) < 0.0
             ):
                 psi_pf_rad = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
+        psi_pf_rad = _off_the_bow(x, y, psi_pf_rad, self.encounters, obstacles)  # item 25
         rates = tuple(
             rel.speed * math.cos(g.phi_rad - psi_pf_rad - rel.beta) - g.radial_speed_mps
             for g in rel.geos
@@ -1288,14 +1336,28 @@ def _miss_distance(
     """Straight-line closest approach [m] to ``o`` at heading ``psi`` (the present range when
     already opening), the own velocity over ground being the water-relative body velocity
     ``water`` (surge, sway) turned to ``psi`` plus the current ``current`` (north, east)."""
+    return abs(_signed_miss(x, y, psi, water, current, o))
+
+
+def _signed_miss(
+    x: float,
+    y: float,
+    psi: float,
+    water: tuple[float, float],
+    current: tuple[float, float],
+    o: ObstacleState,
+) -> float:
+    """:func:`_miss_distance` signed by the side ``o`` passes on: positive on the own
+    starboard side (the relative motion turns clockwise about it), negative to port."""
     c, s = math.cos(psi), math.sin(psi)
     wx = water[0] * c - water[1] * s + current[0] - o.vx_mps
     wy = water[0] * s + water[1] * c + current[1] - o.vy_mps
     rx, ry = x - o.x_m, y - o.y_m
     w2 = wx * wx + wy * wy
+    cross = rx * wy - ry * wx
     if rx * wx + ry * wy >= 0.0 or w2 == 0.0:
-        return math.hypot(rx, ry)
-    return abs(rx * wy - ry * wx) / math.sqrt(w2)
+        return math.copysign(math.hypot(rx, ry), cross)
+    return cross / math.sqrt(w2)
 
 
 def _bound_lambda(sit: Situation, x: float, y: float, o: ObstacleState, has_track: bool) -> int:
@@ -1309,6 +1371,33 @@ def _bound_lambda(sit: Situation, x: float, y: float, o: ObstacleState, has_trac
         if ahead > 0.0 and starboard > 0.0:
             return 1
     return -1
+
+
+def _off_the_bow(
+    x: float,
+    y: float,
+    psi_pf: float,
+    encounters: dict[int, Encounter],
+    obstacles: Sequence[ObstacleState],
+) -> float:
+    """The path heading, unless it closes on the track of a give-way crosser passed on the
+    own starboard side (item 24) while the own ship is still ahead of it, on its starboard
+    side and at least ``(1 + m_e) R_s`` off its track: then the reciprocal of its course,
+    until it has passed (item 25; back to the path across its bow failed rule 15)."""
+    for i in sorted(encounters):
+        e = encounters[i]
+        if e.situation is not Situation.CROSSING_FROM_RIGHT or e.lam < 0 or e.fast:
+            continue
+        o = obstacles[i]
+        ahead, starboard = _track_frame(x, y, o)
+        course = math.atan2(o.vy_mps, o.vx_mps)
+        if (
+            ahead > 0.0
+            and starboard >= (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
+            and angle_diff(psi_pf, course) < 0.0
+        ):
+            psi_pf = math.remainder(course + math.pi, 2.0 * math.pi)
+    return psi_pf
 
 
 def _track_frame(x: float, y: float, o: ObstacleState) -> tuple[float, float]:
