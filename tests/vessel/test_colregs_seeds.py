@@ -927,7 +927,7 @@ def test_across_the_bow_with_other_ships_near_that_the_port_turn_passes_clear(
 ):
     """Item 25: 4 m/s, Gunnerus, 2-3 ships (with ``current``: the current family of the
     script); the own ship is already across a give-way crosser's bow at engagement, with
-    another rule-bound ship 1.2-1.6 km away (seed 893: one then head-on and another crosser
+    another ship 0.85-1.6 km away (seed 893: one then head-on and another crosser
     from starboard). Item 24 kept the starboard side there and crossed the bow 623-658 m
     ahead of it (rule 15). The port evasion heading is a turn that passes the other ships
     clear, so it is taken; on the way back to the path the own ship stays off the

@@ -230,7 +230,7 @@ rules extension"):
     ``(1 + m_e) R_s`` off its track, a path heading that would close on its track becomes
     the reciprocal of its course (:func:`_off_the_bow`), until the crosser has passed.
     Before, seed 893 at 4 m/s (and 506 and 713 of the current family) kept lambda -1 for
-    such a crosser, with another ship 1.2-1.6 km away, and crossed its bow 623-658 m ahead
+    such a crosser, with another ship 0.85-1.6 km away, and crossed its bow 623-658 m ahead
     (rule 15); applied there without the clamp, seed 893 left avoidance and went back to the
     path across the bow 655 m ahead. A first version that asked only for a closest
     approach not smaller and not on the other side also passed seed 506 (no current), but
