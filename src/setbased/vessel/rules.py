@@ -237,7 +237,9 @@ rules extension"):
     put 7 runs of a helper's stress families (4800 runs aimed at item 24) inside ``R_s``;
     with the ``(1 + m_e) R_s`` test 1 remained (183 m: a kinematic run at 7.5 m/s that
     needed no turn at engagement and later reversed onto a second ship), hence the no-turn
-    case.
+    case. Its measured cost is progress: of a helper's 3600 runs aimed at it (none newly
+    inside ``R_s``, 89 fewer COLREGs failures), 6 no longer reach the path's end in the run
+    time (4 newly do), circling near a slow crosser or between two head-on ships.
 
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
