@@ -167,8 +167,11 @@ class ArmModelEnv(JointSpaceEnv[ArmModelScenario]):
         return probe
 
     def position_error_m(self, observation: ArmObservation) -> float:
-        """Distance of the end-effector site from ``task.goal_m`` [m]."""
-        return float(np.linalg.norm(self._place(observation).ee_position_m() - self._goal))
+        """Distance of the end effector from ``task.goal_m`` [m], reduced as the simulator's
+        ``position_error_m``, a norm along an axis (numpy 2.4.6's norm of a single vector
+        differed from it in the last bit)."""
+        offset = self._place(observation).ee_position_m() - self._goal
+        return float(np.linalg.norm(offset[np.newaxis], axis=1)[0])
 
     def clearances_m(self, observation: ArmObservation) -> FloatArray:
         """Distance minus safe distance of every collision pair [m], shape (P,) (the
