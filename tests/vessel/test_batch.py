@@ -49,13 +49,15 @@ def _seed(seed: int, speed: float, model: str) -> VesselScenario:
 
 
 #: the regression seeds: give-way exit, hysteresis, apparent turn, in-doubt head-on ...,
-#: the escape heading (215; 539 takes it at 10 m/s), the exit test at the held heading (680, 427)
+#: the escape heading (215; 539 takes it at 10 m/s), the exit test at the held heading (680, 427),
+#: kept off a ship's track before it engages (rules item 26: 908, and 744 with its latch)
 SEEDS = [(0, 10.0, "kinematic"), (11, 10.0, "kinematic"), (14, 10.0, "kinematic"),
          (85, 4.0, "gunnerus"), (35, 4.0, "gunnerus"), (112, 4.0, "gunnerus"),
          (135, 4.0, "gunnerus"), (1, 8.0, "gunnerus"), (46, 10.0, "kinematic"),
          (244, 4.0, "gunnerus"), (427, 4.0, "gunnerus"),
          (380, 10.0, "kinematic"), (215, 4.0, "gunnerus"),
-         (539, 10.0, "kinematic"), (680, 10.0, "kinematic"), (427, 4.0, "gunnerus")]  # fmt: skip
+         (539, 10.0, "kinematic"), (680, 10.0, "kinematic"), (427, 4.0, "gunnerus"),
+         (908, 4.0, "gunnerus"), (744, 4.0, "gunnerus")]  # fmt: skip
 #: seeds of docs/scripts/vessel_encounters.py --current: turns across a current (item 16),
 #: eq. (30) at its own heading (176, item 18)
 CURRENT_SEEDS = [(46, 4.0, "gunnerus"), (215, 4.0, "gunnerus"), (176, 4.0, "gunnerus")]

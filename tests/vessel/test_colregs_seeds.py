@@ -32,6 +32,14 @@ def _verdicts(m: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return {j["name"]: j for j in m["colregs"]}
 
 
+def _item_26_off(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Rules item 26 off in the reference loop (the compiled loop always has it), for the
+    regression cases of earlier items that item 26 now keeps from arising."""
+    from setbased.vessel import rules
+
+    monkeypatch.setattr(rules, "_before_the_bow", lambda *args: (args[4], args[-2]))
+
+
 def test_give_way_ship_leaves_the_hold_circle_astern_of_the_target():
     # 10 m/s, one crosser from starboard: the exit test asked for a non-negative rate at the
     # present heading, which the hold-distance circle keeps only to -1 % of U, so the ship
@@ -177,13 +185,23 @@ def test_stand_on_course_is_not_kept_in_the_middle_of_a_turn():
     assert m["safe_set_violations"] == 0
 
 
-def test_stand_on_ship_may_turn_to_starboard_past_a_reversal():
+def test_stand_on_ship_may_turn_to_starboard_past_a_reversal(monkeypatch: pytest.MonkeyPatch):
     # 4 m/s, a head-on ship and a crosser from port: avoiding the head-on ship had turned
     # the own ship to port, towards the crosser, when action for the crosser began; the law
     # then asked for a heading just past 180 deg to starboard, which the no-port-turn clamp
     # read as a port turn and replaced by the heading at action, back towards the crosser,
-    # over and over: 141 m inside R_s
-    _, m = _run(427, 4.0, "gunnerus")
+    # over and over: 141 m inside R_s. Since item 26 the own ship turns to starboard before
+    # the crosser engages and meets it as a head-on ship (every verdict passes), so the case
+    # of item 10 is rebuilt with item 26 off.
+    from setbased.vessel import rules
+
+    _, now = _run(427, 4.0, "gunnerus")
+    assert now["safe_set_violations"] == 0
+    assert all(j["passed"] for j in now["colregs"]), now["colregs"]
+    monkeypatch.setattr(rules, "_before_the_bow", lambda *args: (args[4], args[-2]))
+    sc, _ = random_encounter(np.random.default_rng(427), n_targets=2, speed_mps=4.0,
+                             model="gunnerus")  # fmt: skip
+    m = compute_metrics(simulate(sc, backend="reference"))
     assert m["safe_set_violations"] == 0
     assert m["min_clearance_m"] > 0.0
     v = _verdicts(m)
@@ -736,10 +754,14 @@ def test_an_island_and_a_head_on_ship_keep_r_s(monkeypatch):
         counted.append(bool(got) and self.active == 0)
         return got
 
+    # since item 26 the own ship keeps off the head-on ship's track before it engages, and
+    # the island is no longer avoided then: the case is rebuilt with item 26 off
+    _item_26_off(monkeypatch)
     monkeypatch.setattr(rules.ColregsGuidance, "_coming", recording)
     ref = simulate(sc, backend="reference")
+    assert compute_metrics(ref)["safe_set_violations"] == 0
+    assert bool(np.all(ref.distance_m >= ref.safe_radius_m))
     assert any(counted), "the head-on ship was never about to engage while the island was avoided"
-    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
 
 
 def test_a_crosser_about_to_engage_does_not_squeeze_the_own_ship_against_a_cape():
@@ -776,13 +798,24 @@ def test_a_crosser_about_to_engage_does_not_squeeze_the_own_ship_against_a_cape(
     assert float(np.min(res.distance_m - res.safe_radius_m)) > 200.0
 
 
-def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_side():
+def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_side(
+    monkeypatch: pytest.MonkeyPatch,
+):
     """Item 24: 4 m/s, a slow crosser 23 deg on the starboard bow heading 3 deg off straight
     at the own ship, whose track passes 58 m astern of it at engagement (the own ship is on
     its starboard side, ahead: across its bow already); the two other ships are overtaken.
     The starboard turn (lambda -1) crossed its bow again, 650 m ahead of it (rule 15, seed
-    464); it is now passed on the own starboard side (lambda +1, a port turn, apparent)."""
-    res, m = _run(464, 4.0, "gunnerus")
+    464); it is now passed on the own starboard side (lambda +1, a port turn, apparent).
+    Since item 26 the own ship is kept off that track before the crosser engages and meets
+    it head-on (every verdict passes); the case of item 24 is rebuilt with item 26 off."""
+    _, now = _run(464, 4.0, "gunnerus")
+    assert now["safe_set_violations"] == 0
+    assert all(j["passed"] for j in now["colregs"]), now["colregs"]
+    _item_26_off(monkeypatch)
+    sc, _ = random_encounter(np.random.default_rng(464), n_targets=3, speed_mps=4.0,
+                             model="gunnerus")  # fmt: skip
+    res = simulate(sc, backend="reference")
+    m = compute_metrics(res)
     v = _verdicts(m)
     assert v["t0"]["encounter"] == "crossing-from-right"
     assert v["t0"]["passed"], v["t0"]["reasons"]
@@ -800,8 +833,6 @@ def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_s
     assert bool(np.all(res.lam[active] == 1))
     assert v["t0"]["first_turn"] == "port"
     assert v["t0"]["max_course_change_deg"] <= -35.0  # rule 16: apparent, to port
-    ref = simulate(res.scenario, backend="reference")
-    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
 
 
 _CAPE_330 = {
@@ -932,14 +963,21 @@ def test_across_the_bow_with_other_ships_near_that_the_port_turn_passes_clear(
     ahead of it (rule 15). The port evasion heading is a turn that passes the other ships
     clear, so it is taken; on the way back to the path the own ship stays off the
     crosser's track until it has passed (seed 893 crossed its bow again, 655 m ahead of it,
-    without that)."""
+    without that). Since item 26 the own ship is kept off the crosser's track before it
+    engages (every verdict passes); the case of item 25 is rebuilt with item 26 off."""
     from setbased.vessel import rules
 
     if current:
-        res = simulate(_in_current(seed, 4.0, "gunnerus"))
-        m = compute_metrics(res)
+        sc = _in_current(seed, 4.0, "gunnerus")
     else:
-        res, m = _run(seed, 4.0, "gunnerus")
+        sc, _ = random_encounter(np.random.default_rng(seed), n_targets=1 + seed % 3,
+                                 speed_mps=4.0, model="gunnerus")  # fmt: skip
+    now = compute_metrics(simulate(sc))
+    assert now["safe_set_violations"] == 0
+    assert all(j["passed"] for j in now["colregs"]), now["colregs"]
+    _item_26_off(monkeypatch)
+    res = simulate(sc, backend="reference")
+    m = compute_metrics(res)
     assert m["safe_set_violations"] == 0
     assert all(j["passed"] for j in m["colregs"]), m["colregs"]
     i = list(res.names).index(name)
@@ -957,8 +995,6 @@ def test_across_the_bow_with_other_ships_near_that_the_port_turn_passes_clear(
         if k != i and res.distance_m[k0, k] <= 3.0 * res.mode_radius_m[k]
     ]
     assert near
-    ref = simulate(res.scenario, backend="reference")
-    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
     with monkeypatch.context() as patch:  # every rule-bound ship near counts: across the bow
         patch.setattr(rules.ColregsGuidance, "_not_alone", lambda self, *args: True)
         forced = compute_metrics(simulate(res.scenario, backend="reference"))
@@ -1096,3 +1132,130 @@ def test_the_evasion_heading_to_port_is_the_nearest_port_heading_that_clears():
     starboard, ok = g._evasion_heading(0.0, 0.0, 0.0, water, still, o, 0.0)
     assert ok
     assert math.remainder(starboard, 2.0 * math.pi) > 0.0
+
+
+@pytest.mark.parametrize(
+    ("seed", "name", "encounter"),
+    [(908, "t0", "head-on"), (506, "t1", "head-on"), (744, "t0", "head-on")],
+)
+def test_a_ship_about_to_engage_is_not_crossed_ahead_before_the_own_ship_can_act(
+    seed: int, name: str, encounter: str
+):
+    """Item 26: 4 m/s, Gunnerus; a slow ship about 23 deg on the starboard bow heading
+    nearly at the own ship. Seed 908: at engagement the own ship was 13.7 m on the ship's
+    port side of its track and its own lag carried it across, 700 m ahead (rule 15); seed
+    506: it crossed that track 1.1 km ahead before engagement and, with another ship near
+    (item 25), turned back across it at 647 m. Now the path heading is the ship's
+    reciprocal until engagement, and every verdict passes. Seed 744 (one head-on ship)
+    passed before; a first version without the latch let go 32 s before engagement, the
+    path heading turned the own ship 66 deg to port and across the bow (676 m)."""
+    res, m = _run(seed, 4.0, "gunnerus")
+    assert m["safe_set_violations"] == 0
+    assert all(j["passed"] for j in m["colregs"]), m["colregs"]
+    assert _verdicts(m)[name]["encounter"] == encounter
+    i = list(res.names).index(name)
+    course, ahead, starboard = _track_frame_of(res, i)
+    k0 = int(np.flatnonzero(res.distance_m[:, i] <= res.mode_radius_m[i])[0])
+    assert ahead[k0] > 0.0
+    assert starboard[k0] < 0.0  # on its port side at engagement, as the rule keeps it
+    recip = math.degrees(course) + 180.0
+    before = res.mode[:k0] == 0
+    kept = np.abs([angle_diff_deg(math.degrees(p), recip) for p in res.psi_des_rad[:k0]])
+    assert np.sum(before & (kept < 1e-9)) * res.scenario.dt_s > 20.0  # the rule acted
+
+
+def test_the_lag_carried_the_own_ship_across_the_bow_without_item_26(
+    monkeypatch: pytest.MonkeyPatch,
+):
+    """Item 26's reproducer: seed 908 without the rule crosses 700 m ahead (rule 15)."""
+    from setbased.vessel import rules
+
+    monkeypatch.setattr(rules, "_before_the_bow", lambda *args: (args[4], args[-2]))
+    sc, _ = random_encounter(np.random.default_rng(908), n_targets=3, speed_mps=4.0,
+                             model="gunnerus")  # fmt: skip
+    m = compute_metrics(simulate(sc, backend="reference"))
+    assert _verdicts(m)["t0"]["reasons"] == ["15: crossed 700 m ahead of the target"]
+
+
+def test_before_the_bow_keeps_the_path_heading_off_a_track_it_would_cross_too_soon():
+    """Item 26: the path heading becomes the reciprocal of a ship's course if it would carry
+    the own ship across that ship's track, from its port side, ahead of it and on a
+    collision course, before the own ship could act (the time to engagement and two
+    lags); once latched, until one of the other conditions fails."""
+    from setbased.vessel.rules import _before_the_bow, encounter_type
+
+    c = math.radians(203.7)
+    o = ObstacleState(0.0, 0.0, 2.15 * math.cos(c), 2.15 * math.sin(c), 500.0, 851.0)
+    water, still, lead, none = (4.0, 0.0), (0.0, 0.0), 15.8, frozenset()
+
+    def at(ahead: float, starboard: float) -> tuple[float, float]:
+        return (ahead * math.cos(c) - starboard * math.sin(c),
+                ahead * math.sin(c) + starboard * math.cos(c))  # fmt: skip
+
+    def bow(pos, psi_pf=0.0, latched=none, met=none, obs=o, psi=0.0):
+        geos = [obstacle_geometry(*pos, obs)]
+        return _before_the_bow(*pos, psi, 4.0, psi_pf, [obs], geos, water, still, lead,
+                               math.radians(6.0), math.inf, latched, met)  # fmt: skip
+
+    near = at(950.0, -45.0)  # the own ship 45 m to port of its track, 950 m ahead of it
+    assert encounter_type(x_m=near[0], y_m=near[1], psi_rad=0.0, speed_mps=4.0, obstacle=o) in (
+        Situation.HEAD_ON,
+        Situation.CROSSING_FROM_RIGHT,
+    )
+    recip = math.radians(23.7)
+    psi_pf, latched = bow(near)
+    assert psi_pf == pytest.approx(recip)
+    assert latched == {0}
+    assert bow(near, psi_pf=math.radians(-30.0))[0] == pytest.approx(recip)
+    # not closing on its track (a starboard path heading), on its starboard side, met before
+    assert bow(near, psi_pf=math.radians(60.0)) == (math.radians(60.0), none)
+    assert bow(at(900.0, 14.0)) == (0.0, none)
+    assert bow(near, latched=frozenset({0}), met=frozenset({0})) == (0.0, none)
+    # too late (14 m to port: 1.6 m/s closing for two lags and the 24 deg turn is 32 m),
+    # unless latched before
+    assert bow(at(900.0, -14.0)) == (0.0, none)
+    assert bow(at(900.0, -14.0), latched=frozenset({0}))[0] == pytest.approx(recip)
+    # 160 m to port: it would reach the track in 99 s, its engagement 10 s away; latched
+    # (it was kept off before), it stays off
+    off = at(900.0, -160.0)
+    assert bow(off) == (0.0, none)
+    assert bow(off, latched=frozenset({0}))[0] == pytest.approx(recip)
+    # latched, it is judged on the path heading: kept while that heading would pass it
+    # closer than 1.1 R_s (at the present heading, the reciprocal, 160 m off) ...
+    recip_now = {"psi": recip}
+    assert bow(off, latched=frozenset({0}), **recip_now)[0] == pytest.approx(recip)
+    # ... or cross its track less than R_m ahead of it: heading 40 deg to port 1000 m ahead
+    # and 150 m to port, it passes 564 m off and crosses 836 m ahead (not latched at that
+    # present heading: no risk by the closest approach)
+    port40 = {"psi": math.radians(-40.0), "psi_pf": math.radians(-40.0)}
+    assert bow(at(1000.0, -150.0), **port40) == (math.radians(-40.0), none)
+    kept, _ = bow(at(1000.0, -150.0), latched=frozenset({0}), **port40)
+    assert kept == pytest.approx(recip)
+    # no risk: a path heading passing 917 m off and crossing its track astern of it
+    assert bow(at(900.0, -1200.0), latched=frozenset({0})) == (0.0, none)
+    assert bow(at(2600.0, -14.0), latched=frozenset({0})) == (0.0, none)  # beyond 3 R_m
+    assert bow(at(-900.0, -14.0), latched=frozenset({0})) == (0.0, none)
+    still_ship = ObstacleState(0.0, 0.0, 0.0, 0.0, 500.0, 851.0)
+    assert bow(near, obs=still_ship) == (0.0, none)
+
+
+def test_a_ship_kept_off_before_the_bow_is_head_on_or_a_give_way_crossing():
+    """Item 26 needs no classification: own ship ahead of a moving ship on its port side,
+    its straight-line closest approach below 1.1 R_s at the present heading, is head-on or a
+    give-way crossing for :func:`encounter_type`, over random geometries (both reached)."""
+    from setbased.vessel.rules import _signed_miss, encounter_type
+
+    rng = np.random.default_rng(26)
+    seen: dict[Situation, int] = {}
+    for _ in range(20000):
+        c, v = rng.uniform(-math.pi, math.pi), rng.uniform(0.2, 3.5)
+        o = ObstacleState(0.0, 0.0, v * math.cos(c), v * math.sin(c), 500.0, 851.0)
+        ahead, port = rng.uniform(1.0, 2500.0), rng.uniform(0.0, 1000.0)
+        x, y = ahead * math.cos(c) + port * math.sin(c), ahead * math.sin(c) - port * math.cos(c)
+        psi = rng.uniform(-math.pi, math.pi)  # whatever the path heading
+        if abs(_signed_miss(x, y, psi, (4.0, 0.0), (0.0, 0.0), o)) >= 550.0:
+            continue
+        sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=4.0, obstacle=o)
+        seen[sit] = seen.get(sit, 0) + 1
+    assert set(seen) == {Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT}
+    assert min(seen.values()) > 100

@@ -767,7 +767,9 @@ E_HOLD = 7  # stand-on: the heading kept until action (NaN: none)
 E_ORDER = 8  # insertion order of the dict entry (hold_heading_rad: the first one counts)
 E_APPARENT = 9  # 1.0: apparent_done (give-way turned APPARENT_TURN_RAD)
 E_ASTERN = 10  # 1.0: astern_starboard (give-way: has been astern on its starboard side)
-N_E = 11
+E_BOW = 11  # 1.0: kept off its track before engagement (rules item 26; also with E_ON 0)
+E_MET = 12  # 1.0: has been in an encounter (item 26 is for the first approach; also E_ON 0)
+N_E = 13
 
 # ColregsGuidance memory (rmem)
 R_MODE = 0
@@ -952,6 +954,7 @@ def _update_encounters(
                 enc[i, E_APPARENT] = 0.0
                 enc[i, E_ASTERN] = 0.0
                 enc[i, E_ORDER] = rmem[R_ORDER]
+                enc[i, E_MET] = 1.0
                 rmem[R_ORDER] += 1.0
                 if _stand_on(sit) and rmem[R_MODE] == PATH_FOLLOWING:
                     enc[i, E_HOLD] = psi  # rule 17: keep course until action
@@ -972,6 +975,79 @@ def _update_encounters(
             )
         ):
             enc[i, E_ON] = 0.0  # CPA passed and clear, also once back on the path
+
+
+@_jit
+def _ground_ne(psi: float, wu: float, wv: float, cn: float, ce: float) -> tuple[float, float]:
+    """``setbased.vessel.rules._ground_ne``: the own velocity over ground at ``psi``."""
+    c, s = math.cos(psi), math.sin(psi)
+    return wu * c - wv * s + cn, wu * s + wv * c + ce
+
+
+@_jit
+def _before_the_bow(
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    psi_pf: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    enc: np.ndarray,
+    wu: float,
+    wv: float,
+    cn: float,
+    ce: float,
+    lead_s: float,
+    max_yaw: float,
+) -> float:
+    """``setbased.vessel.rules._before_the_bow`` (rules item 26; the latch in ``E_BOW``; no
+    faster ship here)."""
+    for i in range(n):
+        o = obs[i]
+        g = geos[i]
+        latched = enc[i, E_BOW] != 0.0
+        enc[i, E_BOW] = 0.0
+        if (
+            enc[i, E_MET] != 0.0
+            or g[2] <= 0.0
+            or g[2] < _TRACK_SPEED_FRACTION * speed
+            or g[0] > _ALONE_RANGE_FACTOR * o[O_RM]
+        ):
+            continue
+        course = math.atan2(o[O_VY], o[O_VX])
+        if angle_diff(psi_pf, course) <= 0.0:
+            continue
+        ahead, starboard = _track_frame(x, y, o)
+        if ahead <= 0.0 or starboard >= 0.0:
+            continue
+        vn, ve = _ground_ne(psi_pf, wu, wv, cn, ce)
+        lateral = (ve * o[O_VX] - vn * o[O_VY]) / g[2]
+        if lateral <= 0.0:
+            continue
+        keep = (1.0 + _EVASION_MARGIN_FRACTION) * o[O_RS]
+        t_cross = -starboard / lateral
+        along = (vn * o[O_VX] + ve * o[O_VY]) / g[2] - g[2]
+        if (
+            abs(_signed_miss(x, y, psi_pf, wu, wv, cn, ce, o)) >= keep
+            and not 0.0 < ahead + along * t_cross < o[O_RM]
+        ):
+            continue  # the path heading passes clear, crossing astern or beyond R_m ahead
+        if not latched:
+            if abs(_signed_miss(x, y, psi, wu, wv, cn, ce, o)) >= keep:
+                continue
+            to_engage = (g[0] - o[O_RM]) / (speed + g[2])
+            if t_cross > max(to_engage, 0.0) + lead_s:
+                continue
+            recip = remainder(course + math.pi, _TWO_PI)
+            vn, ve = _ground_ne(psi, wu, wv, cn, ce)
+            now = (ve * o[O_VX] - vn * o[O_VY]) / g[2]
+            if -starboard <= now * (lead_s + abs(angle_diff(recip, psi)) / max_yaw):
+                continue  # too late: the turn would carry the own ship across anyway
+        enc[i, E_BOW] = 1.0
+        psi_pf = remainder(course + math.pi, _TWO_PI)
+    return psi_pf
 
 
 @_jit
@@ -1370,6 +1446,24 @@ def rules_step(
                 and angle_diff(psi_pf, course) < 0.0
             ):
                 psi_pf = remainder(course + math.pi, _TWO_PI)
+    if turning == 1 and not held and not pre_hold:  # rules item 26
+        psi_pf = _before_the_bow(
+            x,
+            y,
+            psi,
+            speed,
+            psi_pf,
+            obs,
+            n,
+            geos,
+            enc,
+            water_u,
+            water_v,
+            cn,
+            ce,
+            _PRE_HOLD_LAGS * lag,
+            max_yaw,
+        )
     n_acting = 0
     for i in range(n):
         g = geos[i]

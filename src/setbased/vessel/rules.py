@@ -241,6 +241,30 @@ rules extension"):
     inside ``R_s``, 89 fewer COLREGs failures), 6 no longer reach the path's end in the run
     time (4 newly do), circling near a slow crosser or between two head-on ships.
 
+26. **Not across its bow before it engages** (``docs/vessel.md`` item 31; 2026-12-21): a
+    moving ship never yet in an encounter, within :data:`ALONE_RANGE_FACTOR` of its
+    ``R_m``, with the own ship ahead of it on its port side and the path heading closing on
+    its track, is kept off that track (:func:`_before_the_bow`): the path heading becomes
+    the reciprocal of its course, a starboard turn that stops the closing. It is latched
+    when the straight-line closest approach is below ``(1 + m_e) R_s`` at the present
+    heading (such a ship is always head-on or a give-way crossing) and the path heading
+    would reach its track within the time to engagement at ``U + V_o`` plus
+    :data:`PRE_HOLD_LAGS` lags, but not so soon that the turn cannot stop it; and kept while
+    the path heading would still pass it closer than ``(1 + m_e) R_s`` or cross its track
+    less than ``R_m`` ahead of it. Not while a stand-on ship's course is kept or about to be
+    (items 3, 9). Before, the path carried the own ship across such a ship's track before
+    eq. (30) could act: seed 908 at 4 m/s was 13.7 m on its port side at engagement and its
+    own lag took it across, 700 m ahead (rule 15); seed 506 crossed 1.1 km ahead before
+    engagement and, another ship near (item 25), turned back across at 647 m; with item 26
+    both pass, and seed 725 of the current family (669 m before). Each condition of the
+    latch comes from a failure of a first version: the time test alone let go 32 s before
+    engagement and the path heading turned the ship 66 deg to port and across the bow
+    (seed 744, 676 m; it passed before); swept across by a turn begun too late, the ship
+    let go on the far side and the path took it farther across, 46 m into another ship's
+    ``R_s`` (a helper's stress run); applied again after an encounter, the reciprocal led
+    back to the ship just left (12 engagements, circling); judged at the present heading
+    alone, the latch went on and off every step.
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
 every engaged ship, the one with the fewest safety conflicts wins, then the shallowest, then
@@ -429,6 +453,8 @@ class GuidanceSnapshot(NamedTuple):
     dwell_s: float
     active_s: float
     escaping: bool
+    before_bow: frozenset[int]
+    bow_met: frozenset[int]
 
 
 class ColregsGuidance:
@@ -475,6 +501,8 @@ class ColregsGuidance:
         self.dwell_s = 0.0
         self.active_s = 0.0
         self.escaping = False
+        self.before_bow: frozenset[int] = frozenset()  # item 26: kept off
+        self.bow_met: frozenset[int] = frozenset()  # item 26: ever in an encounter
 
     def snapshot(self) -> GuidanceSnapshot:
         """The memory, to :meth:`restore` after a trial :meth:`step`."""
@@ -485,12 +513,15 @@ class ColregsGuidance:
             self.dwell_s,
             self.active_s,
             self.escaping,
+            self.before_bow,
+            self.bow_met,
         )
 
     def restore(self, saved: GuidanceSnapshot) -> None:
         """Put back a :meth:`snapshot` (copies of its encounters: a snapshot can be restored
         more than once, as the controller does leaving avoidance in a current, item 21)."""
-        encounters, self.mode, self.active, self.dwell_s, self.active_s, self.escaping = saved
+        encounters, self.mode, self.active, self.dwell_s, self.active_s, self.escaping = saved[:6]
+        self.before_bow, self.bow_met = saved.before_bow, saved.bow_met
         self.encounters = _copied(encounters)
 
     def _update_encounters(
@@ -545,6 +576,7 @@ class ColregsGuidance:
                     enc = self.encounters[i] = Encounter(
                         sit, lam, max(o.safe_radius_m, g.distance_m), act, fast=fast
                     )
+                    self.bow_met = self.bow_met | {i}  # item 26 is for the first approach
                     if sit in STAND_ON and self.mode is Mode.PATH_FOLLOWING:
                         enc.hold_heading_rad = psi  # rule 17: keep course until action
                 continue
@@ -921,6 +953,23 @@ class ColregsGuidance:
             ):
                 psi_pf_rad = psi if angle_diff(psi, ref) < -0.5 * math.pi else ref
         psi_pf_rad = _off_the_bow(x, y, psi_pf_rad, self.encounters, obstacles)  # item 25
+        if self.turning is not None and not held and not pre_hold:
+            psi_pf_rad, self.before_bow = _before_the_bow(
+                x,
+                y,
+                psi,
+                speed,
+                psi_pf_rad,
+                obstacles,
+                geos,
+                water,
+                current_ne_mps,
+                PRE_HOLD_LAGS * self.turning.lag_s,
+                self.turning.max_yaw_rate_radps,
+                _INF if self.evade_above_mps is None else self.evade_above_mps,
+                self.before_bow,
+                self.bow_met,
+            )  # item 26
         rates = tuple(
             rel.speed * math.cos(g.phi_rad - psi_pf_rad - rel.beta) - g.radial_speed_mps
             for g in rel.geos
@@ -1400,6 +1449,103 @@ def _off_the_bow(
         ):
             psi_pf = math.remainder(course + math.pi, 2.0 * math.pi)
     return psi_pf
+
+
+def _before_the_bow(
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    psi_pf: float,
+    obstacles: Sequence[ObstacleState],
+    geos: Sequence[ObstacleGeometry],
+    water: tuple[float, float],
+    current: tuple[float, float],
+    lead_s: float,
+    max_yaw_radps: float,
+    fast_mps: float,
+    latched: frozenset[int],
+    met: frozenset[int],
+) -> tuple[float, frozenset[int]]:
+    """The path heading, unless it would carry the own ship across the track of a ship not
+    yet met, on a collision course, before the own ship could act on it (item 26); and the
+    ships so kept off (``latched``, the memory; ``met``: the ships that have been in an
+    encounter, item 26 is for the first approach only).
+
+    A moving ship (not near-still, not evaded as faster: ``fast_mps``) within
+    :data:`ALONE_RANGE_FACTOR` of its ``R_m`` counts if the own ship is ahead of it on its
+    port side and the path heading closes on its track (over ground) and would meet it: a
+    straight-line closest approach below ``(1 + m_e) R_s`` or a crossing of its track less
+    than ``R_m`` ahead of it. A ship that counts is latched if, in addition, the closest
+    approach at the present heading is below ``(1 + m_e) R_s`` (such a ship is always
+    head-on or a give-way crossing for :func:`encounter_type`: a property test) and the
+    path heading would reach its track within the time to its engagement at ``U + V_o``
+    plus ``lead_s``, but not so soon that the turn cannot stop it (the lateral distance at
+    least the present closing rate times ``lead_s`` plus the turn at ``max_yaw_radps``); a
+    latched ship stays latched while it counts. While latched, the path heading is the
+    reciprocal of its course, which stops the closing (a starboard turn).
+
+    Each condition answers a failure of a first version (seed 744 and a helper's stress
+    runs): the time test alone let go as the time to engagement ran down, and the path
+    heading turned the ship to port, across the bow, before it engaged; swept across by a
+    turn begun too late, the ship let go on the far side and the path heading took it
+    farther across, 46 m into another ship's ``R_s``; the reciprocal taken again after an
+    encounter led back to the ship just left (circling, 12 engagements); and a latch
+    judged at the present heading alone, or kept by other tests than those that set it,
+    went on and off every step.
+    """
+    kept = set(latched)
+    for i, (o, g) in enumerate(zip(obstacles, geos)):
+        kept.discard(i)
+        if (
+            i in met
+            or g.speed_mps <= 0.0
+            or not TRACK_SPEED_FRACTION * speed <= g.speed_mps < fast_mps
+            or g.distance_m > ALONE_RANGE_FACTOR * o.mode_radius_m
+        ):
+            continue
+        course = math.atan2(o.vy_mps, o.vx_mps)
+        if angle_diff(psi_pf, course) <= 0.0:
+            continue  # not closing on its track from its port side
+        ahead, starboard = _track_frame(x, y, o)
+        if ahead <= 0.0 or starboard >= 0.0:
+            continue
+        vn, ve = _ground_ne(psi_pf, water, current)
+        lateral = (ve * o.vx_mps - vn * o.vy_mps) / g.speed_mps  # towards its starboard side
+        if lateral <= 0.0:
+            continue
+        keep = (1.0 + EVASION_MARGIN_FRACTION) * o.safe_radius_m
+        t_cross = -starboard / lateral
+        along = (vn * o.vx_mps + ve * o.vy_mps) / g.speed_mps - g.speed_mps
+        if (
+            abs(_signed_miss(x, y, psi_pf, water, current, o)) >= keep
+            and not 0.0 < ahead + along * t_cross < o.mode_radius_m
+        ):
+            continue  # the path heading passes clear and crosses its track astern or beyond
+            # R_m ahead of it
+        if i not in latched:
+            if abs(_signed_miss(x, y, psi, water, current, o)) >= keep:
+                continue  # no risk of collision at the present heading
+            to_engage = (g.distance_m - o.mode_radius_m) / (speed + g.speed_mps)
+            if t_cross > max(to_engage, 0.0) + lead_s:
+                continue
+            recip = math.remainder(course + math.pi, 2.0 * math.pi)
+            vn, ve = _ground_ne(psi, water, current)
+            now = (ve * o.vx_mps - vn * o.vy_mps) / g.speed_mps
+            if -starboard <= now * (lead_s + abs(angle_diff(recip, psi)) / max_yaw_radps):
+                continue  # too late: the turn would carry the own ship across anyway
+        kept.add(i)
+        psi_pf = math.remainder(course + math.pi, 2.0 * math.pi)
+    return psi_pf, frozenset(kept)
+
+
+def _ground_ne(
+    psi: float, water: tuple[float, float], current: tuple[float, float]
+) -> tuple[float, float]:
+    """The own velocity over ground (north, east) at heading ``psi``: the water-relative
+    surge and sway ``water`` turned to it plus the current."""
+    c, s = math.cos(psi), math.sin(psi)
+    return water[0] * c - water[1] * s + current[0], water[0] * s + water[1] * c + current[1]
 
 
 def _track_frame(x: float, y: float, o: ObstacleState) -> tuple[float, float]:
