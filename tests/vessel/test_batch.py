@@ -199,3 +199,41 @@ def test_the_kernel_constants_are_the_rules_constants():
     assert len(twins) >= 12
     for name in twins:
         assert getattr(batch_kernel, name) == getattr(rules, name[1:]), name
+
+
+#: a helper's stress run for rules item 26 (2026-12-21): a ship 21 deg on the starboard bow
+#: heading nearly at the own ship (Gunnerus at 6.9 m/s, 120 m off the path), in a current:
+#: the latch is set while the controller decides twice per step (snapshot and restore)
+_ITEM_26_CURRENT = {
+    "platform": "vessel", "name": "item26-current", "vessel_model": "gunnerus",
+    "speed_mps": 6.8817942629809385, "dt_s": 0.2, "rules": "colregs",
+    "approach": "hold-distance", "min_dwell_s": 10.0,
+    "current": {"speed_mps": 0.3596697311124258, "direction_deg": 317.6723823783163},
+    "start_m": [0.0, -119.92699022149816], "start_heading_deg": 0.0,
+    "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [6237.928438677614, 0.0]},
+    "duration_s": 2266.0,
+    "targets": [
+        {"name": "t0", "position_m": [2670.784700327732, 1009.8933645015405],
+         "course_deg": 205.78157433349787, "speed_mps": 5.067961085902786,
+         "safe_radius_m": 500.0, "mode_radius_m": 1169.0},
+    ],
+}  # fmt: skip
+
+
+def test_item_26_latched_in_a_current_is_bit_identical(monkeypatch):
+    from setbased.vessel import rules
+
+    sc = VesselScenario.model_validate(_ITEM_26_CURRENT)
+    latched: list[bool] = []
+    kept_off = rules._before_the_bow
+
+    def recording(*args):
+        out = kept_off(*args)
+        latched.append(bool(out[1]))
+        return out
+
+    monkeypatch.setattr(rules, "_before_the_bow", recording)
+    scalar = simulate(sc, backend="reference")
+    assert sum(latched) > 100  # the rule acted (two decisions per step under the current)
+    _assert_same(simulate_batch([sc])[0], scalar)
+    assert compute_metrics(scalar)["safe_set_violations"] == 0
