@@ -193,12 +193,10 @@ def test_stand_on_ship_may_turn_to_starboard_past_a_reversal(monkeypatch: pytest
     # over and over: 141 m inside R_s. Since item 26 the own ship turns to starboard before
     # the crosser engages and meets it as a head-on ship (every verdict passes), so the case
     # of item 10 is rebuilt with item 26 off.
-    from setbased.vessel import rules
-
     _, now = _run(427, 4.0, "gunnerus")
     assert now["safe_set_violations"] == 0
     assert all(j["passed"] for j in now["colregs"]), now["colregs"]
-    monkeypatch.setattr(rules, "_before_the_bow", lambda *args: (args[4], args[-2]))
+    _item_26_off(monkeypatch)
     sc, _ = random_encounter(np.random.default_rng(427), n_targets=2, speed_mps=4.0,
                              model="gunnerus")  # fmt: skip
     m = compute_metrics(simulate(sc, backend="reference"))
@@ -1168,9 +1166,7 @@ def test_the_lag_carried_the_own_ship_across_the_bow_without_item_26(
     monkeypatch: pytest.MonkeyPatch,
 ):
     """Item 26's reproducer: seed 908 without the rule crosses 700 m ahead (rule 15)."""
-    from setbased.vessel import rules
-
-    monkeypatch.setattr(rules, "_before_the_bow", lambda *args: (args[4], args[-2]))
+    _item_26_off(monkeypatch)
     sc, _ = random_encounter(np.random.default_rng(908), n_targets=3, speed_mps=4.0,
                              model="gunnerus")  # fmt: skip
     m = compute_metrics(simulate(sc, backend="reference"))
