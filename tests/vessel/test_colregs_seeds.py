@@ -20,11 +20,14 @@ from setbased.vessel.encounters import current_family_encounter, random_encounte
 from setbased.vessel.rules import ColregsGuidance, _relative_motion
 
 
-def _run(seed: int, speed: float, model: str) -> tuple[Any, dict[str, Any]]:
-    sc, _ = random_encounter(
+def _seed(seed: int, speed: float, model: str) -> VesselScenario:
+    return random_encounter(
         np.random.default_rng(seed), n_targets=1 + seed % 3, speed_mps=speed, model=model
-    )
-    res = simulate(sc)
+    )[0]
+
+
+def _run(seed: int, speed: float, model: str) -> tuple[Any, dict[str, Any]]:
+    res = simulate(_seed(seed, speed, model))
     return res, compute_metrics(res)
 
 
@@ -38,6 +41,16 @@ def _item_26_off(monkeypatch: pytest.MonkeyPatch) -> None:
     from setbased.vessel import rules
 
     monkeypatch.setattr(rules, "_before_the_bow", lambda *args: (args[4], args[-2]))
+
+
+def _passes_then_without_item_26(sc: VesselScenario, monkeypatch: pytest.MonkeyPatch) -> Any:
+    """``sc`` passes every verdict without a violation (the compiled loop, item 26 on); then
+    its reference run with item 26 off (:func:`_item_26_off`)."""
+    now = compute_metrics(simulate(sc))
+    assert now["safe_set_violations"] == 0
+    assert all(j["passed"] for j in now["colregs"]), now["colregs"]
+    _item_26_off(monkeypatch)
+    return simulate(sc, backend="reference")
 
 
 def test_give_way_ship_leaves_the_hold_circle_astern_of_the_target():
@@ -193,13 +206,7 @@ def test_stand_on_ship_may_turn_to_starboard_past_a_reversal(monkeypatch: pytest
     # over and over: 141 m inside R_s. Since item 26 the own ship turns to starboard before
     # the crosser engages and meets it as a head-on ship (every verdict passes), so the case
     # of item 10 is rebuilt with item 26 off.
-    _, now = _run(427, 4.0, "gunnerus")
-    assert now["safe_set_violations"] == 0
-    assert all(j["passed"] for j in now["colregs"]), now["colregs"]
-    _item_26_off(monkeypatch)
-    sc, _ = random_encounter(np.random.default_rng(427), n_targets=2, speed_mps=4.0,
-                             model="gunnerus")  # fmt: skip
-    m = compute_metrics(simulate(sc, backend="reference"))
+    m = compute_metrics(_passes_then_without_item_26(_seed(427, 4.0, "gunnerus"), monkeypatch))
     assert m["safe_set_violations"] == 0
     assert m["min_clearance_m"] > 0.0
     v = _verdicts(m)
@@ -806,13 +813,7 @@ def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_s
     464); it is now passed on the own starboard side (lambda +1, a port turn, apparent).
     Since item 26 the own ship is kept off that track before the crosser engages and meets
     it head-on (every verdict passes); the case of item 24 is rebuilt with item 26 off."""
-    _, now = _run(464, 4.0, "gunnerus")
-    assert now["safe_set_violations"] == 0
-    assert all(j["passed"] for j in now["colregs"]), now["colregs"]
-    _item_26_off(monkeypatch)
-    sc, _ = random_encounter(np.random.default_rng(464), n_targets=3, speed_mps=4.0,
-                             model="gunnerus")  # fmt: skip
-    res = simulate(sc, backend="reference")
+    res = _passes_then_without_item_26(_seed(464, 4.0, "gunnerus"), monkeypatch)
     m = compute_metrics(res)
     v = _verdicts(m)
     assert v["t0"]["encounter"] == "crossing-from-right"
@@ -965,16 +966,8 @@ def test_across_the_bow_with_other_ships_near_that_the_port_turn_passes_clear(
     engages (every verdict passes); the case of item 25 is rebuilt with item 26 off."""
     from setbased.vessel import rules
 
-    if current:
-        sc = _in_current(seed, 4.0, "gunnerus")
-    else:
-        sc, _ = random_encounter(np.random.default_rng(seed), n_targets=1 + seed % 3,
-                                 speed_mps=4.0, model="gunnerus")  # fmt: skip
-    now = compute_metrics(simulate(sc))
-    assert now["safe_set_violations"] == 0
-    assert all(j["passed"] for j in now["colregs"]), now["colregs"]
-    _item_26_off(monkeypatch)
-    res = simulate(sc, backend="reference")
+    sc = (_in_current if current else _seed)(seed, 4.0, "gunnerus")
+    res = _passes_then_without_item_26(sc, monkeypatch)
     m = compute_metrics(res)
     assert m["safe_set_violations"] == 0
     assert all(j["passed"] for j in m["colregs"]), m["colregs"]
@@ -1167,9 +1160,7 @@ def test_the_lag_carried_the_own_ship_across_the_bow_without_item_26(
 ):
     """Item 26's reproducer: seed 908 without the rule crosses 700 m ahead (rule 15)."""
     _item_26_off(monkeypatch)
-    sc, _ = random_encounter(np.random.default_rng(908), n_targets=3, speed_mps=4.0,
-                             model="gunnerus")  # fmt: skip
-    m = compute_metrics(simulate(sc, backend="reference"))
+    m = compute_metrics(simulate(_seed(908, 4.0, "gunnerus"), backend="reference"))
     assert _verdicts(m)["t0"]["reasons"] == ["15: crossed 700 m ahead of the target"]
 
 

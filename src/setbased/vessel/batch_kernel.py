@@ -782,6 +782,13 @@ N_R = 6
 
 
 @_jit
+def _ground_ne(psi: float, wu: float, wv: float, cn: float, ce: float) -> tuple[float, float]:
+    """``setbased.vessel.rules._ground_ne``: the own velocity over ground at ``psi``."""
+    c, s = math.cos(psi), math.sin(psi)
+    return wu * c - wv * s + cn, wu * s + wv * c + ce
+
+
+@_jit
 def _miss_distance(
     x: float, y: float, psi: float, wu: float, wv: float, cn: float, ce: float, o: np.ndarray
 ) -> float:
@@ -795,9 +802,8 @@ def _signed_miss(
     x: float, y: float, psi: float, wu: float, wv: float, cn: float, ce: float, o: np.ndarray
 ) -> float:
     """``setbased.vessel.rules._signed_miss``: positive if ``o`` passes to starboard."""
-    c, s = math.cos(psi), math.sin(psi)
-    wx = wu * c - wv * s + cn - o[O_VX]
-    wy = wu * s + wv * c + ce - o[O_VY]
+    vn, ve = _ground_ne(psi, wu, wv, cn, ce)
+    wx, wy = vn - o[O_VX], ve - o[O_VY]
     rx, ry = x - o[O_X], y - o[O_Y]
     w2 = wx * wx + wy * wy
     cross = rx * wy - ry * wx
@@ -978,13 +984,6 @@ def _update_encounters(
 
 
 @_jit
-def _ground_ne(psi: float, wu: float, wv: float, cn: float, ce: float) -> tuple[float, float]:
-    """``setbased.vessel.rules._ground_ne``: the own velocity over ground at ``psi``."""
-    c, s = math.cos(psi), math.sin(psi)
-    return wu * c - wv * s + cn, wu * s + wv * c + ce
-
-
-@_jit
 def _before_the_bow(
     x: float,
     y: float,
@@ -1019,6 +1018,7 @@ def _before_the_bow(
         course = math.atan2(o[O_VY], o[O_VX])
         if angle_diff(psi_pf, course) <= 0.0:
             continue
+        recip = remainder(course + math.pi, _TWO_PI)
         ahead, starboard = _track_frame(x, y, o)
         if ahead <= 0.0 or starboard >= 0.0:
             continue
@@ -1040,13 +1040,12 @@ def _before_the_bow(
             to_engage = (g[0] - o[O_RM]) / (speed + g[2])
             if t_cross > max(to_engage, 0.0) + lead_s:
                 continue
-            recip = remainder(course + math.pi, _TWO_PI)
             vn, ve = _ground_ne(psi, wu, wv, cn, ce)
             now = (ve * o[O_VX] - vn * o[O_VY]) / g[2]
             if -starboard <= now * (lead_s + abs(angle_diff(recip, psi)) / max_yaw):
                 continue  # too late: the turn would carry the own ship across anyway
         enc[i, E_BOW] = 1.0
-        psi_pf = remainder(course + math.pi, _TWO_PI)
+        psi_pf = recip
     return psi_pf
 
 

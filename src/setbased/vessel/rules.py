@@ -520,8 +520,8 @@ class ColregsGuidance:
     def restore(self, saved: GuidanceSnapshot) -> None:
         """Put back a :meth:`snapshot` (copies of its encounters: a snapshot can be restored
         more than once, as the controller does leaving avoidance in a current, item 21)."""
-        encounters, self.mode, self.active, self.dwell_s, self.active_s, self.escaping = saved[:6]
-        self.before_bow, self.bow_met = saved.before_bow, saved.bow_met
+        (encounters, self.mode, self.active, self.dwell_s, self.active_s, self.escaping,
+         self.before_bow, self.bow_met) = saved  # fmt: skip
         self.encounters = _copied(encounters)
 
     def _update_encounters(
@@ -1400,9 +1400,8 @@ def _signed_miss(
 ) -> float:
     """:func:`_miss_distance` signed by the side ``o`` passes on: positive on the own
     starboard side (the relative motion turns clockwise about it), negative to port."""
-    c, s = math.cos(psi), math.sin(psi)
-    wx = water[0] * c - water[1] * s + current[0] - o.vx_mps
-    wy = water[0] * s + water[1] * c + current[1] - o.vy_mps
+    vn, ve = _ground_ne(psi, water, current)
+    wx, wy = vn - o.vx_mps, ve - o.vy_mps
     rx, ry = x - o.x_m, y - o.y_m
     w2 = wx * wx + wy * wy
     cross = rx * wy - ry * wx
@@ -1507,6 +1506,7 @@ def _before_the_bow(
         course = math.atan2(o.vy_mps, o.vx_mps)
         if angle_diff(psi_pf, course) <= 0.0:
             continue  # not closing on its track from its port side
+        recip = math.remainder(course + math.pi, 2.0 * math.pi)
         ahead, starboard = _track_frame(x, y, o)
         if ahead <= 0.0 or starboard >= 0.0:
             continue
@@ -1529,13 +1529,12 @@ def _before_the_bow(
             to_engage = (g.distance_m - o.mode_radius_m) / (speed + g.speed_mps)
             if t_cross > max(to_engage, 0.0) + lead_s:
                 continue
-            recip = math.remainder(course + math.pi, 2.0 * math.pi)
             vn, ve = _ground_ne(psi, water, current)
             now = (ve * o.vx_mps - vn * o.vy_mps) / g.speed_mps
             if -starboard <= now * (lead_s + abs(angle_diff(recip, psi)) / max_yaw_radps):
                 continue  # too late: the turn would carry the own ship across anyway
         kept.add(i)
-        psi_pf = math.remainder(course + math.pi, 2.0 * math.pi)
+        psi_pf = recip
     return psi_pf, frozenset(kept)
 
 
