@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import math
 from typing import Any
 
 BASE: dict[str, Any] = {
@@ -24,3 +25,23 @@ def scenario(**changes: Any) -> dict[str, Any]:
     data = copy.deepcopy(BASE)
     data.update(changes)
     return data
+
+
+def found_with(model: str) -> dict[str, float] | None:
+    """The turning ability the regression seeds of the COLREGs extension were found with.
+
+    Until 2026-12-21 the Gunnerus defaults were derived from its heading autopilot (6 deg/s,
+    ``1 / k_psi + 1 / k_r = 7.9 s``) at every speed; the course-over-ground response it now
+    uses gives other margins, hence other random geometries. The seeds' tests pin the old
+    value (scenario field ``turning_ability``) so that each still exercises the case it was
+    built from; the kinematic model's turning ability did not change (None).
+    """
+    if model != "gunnerus":
+        return None
+    from setbased.platforms.vessel import AutopilotGains
+
+    g = AutopilotGains()
+    return {
+        "max_yaw_rate_deg_s": math.degrees(g.max_yaw_rate_radps),
+        "lag_s": 1.0 / g.heading_gain_radps + 1.0 / g.yaw_rate_gain_radps,
+    }

@@ -13,6 +13,7 @@ from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import SERIES, compute_metrics, simulate
 from setbased.sim.vessel_batch import simulate_batch, supports
 from setbased.vessel.encounters import current_family_encounter, random_encounter
+from tests.vessel.helpers import found_with
 
 
 def _variant(i: int) -> VesselScenario:
@@ -45,7 +46,9 @@ def _variant(i: int) -> VesselScenario:
 def _seed(seed: int, speed: float, model: str) -> VesselScenario:
     """A regression seed of the COLREGs extension (tests/vessel/test_colregs_seeds.py)."""
     rng = np.random.default_rng(seed)
-    return random_encounter(rng, n_targets=1 + seed % 3, speed_mps=speed, model=model)[0]
+    return random_encounter(
+        rng, n_targets=1 + seed % 3, speed_mps=speed, model=model, turning_ability=found_with(model)
+    )[0]
 
 
 #: the regression seeds: give-way exit, hysteresis, apparent turn, in-doubt head-on ...,
@@ -65,7 +68,9 @@ CURRENT_SEEDS = [(46, 4.0, "gunnerus"), (215, 4.0, "gunnerus"), (176, 4.0, "gunn
 
 def _in_current(seed: int, speed: float, model: str) -> VesselScenario:
     """Seed ``seed`` of ``docs/scripts/vessel_encounters.py --current`` (2-3 targets)."""
-    return current_family_encounter(seed, speed_mps=speed, model=model)[0]
+    return current_family_encounter(
+        seed, speed_mps=speed, model=model, turning_ability=found_with(model)
+    )[0]
 
 
 SCENARIOS = (

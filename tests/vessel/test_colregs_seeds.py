@@ -18,11 +18,16 @@ from setbased.sim.vessel import compute_metrics, simulate
 from setbased.vessel.derived import TurningAbility
 from setbased.vessel.encounters import current_family_encounter, random_encounter
 from setbased.vessel.rules import ColregsGuidance, _relative_motion
+from tests.vessel.helpers import found_with
 
 
 def _seed(seed: int, speed: float, model: str) -> VesselScenario:
     return random_encounter(
-        np.random.default_rng(seed), n_targets=1 + seed % 3, speed_mps=speed, model=model
+        np.random.default_rng(seed),
+        n_targets=1 + seed % 3,
+        speed_mps=speed,
+        model=model,
+        turning_ability=found_with(model),
     )[0]
 
 
@@ -345,7 +350,9 @@ def test_no_one_step_stay_in_path_following_while_a_stand_on_ship_is_about_to_en
 
 def _in_current(seed: int, speed: float, model: str) -> VesselScenario:
     """Seed ``seed`` of ``docs/scripts/vessel_encounters.py --current`` (2-3 targets)."""
-    return current_family_encounter(seed, speed_mps=speed, model=model)[0]
+    return current_family_encounter(
+        seed, speed_mps=speed, model=model, turning_ability=found_with(model)
+    )[0]
 
 
 @pytest.mark.parametrize(("seed", "depth_before"), [(46, 26.7), (215, 44.8)])
@@ -519,6 +526,25 @@ def test_either_side_targets_offer_both_sides_to_algorithm_5():
     assert cands[2][1] == -1
 
 
+def _campaign_run(camp: Any, index: int) -> VesselScenario:
+    """Run ``index`` of a ``vessel-random`` campaign with the turning ability it was found
+    with (``setbased.campaign.execute.scenario_for`` with :func:`found_with` pinned)."""
+    from setbased.campaign.execute import _rng
+    from setbased.campaign.families import FAMILIES
+    from setbased.campaign.params import draw
+
+    rng = _rng(camp.seed, index)
+    p = draw(FAMILIES[camp.family].params, camp.parameters, rng)
+    assert float(p["current_speed_mps"]) == 0.0
+    return random_encounter(
+        rng,
+        n_targets=int(p["n_targets"]),
+        speed_mps=float(p["speed_mps"]),
+        model=p["model"],
+        turning_ability=found_with(p["model"]),
+    )[0]
+
+
 def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round(monkeypatch):
     """Item 20: as a head-on ship engaged, the hold-distance heading was 184 deg to
     starboard of the own heading, and the heading autopilot took the shorter way, 176 deg to
@@ -528,7 +554,6 @@ def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round(monkeyp
     179 deg to starboard, and without item 20 the shorter way to port; in run 667 of the
     same campaign item 20 acts, and both backends take the same turn."""
     from setbased.campaign import load_campaign
-    from setbased.campaign.execute import scenario_for
     from setbased.vessel import rules
 
     def engage() -> float:
@@ -557,7 +582,7 @@ def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round(monkeyp
     monkeypatch.undo()
 
     camp = load_campaign("vessel-random-4mps")
-    res = simulate(scenario_for(camp, 667)[0])
+    res = simulate(_campaign_run(camp, 667))
     m = compute_metrics(res)
     j = _verdicts(m)["t1"]
     assert j["encounter"] == "head-on"
@@ -568,7 +593,7 @@ def test_a_head_on_ship_nearly_behind_is_avoided_the_starboard_way_round(monkeyp
     assert m["safe_set_violations"] == 0
     ref = simulate(res.scenario, backend="reference")
     np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
-    res82 = simulate(scenario_for(camp, 82)[0])
+    res82 = simulate(_campaign_run(camp, 82))
     m82 = compute_metrics(res82)
     assert all(j["passed"] for j in m82["colregs"]), m82["colregs"]
     assert m82["safe_set_violations"] == 0
@@ -836,6 +861,7 @@ def test_a_give_way_ship_already_across_the_bow_is_passed_on_the_own_starboard_s
 
 _CAPE_330 = {
     "platform": "vessel", "name": "item24-cape", "vessel_model": "gunnerus", "speed_mps": 4.0,
+    "turning_ability": found_with("gunnerus"),
     "dt_s": 0.2, "duration_s": 5364.0, "rules": "colregs", "approach": "hold-distance",
     "min_dwell_s": 10.0,
     "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [8581.769179817567, 0.0]},
@@ -852,6 +878,7 @@ _CAPE_330 = {
 }  # fmt: skip
 _HEAD_ON_107 = {
     "platform": "vessel", "name": "item24-head-on", "vessel_model": "gunnerus",
+    "turning_ability": found_with("gunnerus"),
     "speed_mps": 4.0, "dt_s": 0.2, "duration_s": 5507.0, "rules": "colregs",
     "approach": "hold-distance", "min_dwell_s": 10.0,
     "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [8811.50002203332, 0.0]},
@@ -909,6 +936,7 @@ def test_across_the_bow_keeps_the_starboard_side_near_land_or_another_ship(
 
 _NEAR_STILL_6348 = {
     "platform": "vessel", "name": "item24-near-still", "vessel_model": "gunnerus",
+    "turning_ability": found_with("gunnerus"),
     "speed_mps": 3.0267368554122682, "dt_s": 0.2, "duration_s": 7053.0, "rules": "colregs",
     "approach": "hold-distance", "min_dwell_s": 10.0,
     "path": {"kind": "polyline", "waypoints_m": [[0.0, 0.0], [2859.7914813822417, 0.0],

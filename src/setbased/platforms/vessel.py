@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -47,6 +48,7 @@ __all__ = [
     "State",
     "VesselPlant",
     "VesselState",
+    "course_turning",
     "gunnerus_control",
     "gunnerus_rhs",
     "gunnerus_step",
@@ -293,6 +295,41 @@ def steady_top_speed_mps(p: GunnerusParams | None = None) -> float:
     p = GunnerusParams() if p is None else p
     d_l, d_u = p.linear_damping[0], p.quadratic_damping[0]
     return (-d_l + math.sqrt(d_l * d_l + 4.0 * d_u * p.max_surge_force_n)) / (2.0 * d_u)
+
+
+@lru_cache(maxsize=256)
+def course_turning(
+    speed_mps: float, p: GunnerusParams | None = None, g: AutopilotGains | None = None
+) -> tuple[float, float]:
+    """How fast the Gunnerus model's course over ground turns at ``speed_mps`` [m/s] (calm
+    water): ``(r_max [rad/s], T [s])`` of its response to a 90 deg heading step.
+
+    The azimuth thruster that turns the hull also pushes it sideways, so the course
+    ``chi = psi + atan2(v_r, u_r)`` first swings the wrong way and lags the heading, the more
+    the slower the ship (course lag 16.7 s at 1.5 m/s, 12.3 s at 4 m/s, against the heading
+    autopilot's ``1 / k_psi + 1 / k_r = 7.9 s``). From a straight run at ``speed_mps`` the
+    step is simulated (the surge controller holding the speed, RK4 at 0.1 s) until the course
+    has turned 85 deg (at most 400 s); ``r_max`` is the largest course rate and ``T`` the
+    apparent dead time of the tangent at that point, ``T = t* - chi(t*) / r_max`` (the
+    tangent method of step-response identification). Used for the derived look-aheads and
+    margins (``docs/vessel.md``, "Derived parameters"; extension of the paper).
+    """
+    u = positive_float("speed_mps", speed_mps)
+    p = GunnerusParams() if p is None else p
+    g = AutopilotGains() if g is None else g
+    dt, target = 0.1, 0.5 * math.pi
+    state: State = (0.0, 0.0, 0.0, u, 0.0, 0.0)
+    course = [0.0]
+    while course[-1] < math.radians(85.0) and len(course) < 4000:
+        state = gunnerus_step(state, gunnerus_control(state, u, target, p, g), dt, p)
+        chi = state[2] + math.atan2(state[4], state[3])
+        chi += 2.0 * math.pi * round((course[-1] - chi) / (2.0 * math.pi))  # unwrap
+        course.append(chi)
+    chi_a = np.asarray(course)
+    rate = np.gradient(chi_a, dt)
+    k = int(np.argmax(rate))
+    r_max = float(rate[k])
+    return r_max, k * dt - float(chi_a[k]) / r_max
 
 
 class VesselState(NamedTuple):

@@ -22,7 +22,7 @@ from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, mode
 from setbased.mobile.avoidance import ObstacleState
 from setbased.mobile.colregs import Situation, classify_bearing
 from setbased.mobile.paths import Path, PolylinePath, SinePath, StraightPath
-from setbased.platforms.vessel import AutopilotGains, KinematicVesselParams, steady_top_speed_mps
+from setbased.platforms.vessel import KinematicVesselParams, course_turning, steady_top_speed_mps
 from setbased.scenarios.base import StrictModel
 from setbased.vessel.derived import (
     FAST_TARGET_RATIO,
@@ -35,6 +35,7 @@ from setbased.vessel.land import LandSpec, polygons_from_geojson
 
 __all__ = [
     "MAX_STEPS",
+    "MIN_GUNNERUS_SPEED_MPS",
     "CurrentConfig",
     "IslandConfig",
     "KinematicConfig",
@@ -43,6 +44,7 @@ __all__ = [
     "SinePathConfig",
     "StraightPathConfig",
     "TargetConfig",
+    "TurningConfig",
     "VesselScenario",
     "obstacle_names",
 ]
@@ -58,6 +60,10 @@ MAX_TARGET_RATIO = FAST_TARGET_RATIO
 #: Smallest ``side_slip_filter_s`` [s]: with shorter filters the Gunnerus sway/yaw loop
 #: oscillates and the built-in encounters enter R_s (measured: 10 s gives 1-2 m, 5 s 5-19 m).
 MIN_SIDE_SLIP_FILTER_S = 15.0
+#: Slowest own ``speed_mps`` of the Gunnerus model [m/s]: below it random encounters entered
+#: R_s with the derived defaults (1.25 m/s: 3 of 60; 1.0 m/s: 52 of 60; docs/vessel.md, low
+#: speed), where in a full turn the hull slides sideways at 1.8-2.0 m/s.
+MIN_GUNNERUS_SPEED_MPS = 1.5
 #: ``min_dwell_s`` with ``rules = "colregs"`` [s].
 DEFAULT_MIN_DWELL_S = 10.0
 
@@ -269,6 +275,16 @@ class KinematicConfig(StrictModel):
         )
 
 
+class TurningConfig(StrictModel):
+    """The own ship's turning ability, given instead of the model's (``turning_ability``):
+    for example one measured on a real ship, or the heading autopilot's ``max_yaw_rate_deg_s
+    = 6``, ``lag_s = 7.917`` that the Gunnerus defaults were derived from before 2026-12-21.
+    The derived look-aheads and margins, the validation and the COLREGs rules all use it."""
+
+    max_yaw_rate_deg_s: Annotated[float, Field(gt=0.0, le=90.0)]
+    lag_s: Annotated[float, Field(ge=0.0, le=600.0)]
+
+
 def obstacle_names(
     islands: Sequence[IslandConfig], targets: Sequence[TargetConfig], land: Sequence[LandSpec]
 ) -> tuple[str, ...]:
@@ -281,13 +297,17 @@ def obstacle_names(
     )
 
 
-def _turning(vessel_model: str, kinematic: KinematicConfig) -> TurningAbility:
-    """The own ship's turning ability (:meth:`VesselScenario.turning`)."""
+def _turning(
+    vessel_model: str,
+    kinematic: KinematicConfig,
+    speed_mps: float,
+    given: TurningConfig | None = None,
+) -> TurningAbility:
+    """The own ship's turning ability at ``speed_mps`` (:meth:`VesselScenario.turning`)."""
+    if given is not None:
+        return TurningAbility(math.radians(given.max_yaw_rate_deg_s), given.lag_s)
     if vessel_model == "gunnerus":
-        g = AutopilotGains()
-        return TurningAbility(
-            g.max_yaw_rate_radps, 1.0 / g.heading_gain_radps + 1.0 / g.yaw_rate_gain_radps
-        )
+        return TurningAbility(*course_turning(float(speed_mps)))
     return TurningAbility(
         math.radians(kinematic.max_yaw_rate_deg_s), kinematic.heading_time_constant_s
     )
@@ -372,7 +392,10 @@ def _check_fast_target(
         speed_mps=slowest,
         target_speed_mps=target.speed_mps,
         turning=_turning(
-            data.get("vessel_model", "gunnerus"), data.get("kinematic", KinematicConfig())
+            data.get("vessel_model", "gunnerus"),
+            data.get("kinematic", KinematicConfig()),
+            data.get("speed_mps", 4.0),
+            data.get("turning_ability"),
         ),
     )
     if target.mode_radius_m < need:
@@ -392,6 +415,7 @@ class VesselScenario(StrictModel):
     controller: Literal["setbased", "none", "vo", "sbmpc"] = "setbased"
     vessel_model: Literal["gunnerus", "kinematic"] = "gunnerus"
     kinematic: KinematicConfig = KinematicConfig()
+    turning_ability: TurningConfig | None = None
     speed_mps: PositiveFloat = 4.0
     dt_s: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1
     duration_s: PositiveFloat = 1800.0
@@ -431,9 +455,13 @@ class VesselScenario(StrictModel):
         return data
 
     def turning(self) -> TurningAbility:
-        """The own ship's turning ability: the heading autopilot's yaw-rate limit and lag
-        (Gunnerus: ``1 / heading_gain + 1 / yaw_rate_gain``), or the kinematic model's."""
-        return _turning(self.vessel_model, self.kinematic)
+        """The own ship's turning ability: ``turning_ability`` if given; else, at
+        ``speed_mps``, for the Gunnerus the largest rate
+        and the apparent dead time of its course over ground in a 90 deg heading step
+        (:func:`~setbased.platforms.vessel.course_turning`; before 2026-12-21 the heading
+        autopilot's 6 deg/s and 7.9 s at every speed), for the kinematic model its yaw-rate
+        limit and heading time constant."""
+        return _turning(self.vessel_model, self.kinematic, self.speed_mps, self.turning_ability)
 
     @property
     def lookahead_oa(self) -> float:
@@ -467,6 +495,13 @@ class VesselScenario(StrictModel):
     @model_validator(mode="after")
     def _can_keep_safe_radius(self) -> VesselScenario:
         if self.vessel_model == "gunnerus":
+            if self.speed_mps < MIN_GUNNERUS_SPEED_MPS:
+                raise ValueError(
+                    f"speed_mps = {self.speed_mps:g} m/s: below "
+                    f"{MIN_GUNNERUS_SPEED_MPS:g} m/s the Gunnerus model slides sideways in a "
+                    "turn about as fast as it moves ahead and the guidance was measured not to "
+                    "keep R_s (docs/vessel.md, low speed)"
+                )
             top = steady_top_speed_mps()
             if self.speed_mps >= top:
                 raise ValueError(
@@ -507,10 +542,13 @@ class VesselScenario(StrictModel):
             )
             have = item.mode_radius_m - item.safe_radius_m
             if have < need:
+                n_i, n_t = len(self.islands), len(self.targets)
                 field = (
                     f"islands[{i}]"
-                    if i < len(self.islands)
-                    else f"targets[{i - len(self.islands)}]"
+                    if i < n_i
+                    else f"targets[{i - n_i}]"
+                    if i < n_i + n_t
+                    else f"land[{i - n_i - n_t}]"
                 )
                 raise ValueError(
                     f"{field}.mode_radius_m = {item.mode_radius_m:g} m leaves "
@@ -528,7 +566,7 @@ class VesselScenario(StrictModel):
         kinematic = info.data.get("kinematic")
         if value is None or speed is None or model is None or kinematic is None:
             return value  # derived (never below rho), or an earlier field already failed
-        turning = _turning(model, kinematic)
+        turning = _turning(model, kinematic, speed, info.data.get("turning_ability"))
         rho = speed / turning.max_yaw_rate_radps
         if value < rho:
             raise ValueError(

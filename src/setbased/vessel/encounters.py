@@ -40,7 +40,12 @@ _MAX_TRIES = 1000
 
 
 def random_encounter(
-    rng: np.random.Generator, *, n_targets: int, speed_mps: float, model: str
+    rng: np.random.Generator,
+    *,
+    n_targets: int,
+    speed_mps: float,
+    model: str,
+    turning_ability: dict[str, float] | None = None,
 ) -> tuple[VesselScenario, dict[str, float | int | str]]:
     """One random encounter (module docstring).
 
@@ -49,6 +54,9 @@ def random_encounter(
         n_targets: Number of target ships, at least 1.
         speed_mps: Own speed [m/s].
         model: ``"gunnerus"`` or ``"kinematic"``.
+        turning_ability: The scenario field ``turning_ability`` (``max_yaw_rate_deg_s``,
+            ``lag_s``) instead of the model's turning ability; the margins, look-aheads and
+            hence the geometry follow it (None: the model's).
 
     Returns:
         The validated scenario and every generated parameter (flat, for a table row).
@@ -70,6 +78,8 @@ def random_encounter(
         "min_dwell_s": 10.0,
         "path": {"kind": "straight", "start_m": [0.0, 0.0], "end_m": [1.0, 0.0]},
     }
+    if turning_ability is not None:
+        base["turning_ability"] = dict(turning_ability)
     probe = VesselScenario.model_validate(base)
     turning = probe.turning()
     lookahead = derive(speed_mps, turning)
@@ -166,17 +176,22 @@ def in_random_current(scenario: VesselScenario, rng: np.random.Generator) -> Ves
 
 
 def current_family_encounter(
-    seed: int, *, speed_mps: float, model: str
+    seed: int, *, speed_mps: float, model: str, turning_ability: dict[str, float] | None = None
 ) -> tuple[VesselScenario, dict[str, float | int | str]]:
     """Seed ``seed`` of the multi-ship current family (module docstring): the scenario and
-    every generated parameter, the current's included.
+    every generated parameter, the current's included (``turning_ability``: as in
+    :func:`random_encounter`).
 
     Raises:
         pydantic.ValidationError: the encounter is refused in its current (see
             :func:`in_random_current`).
     """
     scenario, row = random_encounter(
-        np.random.default_rng(seed), n_targets=2 + seed % 2, speed_mps=speed_mps, model=model
+        np.random.default_rng(seed),
+        n_targets=2 + seed % 2,
+        speed_mps=speed_mps,
+        model=model,
+        turning_ability=turning_ability,
     )
     scenario = in_random_current(scenario, np.random.default_rng(10_000 + seed))
     row.update(
