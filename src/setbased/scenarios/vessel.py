@@ -61,8 +61,9 @@ MAX_TARGET_RATIO = FAST_TARGET_RATIO
 #: oscillates and the built-in encounters enter R_s (measured: 10 s gives 1-2 m, 5 s 5-19 m).
 MIN_SIDE_SLIP_FILTER_S = 15.0
 #: Slowest own ``speed_mps`` of the Gunnerus model [m/s]: below it random encounters entered
-#: R_s with the derived defaults (1.25 m/s: 3 of 60; 1.0 m/s: 52 of 60; docs/vessel.md, low
-#: speed), where in a full turn the hull slides sideways at 1.8-2.0 m/s.
+#: R_s with the derived defaults (1.0 m/s: 50 of 60; 1.25 m/s marginal, 3 of 60 with the
+#: course values rounded; docs/vessel.md, low speed), where in a full turn the hull slides
+#: sideways at 1.8-2.0 m/s.
 MIN_GUNNERUS_SPEED_MPS = 1.5
 #: ``min_dwell_s`` with ``rules = "colregs"`` [s].
 DEFAULT_MIN_DWELL_S = 10.0
