@@ -129,6 +129,8 @@ def test_validation_refuses_a_gunnerus_slower_than_it_was_measured_safe():
     parse_scenario(_own())  # 1.5 m/s: accepted
     with pytest.raises(ScenarioError, match=r"speed_mps = 1\.4 m/s: below 1\.5 m/s"):
         parse_scenario(_own(speed_mps=1.4))
+    with pytest.raises(ScenarioError, match=r"speed_mps = 1\.4999999999 m/s: below"):
+        parse_scenario(_own(speed_mps=1.4999999999))  # not rounded to 1.5 in the message
     with pytest.raises(ScenarioError, match="speed_mps"):
         parse_scenario(_own(speed_mps=0.5, rules="paper"))
     # the kinematic model has no sideways slide: a slow kinematic ship is accepted
@@ -142,7 +144,13 @@ def test_a_given_turning_ability_replaces_the_models():
     assert sc.lookahead_oa == derive(4.0, sc.turning()).lookahead_oa_m
     default = parse_scenario(_own(speed_mps=4.0))
     assert default.turning() == TurningAbility(*course_turning(4.0))
+    # a claim of much faster turns than the model makes gives a look-ahead below the model's
+    # turning radius: refused (a helper's {90 deg/s, 0 s} went 69 m inside R_s before)
+    fast = {"max_yaw_rate_deg_s": 90.0, "lag_s": 0.0}
+    with pytest.raises(ScenarioError, match=r"lookahead_oa_m = 5\.09\d* m .* turning_ability"):
+        parse_scenario(_own(speed_mps=4.0, turning_ability=fast))
     for bad, field in (
+        ({"max_yaw_rate_deg_s": 5e-324, "lag_s": 7.9}, "max_yaw_rate_deg_s"),  # was 1/0
         ({"max_yaw_rate_deg_s": 0.0, "lag_s": 5.0}, "max_yaw_rate_deg_s"),
         ({"max_yaw_rate_deg_s": 5.0, "lag_s": -1.0}, "lag_s"),
         ({"max_yaw_rate_deg_s": 5.0}, "lag_s"),

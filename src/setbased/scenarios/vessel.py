@@ -280,9 +280,11 @@ class TurningConfig(StrictModel):
     """The own ship's turning ability, given instead of the model's (``turning_ability``):
     for example one measured on a real ship, or the heading autopilot's ``max_yaw_rate_deg_s
     = 6``, ``lag_s = 7.917`` that the Gunnerus defaults were derived from before 2026-12-21.
-    The derived look-aheads and margins, the validation and the COLREGs rules all use it."""
+    The derived look-aheads, the margins validation asks for and the COLREGs rules use it;
+    the look-aheads are still checked against the model's own turning radius (a claim of
+    much faster turns gives look-aheads that are then refused)."""
 
-    max_yaw_rate_deg_s: Annotated[float, Field(gt=0.0, le=90.0)]
+    max_yaw_rate_deg_s: Annotated[float, Field(ge=0.05, le=90.0)]
     lag_s: Annotated[float, Field(ge=0.0, le=600.0)]
 
 
@@ -396,7 +398,6 @@ def _check_fast_target(
             data.get("vessel_model", "gunnerus"),
             data.get("kinematic", KinematicConfig()),
             data.get("speed_mps", 4.0),
-            data.get("turning_ability"),
         ),
     )
     if target.mode_radius_m < need:
@@ -464,6 +465,11 @@ class VesselScenario(StrictModel):
         limit and heading time constant."""
         return _turning(self.vessel_model, self.kinematic, self.speed_mps, self.turning_ability)
 
+    def model_turning(self) -> TurningAbility:
+        """The model's own turning ability at ``speed_mps`` (``turning_ability`` ignored):
+        validation checks the look-aheads against its turning radius."""
+        return _turning(self.vessel_model, self.kinematic, self.speed_mps)
+
     @property
     def lookahead_oa(self) -> float:
         """``Delta_oa`` [m]: the field, or derived from the fastest ground speed and the
@@ -498,7 +504,7 @@ class VesselScenario(StrictModel):
         if self.vessel_model == "gunnerus":
             if self.speed_mps < MIN_GUNNERUS_SPEED_MPS:
                 raise ValueError(
-                    f"speed_mps = {self.speed_mps:g} m/s: below "
+                    f"speed_mps = {self.speed_mps!r} m/s: below "
                     f"{MIN_GUNNERUS_SPEED_MPS:g} m/s the Gunnerus model slides sideways in a "
                     "turn about as fast as it moves ahead and the guidance was measured not to "
                     "keep R_s (docs/vessel.md, low speed)"
@@ -515,12 +521,18 @@ class VesselScenario(StrictModel):
             raise ValueError("approach = 'hold-distance' needs rules = 'colregs'")
         turning = self.turning()
         ground = self.speed_mps + self.current.speed_mps  # fastest over ground
-        rho = self.speed_mps / turning.max_yaw_rate_radps
+        # the radius the model turns on, whatever turning_ability claims
+        rho = self.speed_mps / self.model_turning().max_yaw_rate_radps
         if self.lookahead_oa < rho:
+            advice = (
+                "from a turning_ability faster than the model's: give a slower one"
+                if self.lookahead_oa_m is None
+                else f"leave it out for the derived {derive(ground, turning)[1]:.0f} m"
+            )
             raise ValueError(
                 f"lookahead_oa_m = {self.lookahead_oa:g} m is below the turning radius "
                 f"U / r_max = {rho:.0f} m: eq. (30) would ask for turns the ship cannot make "
-                f"(leave it out for the derived {derive(ground, turning)[1]:.0f} m)"
+                f"({advice})"
             )
         path = self.path.build()
         x0, y0 = self.start_m if self.start_m is not None else path.point_xy(path.theta_start)
@@ -567,7 +579,7 @@ class VesselScenario(StrictModel):
         kinematic = info.data.get("kinematic")
         if value is None or speed is None or model is None or kinematic is None:
             return value  # derived (never below rho), or an earlier field already failed
-        turning = _turning(model, kinematic, speed, info.data.get("turning_ability"))
+        turning = _turning(model, kinematic, speed)  # the model's own (turning_ability aside)
         rho = speed / turning.max_yaw_rate_radps
         if value < rho:
             raise ValueError(
