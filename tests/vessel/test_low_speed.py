@@ -25,7 +25,13 @@ from setbased.vessel.derived import TurningAbility, derive
 from setbased.vessel.encounters import random_encounter
 from tests.vessel.helpers import found_with
 
-_AUTOPILOT_LAG_S = 1.0 / 0.15 + 1.0 / 0.8
+
+def _old_turning() -> TurningAbility:
+    """The heading autopilot's turning ability the Gunnerus defaults used before (6 deg/s,
+    7.9 s)."""
+    old = found_with("gunnerus")
+    assert old is not None
+    return TurningAbility(math.radians(old["max_yaw_rate_deg_s"]), old["lag_s"])
 
 
 def _course_step(speed: float, seconds: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -66,7 +72,7 @@ def test_the_course_lags_the_heading_more_the_slower_the_ship():
     rates = [course_turning(float(u))[0] for u in speeds]
     assert all(a > b for a, b in itertools.pairwise(lags))  # the slower, the longer
     assert all(a < b for a, b in itertools.pairwise(rates))
-    assert min(lags) > _AUTOPILOT_LAG_S
+    assert min(lags) > _old_turning().lag_s
     swings = []
     for u in (1.5, 4.0):
         _, psi, chi = _course_step(u, 20.0)
@@ -97,7 +103,7 @@ def test_a_slow_gunnerus_keeps_r_s_with_the_derived_defaults():
     assert old[3]["min_clearance_m"] < -25.0
     new = [_slow(s) for s in range(12)]
     assert new[3].lookahead_oa == pytest.approx(derive(1.5, new[3].turning()).lookahead_oa_m)
-    assert new[3].lookahead_oa > 1.7 * old_lookahead()
+    assert new[3].lookahead_oa > 1.7 * derive(1.5, _old_turning()).lookahead_oa_m  # 52.4 m
     for s, res in enumerate(simulate_batch(new)):
         m = compute_metrics(res)
         assert m["safe_set_violations"] == 0, s
@@ -106,11 +112,6 @@ def test_a_slow_gunnerus_keeps_r_s_with_the_derived_defaults():
     # the compiled loop is the reference loop on the slow single-ship case
     ref = simulate(new[3], backend="reference")
     np.testing.assert_array_equal(ref.psi_des_rad, simulate(new[3]).psi_des_rad)
-
-
-def old_lookahead() -> float:
-    """Delta_oa at 1.5 m/s from the heading autopilot (52.4 m)."""
-    return derive(1.5, TurningAbility(math.radians(6.0), _AUTOPILOT_LAG_S)).lookahead_oa_m
 
 
 def _own(**changes: object) -> dict[str, object]:

@@ -1018,10 +1018,10 @@ def _before_the_bow(
         course = math.atan2(o[O_VY], o[O_VX])
         if angle_diff(psi_pf, course) <= 0.0:
             continue
-        recip = remainder(course + math.pi, _TWO_PI)
         ahead, starboard = _track_frame(x, y, o)
         if ahead <= 0.0 or starboard >= 0.0:
             continue
+        recip = remainder(course + math.pi, _TWO_PI)
         vn, ve = _ground_ne(psi_pf, wu, wv, cn, ce)
         lateral = (ve * o[O_VX] - vn * o[O_VY]) / g[2]
         if lateral <= 0.0:

@@ -1493,9 +1493,8 @@ def _before_the_bow(
     judged at the present heading alone, or kept by other tests than those that set it,
     went on and off every step.
     """
-    kept = set(latched)
+    kept: set[int] = set()
     for i, (o, g) in enumerate(zip(obstacles, geos)):
-        kept.discard(i)
         if (
             i in met
             or g.speed_mps <= 0.0
@@ -1506,10 +1505,10 @@ def _before_the_bow(
         course = math.atan2(o.vy_mps, o.vx_mps)
         if angle_diff(psi_pf, course) <= 0.0:
             continue  # not closing on its track from its port side
-        recip = math.remainder(course + math.pi, 2.0 * math.pi)
         ahead, starboard = _track_frame(x, y, o)
         if ahead <= 0.0 or starboard >= 0.0:
             continue
+        recip = math.remainder(course + math.pi, 2.0 * math.pi)
         vn, ve = _ground_ne(psi_pf, water, current)
         lateral = (ve * o.vx_mps - vn * o.vy_mps) / g.speed_mps  # towards its starboard side
         if lateral <= 0.0:
