@@ -1274,3 +1274,64 @@ def test_a_ship_kept_off_before_the_bow_is_head_on_or_a_give_way_crossing():
         seen[sit] = seen.get(sit, 0) + 1
     assert set(seen) == {Situation.HEAD_ON, Situation.CROSSING_FROM_RIGHT}
     assert min(seen.values()) > 100
+
+
+@pytest.mark.parametrize(("seed", "stay_before"), [(625, 0.2), (788, 0.4)])
+def test_no_step_back_on_the_path_at_a_hand_over(
+    seed: int, stay_before: float, monkeypatch: pytest.MonkeyPatch
+):
+    """Item 27: with the course-over-ground turning ability, seed 625 at 4 m/s left
+    avoidance of a head-on ship at 638.0 s and a give-way crosser crossed its ``R_m`` 0.2 s
+    later (a 0.2 s stay in path following; seed 788: a stand-on crosser reaching its action
+    radius, 0.4 s). Avoidance is now kept for an obstacle that would start acting within
+    ``HANDOVER_S``: the one stay in path following lasts minutes, every verdict passes, and
+    both backends agree. The default turning ability, not pinned: these are its seeds."""
+    sc = random_encounter(
+        np.random.default_rng(seed), n_targets=1 + seed % 3, speed_mps=4.0, model="gunnerus"
+    )[0]
+    res = simulate(sc)
+    m = compute_metrics(res)
+    assert m["safe_set_violations"] == 0
+    assert all(j["passed"] for j in m["colregs"]), m["colregs"]
+    assert m["shortest_dwell_s"] > 60.0
+    ref = simulate(sc, backend="reference")
+    np.testing.assert_array_equal(ref.psi_des_rad, res.psi_des_rad)
+    monkeypatch.setattr(ColregsGuidance, "_about_to_act", lambda self, *args: False)
+    before = compute_metrics(simulate(sc, backend="reference"))
+    assert before["shortest_dwell_s"] == pytest.approx(stay_before)
+
+
+def _situation(o: ObstacleState) -> Situation:
+    from setbased.vessel.rules import encounter_type
+
+    return encounter_type(x_m=0.0, y_m=0.0, psi_rad=0.0, speed_mps=4.0, obstacle=o)
+
+
+def test_a_ship_about_to_act_is_one_that_would_not_be_stand_on():
+    """Item 27's test on ships not yet in an encounter: a crosser from starboard (give-way)
+    within ``HANDOVER_S`` of its ``R_m`` at its closing rate counts, a slower closing one
+    does not, and the mirror crosser from port (stand-on: path following keeps the course
+    then) never does."""
+    from setbased.vessel.rules import HANDOVER_S
+
+    g = ColregsGuidance(
+        GuidanceParams(lookahead_oa_m=184.0, surge_des_mps=4.0),
+        approach="hold-distance",
+        min_dwell_s=10.0,
+        dt_s=0.2,
+        turning=TurningAbility(math.radians(5.34), 12.3),
+    )
+    for east, course, counts in ((800.0, 270.0, True), (-800.0, 90.0, False)):
+        c = math.radians(course)
+        probe = ObstacleState(500.0, east, 2.0 * math.cos(c), 2.0 * math.sin(c), 500.0, 1.0)
+        d = obstacle_geometry(0.0, 0.0, probe).distance_m
+        o = probe._replace(mode_radius_m=d - 1.0)
+        geos = [obstacle_geometry(0.0, 0.0, o)]
+        assert _situation(o) is (
+            Situation.CROSSING_FROM_RIGHT if counts else Situation.CROSSING_FROM_LEFT
+        )
+        fast = -2.0 / HANDOVER_S  # reaches R_m within HANDOVER_S
+        slow = -0.5 / HANDOVER_S  # does not
+        assert g._about_to_act(0.0, 0.0, 0.0, 4.0, [o], geos, [fast], []) is counts
+        assert g._about_to_act(0.0, 0.0, 0.0, 4.0, [o], geos, [slow], []) is False
+        assert g._about_to_act(0.0, 0.0, 0.0, 4.0, [o], geos, [fast], [0]) is False  # acting

@@ -44,6 +44,7 @@ _HEAD_ON_HALF_ANGLE = math.radians(22.5)
 _STERN_SECTOR = math.radians(112.5)
 _INFEASIBLE_RATIO = 0.99
 _EXIT_RATE_FRACTION = 0.05
+_HANDOVER_S = 1.0
 _ACTION_BAND_FRACTION = 0.1
 _FORGET_RANGE_FACTOR = 2.0
 _ALONE_RANGE_FACTOR = 3.0
@@ -1116,6 +1117,35 @@ def _coming(
 
 
 @_jit
+def _about_to_act(
+    x: float,
+    y: float,
+    psi: float,
+    speed: float,
+    obs: np.ndarray,
+    n: int,
+    geos: np.ndarray,
+    enc: np.ndarray,
+    rates: np.ndarray,
+    acting: np.ndarray,
+) -> bool:
+    """``ColregsGuidance._about_to_act`` (rules item 27; no faster ship here)."""
+    for i in range(n):
+        if acting[i] or rates[i] >= 0.0:
+            continue
+        o = obs[i]
+        if enc[i, E_ON] != 0.0:
+            radius = _acting_radius(enc, i, o[O_RS])
+        elif _stand_on(encounter_type(x, y, psi, speed, o[O_X], o[O_Y], o[O_VX], o[O_VY])):
+            continue
+        else:
+            radius = o[O_RM]
+        if geos[i, 0] + rates[i] * _HANDOVER_S <= radius:
+            return True
+    return False
+
+
+@_jit
 def _acting_radius(enc: np.ndarray, i: int, safe_radius: float) -> float:
     """``setbased.vessel.rules._acting_radius``: ``R_act``, widened while in action."""
     if enc[i, E_IN_ACTION] != 0.0:
@@ -1513,6 +1543,8 @@ def rules_step(
                 ):
                     ok = False  # the give-way turn is not yet apparent (rule 16)
                     break
+        if ok and _about_to_act(x, y, psi, speed, obs, n, geos, enc, rates, acting):
+            ok = False  # item 27: a hand-over, not a step back on the path between
     if ok or n_acting == 0:
         rmem[0], rmem[1], rmem[2] = PATH_FOLLOWING, -1.0, 0.0
         rmem[R_ESCAPING] = 0.0

@@ -265,6 +265,16 @@ rules extension"):
     back to the ship just left (12 engagements, circling); judged at the present heading
     alone, the latch went on and off every step.
 
+27. **A hand-over, not a step back on the path** (``docs/vessel.md`` item 32; 2026-12-21):
+    avoidance is not left while an obstacle not acting would start acting within
+    :data:`HANDOVER_S` at its path-following range rate (one in an encounter on reaching
+    its acting radius; one not yet met on reaching ``R_m``, unless it would be a stand-on
+    encounter or a faster ship): :meth:`ColregsGuidance._about_to_act`. With the Gunnerus
+    turning ability of its course over ground (2026-12-21), seed 625 at 4 m/s left the
+    avoidance of a head-on ship and a give-way crosser crossed its ``R_m`` 0.2 s later
+    (seed 788: a stand-on crosser reaching its action radius 0.4 s later): stays of 0.2 and
+    0.4 s in path following, the issue's chattering symptom.
+
 The choice is therefore lexicographic: (safety conflicts, their depth, COLREGs conflicts,
 hysteresis and the other side of item 19, the paper's cost). When no candidate satisfies
 every engaged ship, the one with the fewest safety conflicts wins, then the shallowest, then
@@ -311,6 +321,9 @@ __all__ = [
 _INF = math.inf
 #: Leaving avoidance needs a path-following opening rate of this fraction of ``U``.
 EXIT_RATE_FRACTION = 0.05
+#: Avoidance is not left for an obstacle that would start acting within this time [s] (item
+#: 27: a hand-over from one ship to the next, not a 0.2 s stay in path following between).
+HANDOVER_S = 1.0
 #: While avoiding, a target stays acting until ``R_act + this fraction of (R_act - R_s)``
 #: (hysteresis: the hold-distance circle drifts a few metres about ``R_t``, and with
 #: ``R_t`` just inside ``R_act`` the target left and re-entered the acting set every few
@@ -706,6 +719,41 @@ class ColregsGuidance:
                 out.append(i)
         return out
 
+    def _about_to_act(
+        self,
+        x: float,
+        y: float,
+        psi: float,
+        speed: float,
+        obstacles: Sequence[ObstacleState],
+        geos: Sequence[ObstacleGeometry],
+        rates: Sequence[float],
+        acting: Sequence[int],
+    ) -> bool:
+        """Whether an obstacle not acting would start acting within :data:`HANDOVER_S` at its
+        path-following range rate ``rates`` (item 27): one in an encounter on reaching its
+        acting radius, one not yet in an encounter on reaching ``R_m``, unless it would be a
+        stand-on encounter (path following keeps the course then, item 3) or a faster ship
+        (evaded only when its own test says so, item 13)."""
+        for i, (o, g) in enumerate(zip(obstacles, geos)):
+            if i in acting or rates[i] >= 0.0:
+                continue
+            enc = self.encounters.get(i)
+            if enc is not None:
+                if enc.fast:
+                    continue
+                radius = _acting_radius(enc, o.safe_radius_m)
+            else:
+                if self.evade_above_mps is not None and g.speed_mps >= self.evade_above_mps:
+                    continue
+                sit = encounter_type(x_m=x, y_m=y, psi_rad=psi, speed_mps=speed, obstacle=o)
+                if sit in STAND_ON:
+                    continue
+                radius = o.mode_radius_m
+            if g.distance_m + rates[i] * HANDOVER_S <= radius:
+                return True
+        return False
+
     def _slowest_mps(self) -> float:
         """The own worst-case ground speed that ``evade_above_mps`` is 95 % of (the speed the
         scenario checked ``R_m`` with, and the evaluator judges rule 17 with)."""
@@ -1027,6 +1075,8 @@ class ColregsGuidance:
                 for i in acting
             ):
                 ok = False  # the give-way turn is not yet apparent (rule 16)
+            if ok and self._about_to_act(x, y, psi, speed, obstacles, geos, rates, acting):
+                ok = False  # item 27: a hand-over, not a step back on the path between
         if ok or not acting:
             self.mode, self.active, self.dwell_s = Mode.PATH_FOLLOWING, -1, 0.0
             self.escaping = False
