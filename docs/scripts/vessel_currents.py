@@ -3,7 +3,10 @@
 The Gunnerus encounters with an island (Munkholmen, centre 50 m to port or to starboard of
 the path: the less sharp turn is then clockwise or counter-clockwise) and a head-on ship
 (1 m/s), with the derived defaults and the COLREGs extension (``--paper``: the built-ins'
-own parameters and the paper's law). Prints one JSON summary per case.
+own parameters and the paper's law). With the derived defaults a target's ``R_m`` is raised
+to the smallest margin the scenario demands in that current (the built-in's 800 m is 6 m
+short with a 1 m/s current since the Gunnerus turning ability is its course's,
+2026-12-21); ``raised_mode_radius_m`` reports it. Prints one JSON summary per case.
 
     python docs/scripts/vessel_currents.py --current 1.0 --headings 32
 """
@@ -12,9 +15,33 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+from typing import Any
 
 from setbased.scenarios import load_scenario
+from setbased.scenarios.vessel import VesselScenario
 from setbased.sim.vessel import compute_metrics, simulate
+from setbased.vessel.derived import min_mode_margin_m
+
+
+def raise_mode_radius(d: dict[str, Any]) -> float | None:
+    """Raise each target's ``R_m`` in ``d`` to the derived minimum (in place); the largest
+    ``R_m`` so set, or None when none needed it."""
+    free = VesselScenario.model_validate({**d, "targets": []})
+    ground = free.speed_mps + free.current.speed_mps
+    raised = None
+    for t in d.get("targets", []):
+        need = min_mode_margin_m(
+            speed_mps=ground,
+            target_speed_mps=float(t["speed_mps"]),
+            turning=free.turning(),
+            lookahead_oa_m=free.lookahead_oa,
+        )
+        low = t["safe_radius_m"] + math.ceil(need)
+        if t["mode_radius_m"] < low:
+            t["mode_radius_m"] = float(low)
+            raised = max(raised or 0.0, float(low))
+    return raised
 
 
 def cases(paper: bool) -> dict[str, dict]:
@@ -43,10 +70,12 @@ def main() -> None:
     from setbased.scenarios import parse_scenario
 
     for label, data in cases(a.paper).items():
-        worst, bad, lams = float("inf"), 0, set()
+        worst, bad, lams, raised = float("inf"), 0, set(), None
         for i in range(a.headings):
             d = json.loads(json.dumps(data))
             d["current"] = {"speed_mps": a.current, "direction_deg": 360.0 * i / a.headings}
+            if not a.paper:
+                raised = raise_mode_radius(d) or raised
             m = compute_metrics(simulate(parse_scenario(d)))
             worst = min(worst, m["min_clearance_m"])
             bad += m["safe_set_violations"] > 0
@@ -57,6 +86,7 @@ def main() -> None:
             "runs_with_violations": bad,
             "worst_min_clearance_m": round(worst, 2),
             "directions": sorted(lams),
+            "raised_mode_radius_m": raised,
         }
         print(json.dumps(summary), flush=True)  # noqa: T201 (a script)
 
